@@ -1,0 +1,5 @@
+# Google Benchmark programs. Timing lives here, never in unit tests.
+find_package(benchmark REQUIRED)
+
+add_executable(core_bench core_bench.cpp)
+target_link_libraries(core_bench PRIVATE swarm::core benchmark::benchmark_main swarm::warnings)

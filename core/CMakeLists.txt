@@ -1,0 +1,6 @@
+# core: the learning engine and robot decision logic. No I/O; depends on
+# Eigen and the C++ standard library only (DESIGN.md, dependency rules).
+swarm_folder_library(core
+  SOURCES
+    src/ternary_format.cpp
+  PUBLIC_LINKS Eigen3::Eigen)

@@ -1,0 +1,29 @@
+// Command line of the onboard program. Parsing is a pure function so that
+// every rejection path is testable; main() only prints and exits.
+#pragma once
+
+#include <span>
+#include <string>
+#include <string_view>
+
+namespace swarm::firmware_app {
+
+struct CommandLine {
+  enum class Request { kRun, kHelp, kVersion };
+  Request request = Request::kRun;
+  std::string config_path;
+};
+
+struct CommandLineResult {
+  CommandLine command_line;
+  std::string error;  // empty when parsing succeeded
+  explicit operator bool() const noexcept { return error.empty(); }
+};
+
+// Parses argv[1..]: --config FILE (required to run), --help, --version.
+CommandLineResult parse_command_line(std::span<const std::string_view> arguments);
+
+std::string usage();
+std::string version_text();
+
+}  // namespace swarm::firmware_app

@@ -1,0 +1,33 @@
+# GoogleTest suites, one folder per product folder. Labels: the folder name,
+# plus "dds" for tests that start DDS participants, "slow" for long runs and
+# "multiprocess" for tests that start several processes or namespaces.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# swarm_add_test(<name> SOURCES ... LINKS ... LABELS ...)
+function(swarm_add_test name)
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LINKS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LINKS} GTest::gmock GTest::gtest_main swarm::warnings)
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
+  # PRE_TEST: list the tests when ctest runs, so that building never runs a
+  # test binary (cross builds list them through the emulator).
+  # A list inside PROPERTIES must keep its semicolons escaped.
+  string(REPLACE ";" "\\;" labels "${ARG_LABELS}")
+  gtest_discover_tests(${name}
+    DISCOVERY_MODE PRE_TEST
+    DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS "${labels}" TIMEOUT ${ARG_TIMEOUT})
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(drivers)
+if(SWARM_WITH_DDS)
+  add_subdirectory(idl)
+  add_subdirectory(transport)
+endif()
+add_subdirectory(sim)
+add_subdirectory(firmware_app)
+add_subdirectory(tools)

@@ -1,0 +1,39 @@
+#include "swarm/firmware_app/command_line.hpp"
+
+#include <gtest/gtest.h>
+
+#include <string_view>
+#include <vector>
+
+namespace swarm::firmware_app {
+namespace {
+
+CommandLineResult parse(std::vector<std::string_view> arguments) {
+  return parse_command_line(arguments);
+}
+
+TEST(CommandLine, ReadsTheConfigPathInBothSpellings) {
+  auto result = parse({"--config", "robot.yaml"});
+  ASSERT_TRUE(result) << result.error;
+  EXPECT_EQ(result.command_line.config_path, "robot.yaml");
+  EXPECT_EQ(result.command_line.request, CommandLine::Request::kRun);
+  result = parse({"--config=/etc/robot.yaml"});
+  ASSERT_TRUE(result) << result.error;
+  EXPECT_EQ(result.command_line.config_path, "/etc/robot.yaml");
+}
+
+TEST(CommandLine, HelpAndVersionNeedNoConfig) {
+  EXPECT_EQ(parse({"--help"}).command_line.request, CommandLine::Request::kHelp);
+  EXPECT_EQ(parse({"--version"}).command_line.request, CommandLine::Request::kVersion);
+  EXPECT_NE(version_text().find("firmware_app"), std::string::npos);
+}
+
+TEST(CommandLine, NamesWhatIsWrong) {
+  EXPECT_EQ(parse({}).error, "missing --config FILE");
+  EXPECT_EQ(parse({"--config"}).error, "--config needs a file name");
+  EXPECT_EQ(parse({"--config="}).error, "--config needs a file name");
+  EXPECT_EQ(parse({"--config", "a.yaml", "--rate", "100"}).error, "unknown argument '--rate'");
+}
+
+}  // namespace
+}  // namespace swarm::firmware_app

@@ -1,0 +1,20 @@
+// Domain participant QoS for a robot or a tool. `loopback_only` keeps every
+// byte on this machine (shared memory plus UDPv4 restricted to 127.0.0.1,
+// with 127.0.0.1 as the discovery peer): the setting for runs outside a
+// private network namespace (ENGINEERING.md, "Network safety").
+#pragma once
+
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <string>
+
+namespace swarm::transport {
+
+struct ParticipantOptions {
+  std::string name = "swarm";
+  bool loopback_only = true;
+};
+
+eprosima::fastdds::dds::DomainParticipantQos make_participant_qos(
+    const ParticipantOptions& options);
+
+}  // namespace swarm::transport

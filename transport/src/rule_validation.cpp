@@ -1,0 +1,86 @@
+#include "swarm/transport/rule_validation.hpp"
+
+#include <cmath>
+
+namespace swarm::transport {
+
+std::string_view describe(RuleRejection rejection) noexcept {
+  switch (rejection) {
+    case RuleRejection::kAccepted:
+      return "accepted";
+    case RuleRejection::kOwnRobotId:
+      return "sender claims the receiver's robot id";
+    case RuleRejection::kConditionLength:
+      return "condition length differs from the receiver's";
+    case RuleRejection::kConditionNotCanonical:
+      return "condition bits set outside its length or care mask";
+    case RuleRejection::kActionOutOfRange:
+      return "action out of range";
+    case RuleRejection::kNonFinite:
+      return "NaN or infinite number";
+    case RuleRejection::kPredictionOutOfRange:
+      return "prediction out of range";
+    case RuleRejection::kNegativeError:
+      return "prediction error out of range";
+    case RuleRejection::kFitnessOutOfRange:
+      return "fitness outside [0, 1]";
+    case RuleRejection::kNumerosity:
+      return "numerosity below 1";
+    case RuleRejection::kNegativeExperience:
+      return "negative experience";
+    case RuleRejection::kPolicyParameterCount:
+      return "too many policy parameters";
+  }
+  return "unknown rejection";
+}
+
+RuleRejection validate_rule(const msg::SharedRule& rule, const RuleLimits& limits) noexcept {
+  if (rule.origin_robot() == limits.own_robot)
+    return RuleRejection::kOwnRobotId;
+  const std::uint16_t length = rule.condition_length();
+  if (length != limits.condition_length || length == 0 || length > 64U * msg::kMaxConditionWords) {
+    return RuleRejection::kConditionLength;
+  }
+  for (std::size_t w = 0; w < msg::kMaxConditionWords; ++w) {
+    const std::size_t first = w * 64;
+    std::uint64_t inside = 0;
+    if (length >= first + 64) {
+      inside = ~std::uint64_t{0};
+    } else if (length > first) {
+      inside = (std::uint64_t{1} << (length - first)) - 1U;
+    }
+    const std::uint64_t value = rule.condition_value()[w];
+    const std::uint64_t care = rule.condition_care()[w];
+    if ((value & ~care) != 0 || (care & ~inside) != 0)
+      return RuleRejection::kConditionNotCanonical;
+  }
+  if (rule.action() >= limits.actions)
+    return RuleRejection::kActionOutOfRange;
+  const double numbers[] = {rule.prediction(), rule.prediction_error(), rule.fitness()};
+  for (double x : numbers) {
+    if (!std::isfinite(x))
+      return RuleRejection::kNonFinite;
+  }
+  if (std::fabs(rule.prediction()) > limits.max_prediction) {
+    return RuleRejection::kPredictionOutOfRange;
+  }
+  if (rule.prediction_error() < 0.0 || rule.prediction_error() > limits.max_prediction) {
+    return RuleRejection::kNegativeError;
+  }
+  if (rule.fitness() < 0.0 || rule.fitness() > 1.0)
+    return RuleRejection::kFitnessOutOfRange;
+  if (rule.numerosity() < 1)
+    return RuleRejection::kNumerosity;
+  if (rule.experience() < 0)
+    return RuleRejection::kNegativeExperience;
+  if (rule.policy_parameter_count() > msg::kMaxPolicyParameters) {
+    return RuleRejection::kPolicyParameterCount;
+  }
+  for (std::size_t i = 0; i < rule.policy_parameter_count(); ++i) {
+    if (!std::isfinite(rule.policy_parameters()[i]))
+      return RuleRejection::kNonFinite;
+  }
+  return RuleRejection::kAccepted;
+}
+
+}  // namespace swarm::transport
