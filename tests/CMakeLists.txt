@@ -1,6 +1,10 @@
 # GoogleTest suites, one folder per product folder. Labels: the folder name,
 # plus "dds" for tests that start DDS participants, "slow" for long runs and
 # "multiprocess" for tests that start several processes or namespaces.
+# "host-only" marks tests that cannot run under qemu-user in the cross presets:
+# Fast DDS discovery does not complete there (measured on aarch64: no
+# participant ever matches; see README, "Cross builds").
+# The fast suite: ctest -LE 'slow|multiprocess'.
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
@@ -14,8 +18,10 @@ function(swarm_add_test name)
   endif()
   # PRE_TEST: list the tests when ctest runs, so that building never runs a
   # test binary (cross builds list them through the emulator).
-  # A list inside PROPERTIES must keep its semicolons escaped.
-  string(REPLACE ";" "\\;" labels "${ARG_LABELS}")
+  # gtest_discover_tests (CMake 3.25) cannot carry a list in PROPERTIES, so
+  # the labels are joined into one, "idl:dds": ctest -L/-LE take regular
+  # expressions, so `ctest -L dds` and `ctest -LE slow` still select by part.
+  string(REPLACE ";" ":" labels "${ARG_LABELS}")
   gtest_discover_tests(${name}
     DISCOVERY_MODE PRE_TEST
     DISCOVERY_TIMEOUT 60

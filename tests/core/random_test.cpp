@@ -60,7 +60,7 @@ TEST(Random, BelowIsInRangeAndUnbiased) {
   for (int i = 0; i < kDraws; ++i) {
     const std::uint64_t k = rng.below(kBound);
     ASSERT_LT(k, kBound);
-    ++counts[k];
+    ++counts[static_cast<std::size_t>(k)];
   }
   // Chi-square with 5 degrees of freedom; 20.5 is the 0.999 quantile.
   double chi_square = 0.0;

@@ -1,5 +1,5 @@
 swarm_add_test(idl_round_trip_test
   SOURCES round_trip_test.cpp
   LINKS swarm::idl swarm::transport
-  LABELS "idl;dds"
+  LABELS "idl;dds;host-only"
   TIMEOUT 60)

@@ -19,7 +19,9 @@ dds::DomainParticipantQos make_participant_qos(const ParticipantOptions& options
 
   auto& transports = qos.transport();
   transports.use_builtin_transports = false;
-  transports.user_transports.push_back(std::make_shared<rtps::SharedMemTransportDescriptor>());
+  if (options.shared_memory) {
+    transports.user_transports.push_back(std::make_shared<rtps::SharedMemTransportDescriptor>());
+  }
   auto udp = std::make_shared<rtps::UDPv4TransportDescriptor>();
   udp->interfaceWhiteList.emplace_back("127.0.0.1");
   transports.user_transports.push_back(udp);

@@ -12,6 +12,10 @@ namespace swarm::transport {
 struct ParticipantOptions {
   std::string name = "swarm";
   bool loopback_only = true;
+  // Shared memory between processes of one host. Off when samples must
+  // cross a real interface (multi-namespace tests) or under qemu-user, which
+  // does not emulate the robust futexes Fast DDS's shared memory relies on.
+  bool shared_memory = true;
 };
 
 eprosima::fastdds::dds::DomainParticipantQos make_participant_qos(
