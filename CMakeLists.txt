@@ -44,6 +44,12 @@ endif()
 if(SWARM_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+if(SWARM_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SWARM_BUILD_FUZZERS needs clang (libFuzzer); use the `fuzz` preset")
+  endif()
+  add_subdirectory(tests/fuzz)
+endif()
 
 message(STATUS "swarm: DDS=${SWARM_WITH_DDS} tests=${SWARM_BUILD_TESTS} "
                "benchmarks=${SWARM_BUILD_BENCHMARKS} sanitizers=${SWARM_SANITIZE} werror=${SWARM_WERROR}")

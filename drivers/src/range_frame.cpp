@@ -37,11 +37,12 @@ can_frame encode_range(const RangeReading& reading) noexcept {
 
 RangeDecodeResult decode_range(const can_frame& frame) noexcept {
   RangeDecodeResult result;
-  if ((frame.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG)) != 0) {
+  // Flags, or id bits beyond the 11-bit standard id, are not ours.
+  if ((frame.can_id & ~static_cast<canid_t>(CAN_SFF_MASK)) != 0) {
     result.error = DecodeError::kNotClassicDataFrame;
     return result;
   }
-  const canid_t id = frame.can_id & CAN_SFF_MASK;
+  const canid_t id = frame.can_id;
   if (id < kRangeFrameBaseId || id >= kRangeFrameBaseId + kMaxRangeSensors) {
     result.error = DecodeError::kUnknownId;
     return result;

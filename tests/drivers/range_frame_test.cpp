@@ -41,6 +41,9 @@ TEST(RangeFrame, RejectsMalformedFrames) {
   frame.can_id |= CAN_EFF_FLAG;
   EXPECT_EQ(decode_range(frame).error, DecodeError::kNotClassicDataFrame);
   frame = good;
+  frame.can_id |= 0x06000000U;  // bits above the 11-bit id without CAN_EFF_FLAG (found by fuzzing)
+  EXPECT_EQ(decode_range(frame).error, DecodeError::kNotClassicDataFrame);
+  frame = good;
   frame.can_id |= CAN_RTR_FLAG;
   EXPECT_EQ(decode_range(frame).error, DecodeError::kNotClassicDataFrame);
   frame = good;

@@ -34,7 +34,7 @@ enum class DecodeError : std::uint8_t {
   kNone = 0,
   kUnknownId,
   kWrongLength,
-  kNotClassicDataFrame,  // extended id, remote or error frame
+  kNotClassicDataFrame,  // extended id, remote or error frame, or id bits above bit 10
   kValueOutOfRange,
   kUnknownStatus,
 };
