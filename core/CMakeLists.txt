@@ -3,4 +3,6 @@
 swarm_folder_library(core
   SOURCES
     src/ternary_format.cpp
+    src/xcs.cpp
+    src/xcs_parameters.cpp
   PUBLIC_LINKS Eigen3::Eigen)

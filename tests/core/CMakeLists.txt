@@ -2,3 +2,21 @@ swarm_add_test(core_foundation_test
   SOURCES random_test.cpp ternary_test.cpp
   LINKS swarm::core
   LABELS core)
+
+swarm_add_test(core_strength_lcs_test
+  SOURCES strength_lcs_test.cpp
+  LINKS swarm::core swarm::sim
+  LABELS core)
+swarm_add_test(core_xcs_test
+  SOURCES xcs_operators_test.cpp xcs_learning_test.cpp
+  LINKS swarm::core swarm::sim
+  LABELS core)
+# Own executable: it replaces the global operator new/delete with a counter.
+swarm_add_test(core_allocation_test
+  SOURCES xcs_allocation_test.cpp
+  LINKS swarm::core swarm::sim
+  LABELS core)
+swarm_add_test(core_exchange_test
+  SOURCES population_codec_test.cpp shared_rule_test.cpp
+  LINKS swarm::core swarm::sim
+  LABELS core)

@@ -23,8 +23,11 @@ namespace {
 namespace dds = eprosima::fastdds::dds;
 using namespace std::chrono_literals;
 
-// Distinct from every other DDS test's domain (tests may run in parallel).
-constexpr dds::DomainId_t kDomain = 41;
+// Each test has its own domain, distinct from every other DDS test's
+// (ctest runs tests in parallel).
+constexpr dds::DomainId_t kSharedRuleDomain = 41;
+constexpr dds::DomainId_t kLeaderDomain = 42;
+constexpr dds::DomainId_t kStateDomain = 43;
 
 template <typename Predicate>
 bool wait_until(Predicate done, std::chrono::milliseconds limit = 10s) {
@@ -42,16 +45,16 @@ bool wait_until(Predicate done, std::chrono::milliseconds limit = 10s) {
 template <typename T, typename PubSubType>
 class Pair {
  public:
-  Pair(const std::string& topic_name, bool shared_memory) {
+  Pair(dds::DomainId_t domain, const std::string& topic_name, bool shared_memory) {
     auto* factory = dds::DomainParticipantFactory::get_instance();
     swarm::transport::ParticipantOptions options;
     options.shared_memory = shared_memory;
     options.name = "writer";
     writer_participant_ =
-        factory->create_participant(kDomain, swarm::transport::make_participant_qos(options));
+        factory->create_participant(domain, swarm::transport::make_participant_qos(options));
     options.name = "reader";
     reader_participant_ =
-        factory->create_participant(kDomain, swarm::transport::make_participant_qos(options));
+        factory->create_participant(domain, swarm::transport::make_participant_qos(options));
     if (writer_participant_ == nullptr || reader_participant_ == nullptr)
       return;
     dds::TypeSupport writer_type(new PubSubType());
@@ -114,8 +117,8 @@ class Pair {
 TEST(IdlRoundTrip, SharedRuleKeepsEveryField) {
   for (const bool shared_memory : {true, false}) {
     SCOPED_TRACE(shared_memory ? "shared memory" : "UDPv4 loopback");
-    Pair<swarm::msg::SharedRule, swarm::msg::SharedRulePubSubType> pair("swarm/rules",
-                                                                        shared_memory);
+    Pair<swarm::msg::SharedRule, swarm::msg::SharedRulePubSubType> pair(
+        kSharedRuleDomain, "swarm/rules", shared_memory);
     ASSERT_TRUE(pair.ready());
     swarm::msg::SharedRule sent;
     sent.origin_robot(3);
@@ -153,8 +156,8 @@ TEST(IdlRoundTrip, SharedRuleKeepsEveryField) {
 TEST(IdlRoundTrip, LeaderEstimateKeepsEveryField) {
   for (const bool shared_memory : {true, false}) {
     SCOPED_TRACE(shared_memory ? "shared memory" : "UDPv4 loopback");
-    Pair<swarm::msg::LeaderEstimate, swarm::msg::LeaderEstimatePubSubType> pair("swarm/leader",
-                                                                                shared_memory);
+    Pair<swarm::msg::LeaderEstimate, swarm::msg::LeaderEstimatePubSubType> pair(
+        kLeaderDomain, "swarm/leader", shared_memory);
     ASSERT_TRUE(pair.ready());
     swarm::msg::LeaderEstimate sent;
     sent.leader_robot(2);
@@ -185,7 +188,7 @@ TEST(IdlRoundTrip, LeaderEstimateKeepsEveryField) {
 TEST(IdlRoundTrip, RobotStateKeepsEveryField) {
   for (const bool shared_memory : {true, false}) {
     SCOPED_TRACE(shared_memory ? "shared memory" : "UDPv4 loopback");
-    Pair<swarm::msg::RobotState, swarm::msg::RobotStatePubSubType> pair("swarm/state",
+    Pair<swarm::msg::RobotState, swarm::msg::RobotStatePubSubType> pair(kStateDomain, "swarm/state",
                                                                         shared_memory);
     ASSERT_TRUE(pair.ready());
     swarm::msg::RobotState sent;

@@ -24,6 +24,10 @@ dds::DomainParticipantQos make_participant_qos(const ParticipantOptions& options
   }
   auto udp = std::make_shared<rtps::UDPv4TransportDescriptor>();
   udp->interfaceWhiteList.emplace_back("127.0.0.1");
+  // Discovery announcements go to the ports of participant ids
+  // 0..maxInitialPeersRange-1 on 127.0.0.1: room for a swarm's robots and
+  // tools on one host (the default, 4, is too few for 16 robot processes).
+  udp->maxInitialPeersRange = kLoopbackParticipantsPerHost;
   transports.user_transports.push_back(udp);
 
   // Discovery by unicast to 127.0.0.1: no multicast needs to leave the host.

@@ -4,10 +4,14 @@
 // private network namespace (ENGINEERING.md, "Network safety").
 #pragma once
 
+#include <cstdint>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <string>
 
 namespace swarm::transport {
+
+// Participants of one domain on one host that loopback-only discovery finds.
+inline constexpr std::uint32_t kLoopbackParticipantsPerHost = 64;
 
 struct ParticipantOptions {
   std::string name = "swarm";
