@@ -2,10 +2,12 @@
 // matching of a population-sized array of conditions against one input.
 #include <benchmark/benchmark.h>
 
+#include <memory>
 #include <vector>
 
 #include "swarm/core/random.hpp"
 #include "swarm/core/ternary.hpp"
+#include "swarm/core/xcs.hpp"
 
 namespace {
 
@@ -48,5 +50,44 @@ void BM_MatchPopulation(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * static_cast<benchmark::IterationCount>(n));
 }
 BENCHMARK(BM_MatchPopulation)->Arg(400)->Arg(2000);
+
+}  // namespace
+
+namespace {
+
+// One XCS-GD decide-and-update step (explore decide + multistep reinforce)
+// with N = 2000 and a robot-like 20-bit input: states recur (a robot sees
+// the same sensor patterns again and again) and 8 actions. Measured after a
+// warm-up that fills the population, i.e. in steady state with GA and
+// deletion running.
+void BM_XcsRobotLikeStep(benchmark::State& state) {
+  using Learner = swarm::core::TernaryXcs<1, 2048>;
+  swarm::core::XcsParameters p;
+  p.population_size = 2000;
+  p.condition_length = 20;
+  p.number_of_actions = 8;
+  p.seed = 7;
+  auto learner = std::make_unique<Learner>(p);
+  Random rng(3);
+  std::vector<BitString<1>> states(256);
+  for (auto& s : states)
+    s.words[0] = rng() & 0xfffffU;
+  auto reward_of = [](const BitString<1>& s, int action) {
+    return ((s.words[0] >> static_cast<unsigned>(action)) & 3U) == 3U ? 1000.0 : 0.0;
+  };
+  std::size_t step = 0;
+  auto one_step = [&] {
+    const auto& s = states[rng.below(states.size())];
+    const int action = learner->decide(s, swarm::core::XcsMode::kExplore);
+    const double r = reward_of(s, action);
+    learner->reinforce(r, r > 0.0 || ++step % 20 == 0);
+  };
+  for (int i = 0; i < 50000; ++i)
+    one_step();
+  for (auto _ : state)
+    one_step();
+  state.counters["macro_classifiers"] = static_cast<double>(learner->counters().macro_classifiers);
+}
+BENCHMARK(BM_XcsRobotLikeStep);
 
 }  // namespace

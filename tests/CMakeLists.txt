@@ -8,9 +8,15 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# swarm_add_test(<name> SOURCES ... LINKS ... LABELS ...)
+# Environment of tests that run Fast DDS under the sanitizers: Debian's
+# libfastrtps 2.9 frees some objects with a sized delete of a base type
+# (RTPSWriter), which AddressSanitizer reports as new-delete-type-mismatch
+# from inside the library; the ROS 2 CI sets the same option for it.
+set(SWARM_DDS_TEST_ENVIRONMENT "ASAN_OPTIONS=new_delete_type_mismatch=0")
+
+# swarm_add_test(<name> SOURCES ... LINKS ... LABELS ... [ENVIRONMENT VAR=VALUE] [TIMEOUT S])
 function(swarm_add_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LINKS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "TIMEOUT;ENVIRONMENT" "SOURCES;LINKS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LINKS} GTest::gmock GTest::gtest_main swarm::warnings)
   if(NOT ARG_TIMEOUT)
@@ -25,7 +31,7 @@ function(swarm_add_test name)
   gtest_discover_tests(${name}
     DISCOVERY_MODE PRE_TEST
     DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS "${labels}" TIMEOUT ${ARG_TIMEOUT})
+    PROPERTIES LABELS "${labels}" TIMEOUT ${ARG_TIMEOUT} ENVIRONMENT "${ARG_ENVIRONMENT}")
 endfunction()
 
 add_subdirectory(core)

@@ -33,6 +33,9 @@ using swarm::core::XcsParameters;
 // room the GA needs for its two children.
 constexpr std::size_t kBenchCapacity = 16384;
 
+// Problem, trial, step and window counts.
+const CLI::Range kCountRange(std::size_t{1}, std::size_t{1000000000});
+
 struct BenchOptions {
   XcsParameters xcs;
   std::size_t bits = 6;
@@ -331,10 +334,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({6, 11, 20, 37, 70}))
       ->capture_default_str();
   mux_command->add_option("--problems", mux.problems, "explore problems")
-      ->check(CLI::PositiveNumber)
+      ->check(kCountRange)
       ->capture_default_str();
   mux_command->add_option("--window", mux.window, "exploit moving-average window")
-      ->check(CLI::PositiveNumber)
+      ->check(kCountRange)
       ->capture_default_str();
   add_xcs_flags(*mux_command, mux);
 
@@ -346,13 +349,13 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({2, 3}))
       ->capture_default_str();
   maze_command->add_option("--trials", maze.trials, "explore trials")
-      ->check(CLI::PositiveNumber)
+      ->check(kCountRange)
       ->capture_default_str();
   maze_command->add_option("--max-steps", maze.max_steps, "step limit of a trial")
-      ->check(CLI::PositiveNumber)
+      ->check(kCountRange)
       ->capture_default_str();
   maze_command->add_option("--window", maze.window, "exploit moving-average window")
-      ->check(CLI::PositiveNumber)
+      ->check(kCountRange)
       ->capture_default_str();
   add_xcs_flags(*maze_command, maze);
 

@@ -3,3 +3,8 @@ swarm_add_test(sim_test
   LINKS swarm::sim
   LABELS sim)
 target_compile_definitions(sim_test PRIVATE SWARM_MAZES_DIR="${PROJECT_SOURCE_DIR}/sim/mazes")
+
+add_test(NAME xcs_bench_cli
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/xcs_bench_cli_test.sh $<TARGET_FILE:xcs_bench>
+                 ${PROJECT_SOURCE_DIR}/sim/mazes)
+set_tests_properties(xcs_bench_cli PROPERTIES LABELS "sim:host-only" TIMEOUT 120)
