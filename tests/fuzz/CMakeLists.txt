@@ -10,3 +10,4 @@ endfunction()
 
 swarm_add_fuzzer(fuzz_range_frame SOURCES range_frame_fuzz.cpp LINKS swarm::drivers)
 swarm_add_fuzzer(fuzz_maze_grid SOURCES maze_grid_fuzz.cpp LINKS swarm::sim)
+swarm_add_fuzzer(fuzz_population_codec SOURCES population_codec_fuzz.cpp LINKS swarm::core)
