@@ -77,7 +77,7 @@ void BM_XcsRobotLikeStep(benchmark::State& state) {
   };
   std::size_t step = 0;
   auto one_step = [&] {
-    const auto& s = states[rng.below(states.size())];
+    const auto& s = states[static_cast<std::size_t>(rng.below(states.size()))];
     const int action = learner->decide(s, swarm::core::XcsMode::kExplore);
     const double r = reward_of(s, action);
     learner->reinforce(r, r > 0.0 || ++step % 20 == 0);

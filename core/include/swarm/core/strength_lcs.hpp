@@ -209,7 +209,7 @@ class StrengthLcs {
 
   std::uint32_t roulette(double total_bid) noexcept {
     if (!(total_bid > 0.0))
-      return match_set_[rng_.below(match_size_)];
+      return match_set_[static_cast<std::size_t>(rng_.below(match_size_))];
     double pick = rng_.uniform01() * total_bid;
     for (std::uint32_t k = 0; k < match_size_; ++k) {
       pick -= bids_[k];
@@ -286,7 +286,7 @@ class StrengthLcs {
 
   std::uint32_t select_by_strength(double total) noexcept {
     if (!(total > 0.0))
-      return match_set_[rng_.below(match_size_)];
+      return match_set_[static_cast<std::size_t>(rng_.below(match_size_))];
     double pick = rng_.uniform01() * total;
     for (std::uint32_t k = 0; k < match_size_; ++k) {
       pick -= std::max(strength_[match_set_[k]], 0.0);
