@@ -125,7 +125,7 @@ std::vector<int> Maze::steps_to_food() const {
   for (int y = 0; y < height_; ++y) {
     for (int x = 0; x < width_; ++x) {
       if (is_food(at({x, y}))) {
-        distance[static_cast<std::size_t>(y * width_ + x)] = 0;
+        distance[index({x, y})] = 0;
         frontier.push_back({x, y});
       }
     }
@@ -133,20 +133,20 @@ std::vector<int> Maze::steps_to_food() const {
   while (!frontier.empty()) {
     const MazePosition p = frontier.front();
     frontier.pop_front();
-    const int d = distance[static_cast<std::size_t>(p.y * width_ + p.x)];
+    const int d = distance[index(p)];
     for (int k = 0; k < kDirections; ++k) {
       const MazePosition q = neighbour(p, k);
-      const auto index = static_cast<std::size_t>(q.y * width_ + q.x);
-      if (at(q) != MazeCell::kFree || distance[index] >= 0)
+      const std::size_t cell = index(q);
+      if (at(q) != MazeCell::kFree || distance[cell] >= 0)
         continue;
-      distance[index] = d + 1;
+      distance[cell] = d + 1;
       frontier.push_back(q);
     }
   }
   std::vector<int> steps;
   steps.reserve(free_cells_.size());
   for (const MazePosition p : free_cells_) {
-    steps.push_back(distance[static_cast<std::size_t>(p.y * width_ + p.x)]);
+    steps.push_back(distance[index(p)]);
   }
   return steps;
 }

@@ -52,8 +52,11 @@ class Maze {
 
   int width() const noexcept { return width_; }
   int height() const noexcept { return height_; }
-  MazeCell at(MazePosition p) const noexcept {
-    return cells_[static_cast<std::size_t>(p.y * width_ + p.x)];
+  MazeCell at(MazePosition p) const noexcept { return cells_[index(p)]; }
+  // Row-major index of a cell (0 <= x < width, 0 <= y < height).
+  std::size_t index(MazePosition p) const noexcept {
+    return static_cast<std::size_t>(p.y) * static_cast<std::size_t>(width_) +
+           static_cast<std::size_t>(p.x);
   }
   const std::vector<MazePosition>& free_cells() const noexcept { return free_cells_; }
 
