@@ -6,7 +6,9 @@
 // Protocol (Wilson 1995; Butz and Wilson 2001): explore and exploit problems
 // (trials) alternate; accuracy (steps to food) is the moving average of the
 // last --window exploit ones; rates are over the whole run's wall time,
-// exploit work included. Bad flags or grids: a message and exit code 2.
+// exploit work included. The maze subcommand has its own defaults (N 2000,
+// XCS-GD maze settings, --exploit-learning on; see main). Bad flags or
+// grids: a message and exit code 2.
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -53,6 +55,7 @@ struct BenchOptions {
   std::string ga_subsumption = "on";
   std::string as_subsumption = "on";
   std::string mam = "on";
+  std::string exploit_learning = "off";
 };
 
 long peak_rss_kb() {
@@ -215,6 +218,7 @@ int run_maze(const BenchOptions& options) {
       const int action = learner->decide(environment.sense(), XcsMode::kExploit);
       const auto outcome = environment.step(action);
       ++env_steps;
+      learner->reinforce(outcome.reward, outcome.reached_food);  // no-op unless learn_in_exploit
       steps = step;
       if (outcome.reached_food)
         break;
@@ -244,6 +248,7 @@ int run_maze(const BenchOptions& options) {
   result["max_steps"] = options.max_steps;
   result["gradient"] = parameters.gradient_descent;
   result["selection"] = options.selection;
+  result["exploit_learning"] = parameters.learn_in_exploit;
   result["final_steps"] = steps_average.mean();
   result["optimal_steps"] = maze.optimal_average_steps();
   result["macro_classifiers"] = counters.macro_classifiers;
@@ -303,6 +308,11 @@ void add_xcs_flags(CLI::App& command, BenchOptions& o) {
   command.add_option("--ga-subsumption", o.ga_subsumption)->check(CLI::IsMember({"on", "off"}));
   command.add_option("--as-subsumption", o.as_subsumption)->check(CLI::IsMember({"on", "off"}));
   command.add_option("--mam", o.mam)->check(CLI::IsMember({"on", "off"}));
+  command.add_option("--p-initial", x.p_initial, "p_I, prediction of new classifiers");
+  command.add_option("--epsilon-initial", x.epsilon_initial, "eps_I, error of new classifiers")
+      ->check(CLI::NonNegativeNumber);
+  command.add_option("--fitness-initial", x.fitness_initial, "F_I, fitness of new classifiers")
+      ->check(CLI::PositiveNumber);
   command.add_flag("!--no-progress", o.progress, "no progress bar");
 }
 
@@ -321,6 +331,7 @@ void apply_choices(BenchOptions& o) {
   o.xcs.do_ga_subsumption = on_off(o.ga_subsumption);
   o.xcs.do_action_set_subsumption = on_off(o.as_subsumption);
   o.xcs.mam = on_off(o.mam);
+  o.xcs.learn_in_exploit = on_off(o.exploit_learning);
 }
 
 }  // namespace
@@ -343,6 +354,35 @@ int main(int argc, char** argv) {
 
   BenchOptions maze;
   maze.window = 500;
+  // Maze defaults: the XCS-GD multistep settings of Butz, Goldberg and Lanzi
+  // (2005) (epsilon0 1, alpha 1, mu 0.01, P# 0.3, tournament tau 0.4, no
+  // action-set subsumption; beta 0.2, gamma 0.71, theta_GA 25 unchanged)
+  // with XCSJava's learning in exploit trials (predictions only, no GA).
+  // Measured with these defaults (N 2000, 10000 explore trials, --max-steps
+  // 50, window 500), seeds 1..10, median [min, max] of final_steps:
+  //   maze      optimum  XCS-GD                  plain XCS (--gradient off)
+  //   woods1    1.6875   1.687 [1.662, 1.712]    1.687 [1.662, 1.712]
+  //   woods2    1.6875   1.680 [1.658, 1.708]    1.680 [1.658, 1.708]
+  //   maze4     3.5      3.501 [3.408, 3.588]    3.501 [3.408, 3.592]
+  //   maze5     4.611    4.699 [4.568, 4.764]    4.689 [4.578, 4.984]
+  //   maze6     5.194    5.220 [5.104, 5.476]    5.365 [5.156, 42.204] (3 of 10 fail)
+  //   woods14   9.5      10.620 [9.890, 11.160]  42.373 [10.646, 45.230] (8 of 10 fail)
+  // With --exploit-learning off, XCS-GD reaches 8.97 [5.96, 13.68] on Maze5
+  // and 5.67 [5.31, 8.69] on Maze6. Butz and Wilson's defaults (epsilon0 10,
+  // alpha 0.1, mu 0.04, P# 0.33, roulette, action-set subsumption, no
+  // exploit learning; seed 1) give 6.4 on Maze5, 8.4 on Maze6, ~40 on
+  // Woods14. With epsilon0 10 / alpha 0.1 and the rest as here Woods14
+  // stalls at ~22 (4 seeds); with action-set subsumption on (epsilon0 10,
+  // alpha 0.1, exploit learning on) 1-2 of 6 Maze6 runs loop at ~40 steps.
+  // Woods14 alone does better with --gamma 0.8: 10.04 [9.57, 10.69].
+  maze.xcs.population_size = 2000;
+  maze.xcs.epsilon0 = 1.0;
+  maze.xcs.alpha = 1.0;
+  maze.xcs.mu = 0.01;
+  maze.xcs.p_hash = 0.3;
+  maze.selection = "tournament";
+  maze.as_subsumption = "off";
+  maze.exploit_learning = "on";
   auto* maze_command = app.add_subcommand("maze", "maze or woods grid from a text file");
   maze_command->add_option("FILE", maze.maze_file, "grid file")->required();
   maze_command->add_option("--bits", maze.sensor_bits, "bits per sensed neighbour")
@@ -358,6 +398,11 @@ int main(int argc, char** argv) {
       ->check(kCountRange)
       ->capture_default_str();
   add_xcs_flags(*maze_command, maze);
+  maze_command
+      ->add_option("--exploit-learning", maze.exploit_learning,
+                   "exploit steps update [A]-1 and [A] (no GA)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
 
   try {
     app.parse(argc, argv);

@@ -140,21 +140,24 @@ TEST(XcsAllocation, TwentyMultiplexerWithPolicyVectorsAllocatesNothing) {
   EXPECT_EQ(multiplexer_heap_operations<3>(20, 2000, 2000), 0);
 }
 
-TEST(XcsAllocation, MultistepCorridorAllocatesNothing) {
+long corridor_heap_operations(bool learn_in_exploit) {
   XcsParameters p;
   p.population_size = 300;
   p.condition_length = 8;
   p.number_of_actions = 2;
   p.seed = 3;
+  p.learn_in_exploit = learn_in_exploit;
   auto xcs = std::make_unique<TernaryXcs<1, 512>>(p);
   Random start(4);
   const auto run_steps = [&](int steps) {
     int cell = 0;
     int in_trial = 0;
+    int trial = 0;
     for (int s = 0; s < steps; ++s) {
       BitString<1> in;
       in.words[0] = std::uint64_t{1} << static_cast<unsigned>(cell);
-      const int action = xcs->decide(in, XcsMode::kExplore);
+      // Explore and exploit trials alternate.
+      const int action = xcs->decide(in, trial % 2 == 0 ? XcsMode::kExplore : XcsMode::kExploit);
       cell = action == 0 ? cell + 1 : (cell > 0 ? cell - 1 : 0);
       ++in_trial;
       const bool goal = cell == 7;
@@ -163,13 +166,23 @@ TEST(XcsAllocation, MultistepCorridorAllocatesNothing) {
         xcs->end_trial();
         cell = static_cast<int>(start.below(7));
         in_trial = 0;
+        ++trial;
       }
     }
   };
   run_steps(5000);
   const long before = heap_operations.load();
   run_steps(10000);
-  EXPECT_EQ(heap_operations.load() - before, 0);
+  EXPECT_GT(xcs->counters().ga_runs, 0U);
+  return heap_operations.load() - before;
+}
+
+TEST(XcsAllocation, MultistepCorridorAllocatesNothing) {
+  EXPECT_EQ(corridor_heap_operations(false), 0);
+}
+
+TEST(XcsAllocation, MultistepCorridorWithExploitLearningAllocatesNothing) {
+  EXPECT_EQ(corridor_heap_operations(true), 0);
 }
 
 }  // namespace

@@ -104,6 +104,7 @@ TEST(XcsParameters, DefaultsAreButzAndWilsons) {
   EXPECT_DOUBLE_EQ(p.tau, 0.4);
   EXPECT_TRUE(p.gradient_descent);
   EXPECT_TRUE(p.mam);
+  EXPECT_FALSE(p.learn_in_exploit);
   EXPECT_EQ(p.effective_theta_mna(), p.number_of_actions);
   EXPECT_EQ(Xcs6::validate(p), std::nullopt);
 }
@@ -352,6 +353,39 @@ TEST(XcsMultistep, PreviousActionSetGetsDiscountedMaxPrediction) {
   EXPECT_DOUBLE_EQ(xcs->classifier(2).prediction, 1000.0);
   EXPECT_TRUE(xcs->previous_action_set().empty());
   EXPECT_EQ(xcs->classifier(0).experience, 101U);
+}
+
+TEST(XcsMultistep, ExploitTrialsLearnWithoutGaWhenAsked) {
+  for (const bool learn : {false, true}) {
+    XcsParameters p = quiet_parameters();
+    p.condition_length = 2;
+    p.theta_ga = 0.0;  // an explore step would run the GA
+    p.learn_in_exploit = learn;
+    auto xcs = make(p);
+    xcs->add_classifier(classifier("01", 0, 100, 0, 1, 1, 100));
+    xcs->add_classifier(classifier("01", 1, 0, 0, 1, 1, 100));
+    xcs->add_classifier(classifier("10", 0, 1000, 0, 1, 1, 100));
+    xcs->add_classifier(classifier("10", 1, 0, 0, 1, 1, 100));
+    ASSERT_EQ(xcs->decide(input("01"), XcsMode::kExploit), 0);
+    xcs->reinforce(0.0, false);
+    EXPECT_EQ(xcs->previous_action_set().size(), learn ? 1U : 0U);
+    ASSERT_EQ(xcs->decide(input("10"), XcsMode::kExploit), 0);
+    xcs->reinforce(1000.0, true);
+    if (learn) {
+      // [A]-1 gets r(-1) + gamma * max PA (eq. 5), [A] gets the final reward.
+      EXPECT_DOUBLE_EQ(xcs->classifier(0).prediction, 100.0 + 0.2 * (710.0 - 100.0));
+      EXPECT_EQ(xcs->classifier(0).experience, 101U);
+      EXPECT_EQ(xcs->classifier(2).experience, 101U);
+    } else {
+      EXPECT_DOUBLE_EQ(xcs->classifier(0).prediction, 100.0);
+      EXPECT_EQ(xcs->classifier(0).experience, 100U);
+      EXPECT_EQ(xcs->classifier(2).experience, 100U);
+    }
+    EXPECT_EQ(xcs->classifier(1).experience, 100U);  // not in [A]
+    EXPECT_EQ(xcs->counters().ga_runs, 0U);          // never a GA in exploit
+    EXPECT_EQ(xcs->time(), 0U);                      // exploit steps do not advance time
+    EXPECT_TRUE(xcs->previous_action_set().empty());
+  }
 }
 
 TEST(XcsMultistep, EndTrialDropsThePendingSet) {

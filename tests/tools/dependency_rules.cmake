@@ -36,9 +36,13 @@ foreach(folder core drivers transport sim firmware_app)
           string(APPEND violations "\n  ${rel}: ${folder} may not include swarm/${used}/ (${line})")
         endif()
       elseif(folder STREQUAL "core" AND line MATCHES "#[ \t]*include[ \t]*<([^>]+)>")
-        # core: standard C++ headers (no '/' and no '.h') and Eigen only.
+        # core: standard C++ headers (no '/' and no '.h'), Eigen, and the
+        # compiler's SIMD intrinsics headers (x86 *intrin.h, arm_neon.h),
+        # which are part of the compiler, not of an OS, and must sit behind
+        # an architecture #if with a portable fallback.
         set(header ${CMAKE_MATCH_1})
-        if(NOT header MATCHES "^(Eigen|unsupported/Eigen)/" AND (header MATCHES "/" OR header MATCHES "\\.h$"))
+        if(NOT header MATCHES "^(Eigen|unsupported/Eigen)/" AND NOT header MATCHES "^[a-z]*intrin\\.h$"
+           AND NOT header STREQUAL "arm_neon.h" AND (header MATCHES "/" OR header MATCHES "\\.h$"))
           string(APPEND violations "\n  ${rel}: core may not include <${header}> (standard library and Eigen only)")
         endif()
       endif()

@@ -10,11 +10,33 @@
 #include <cstddef>
 #include <cstdint>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define SWARM_TERNARY_AVX2_DISPATCH 1
+#endif
+
 #include "swarm/core/random.hpp"
 #include "swarm/core/ternary.hpp"
 #include "swarm/core/xcs_parameters.hpp"
 
 namespace swarm::core {
+
+#if defined(SWARM_TERNARY_AVX2_DISPATCH)
+namespace detail {
+// Whether this x86-64 CPU (and OS) runs AVX2: hot loops are compiled for the
+// baseline target and, with target("avx2"), for AVX2, chosen at run time.
+inline bool cpu_has_avx2() noexcept {
+  static const bool has = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") != 0;
+  }();
+  return has;
+}
+}  // namespace detail
+#endif
 
 // What the XCS engine needs from the conditions of a fixed-capacity
 // population: slot access, whole-population matching into an index list,
@@ -63,7 +85,45 @@ class TernaryConditionStore {
       const std::uint64_t x = input.words[0];
       const std::uint64_t* value = value_[0].data();
       const std::uint64_t* care = care_[0].data();
-      for (std::uint32_t i = 0; i < count; ++i) {
+      std::uint32_t i = 0;
+#if defined(SWARM_TERNARY_AVX2_DISPATCH)
+      if (avx2_) {
+        // Whole blocks of 64 slots only (the tail is the loop below).
+        const std::uint32_t blocks_end =
+            count / 64 * 64 + (count % 64 != 0 && count / 64 * 64 + 64 <= Capacity ? 64 : 0);
+        n = match_blocks_avx2(value, care, x, blocks_end, count, out);
+        i = blocks_end;
+      }
+#endif
+#if defined(__SSE2__)
+      // Blocks of 64 slots: a match bit per slot, two slots per SSE2
+      // compare, then the indices of the set bits in ascending order.
+      const __m128i xv = _mm_set1_epi64x(static_cast<long long>(x));
+      const __m128i zero = _mm_setzero_si128();
+      // The last, partial block reads stale slots up to the next multiple
+      // of 64 (within the arrays) and masks them off.
+      for (; i < count && i + 64 <= Capacity; i += 64) {
+        std::uint64_t mask = 0;
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC unroll 32
+#endif
+        for (std::uint32_t j = 0; j < 64; j += 2) {
+          const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(value + i + j));
+          const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(care + i + j));
+          const __m128i z = _mm_cmpeq_epi32(_mm_and_si128(_mm_xor_si128(v, xv), c), zero);
+          // A 64-bit lane matches when both of its 32-bit halves are zero.
+          const __m128i both = _mm_and_si128(z, _mm_shuffle_epi32(z, 0xB1));
+          mask |= static_cast<std::uint64_t>(_mm_movemask_pd(_mm_castsi128_pd(both))) << j;
+        }
+        if (count - i < 64)
+          mask &= (std::uint64_t{1} << (count - i)) - 1U;
+        while (mask != 0) {
+          out[n++] = i + static_cast<std::uint32_t>(std::countr_zero(mask));
+          mask &= mask - 1;
+        }
+      }
+#endif
+      for (; i < count; ++i) {
         out[n] = i;
         n += static_cast<std::uint32_t>(((x ^ value[i]) & care[i]) == 0);
       }
@@ -78,6 +138,37 @@ class TernaryConditionStore {
     }
     return n;
   }
+
+#if defined(SWARM_TERNARY_AVX2_DISPATCH)
+  // match_all's blocks of 64 slots with four slots per AVX2 compare; slots
+  // [count, end) are read (they lie inside the arrays) and masked off.
+  __attribute__((target("avx2"))) static std::uint32_t match_blocks_avx2(
+      const std::uint64_t* value, const std::uint64_t* care, std::uint64_t x, std::uint32_t end,
+      std::uint32_t count, std::uint32_t* out) noexcept {
+    const __m256i xv = _mm256_set1_epi64x(static_cast<long long>(x));
+    const __m256i zero = _mm256_setzero_si256();
+    std::uint32_t n = 0;
+    for (std::uint32_t i = 0; i < end; i += 64) {
+      std::uint64_t mask = 0;
+#if !defined(__clang__)
+#pragma GCC unroll 16
+#endif
+      for (std::uint32_t j = 0; j < 64; j += 4) {
+        const __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(value + i + j));
+        const __m256i c = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(care + i + j));
+        const __m256i z = _mm256_cmpeq_epi64(_mm256_and_si256(_mm256_xor_si256(v, xv), c), zero);
+        mask |= static_cast<std::uint64_t>(_mm256_movemask_pd(_mm256_castsi256_pd(z))) << j;
+      }
+      if (count - i < 64)
+        mask &= (std::uint64_t{1} << (count - i)) - 1U;
+      while (mask != 0) {
+        out[n++] = i + static_cast<std::uint32_t>(std::countr_zero(mask));
+        mask &= mask - 1;
+      }
+    }
+    return n;
+  }
+#endif
 
   Condition get(std::uint32_t slot) const noexcept {
     Condition c;
@@ -113,7 +204,9 @@ class TernaryConditionStore {
     return kConditionCapacityBits - specified;
   }
 
-  static bool matches(const Condition& c, const Input& input) noexcept { return c.matches(input); }
+  static bool matches(const Condition& c, const Input& input) noexcept {
+    return c.matches(input);
+  }
   static bool is_more_general(const Condition& general, const Condition& specific) noexcept {
     return general.is_more_general_than(specific);
   }
@@ -155,8 +248,8 @@ class TernaryConditionStore {
         break;
       }
       case CrossoverKind::kTwoPoint: {
-        std::size_t x = static_cast<std::size_t>(rng.below(length + 1));
-        std::size_t y = static_cast<std::size_t>(rng.below(length + 1));
+        auto x = static_cast<std::size_t>(rng.below(length + 1));
+        auto y = static_cast<std::size_t>(rng.below(length + 1));
         if (x > y) {
           const std::size_t t = x;
           x = y;
@@ -213,6 +306,9 @@ class TernaryConditionStore {
     return static_cast<int>((x * 0x0101010101010101ULL) >> 56U);
   }
 
+#if defined(SWARM_TERNARY_AVX2_DISPATCH)
+  bool avx2_ = detail::cpu_has_avx2();
+#endif
   std::array<std::array<std::uint64_t, Capacity>, Words> value_{};
   std::array<std::array<std::uint64_t, Capacity>, Words> care_{};
 };

@@ -128,6 +128,8 @@ class Xcs {
   // an action and, in explore mode, forms [A]. In explore mode a pending
   // previous action set (multistep) is updated with r(-1) + gamma * max PA
   // and the GA runs on it (Butz and Wilson, RUN EXPERIMENT, multistep).
+  // With learn_in_exploit, exploit steps also form [A] and update [A]-1,
+  // without the GA (XCSJava's exploit trials).
   int decide(const Input& input, XcsMode mode) noexcept {
     ++counters_.steps;
     compact();
@@ -138,13 +140,14 @@ class Xcs {
     form_match_set(input);
     const std::uint32_t action = select_action(mode);
     action_size_ = 0;
-    if (mode == XcsMode::kExplore) {
+    if (mode == XcsMode::kExplore || params_.learn_in_exploit) {
       form_action_set(action);
       if (previous_size_ > 0) {
         // eq. (5): P = r(-1) + gamma * max_a PA(a)
         const double payoff = previous_reward_ + params_.gamma * max_prediction();
         update_set(previous_action_set_.data(), previous_size_, payoff);
-        run_ga(previous_action_set_.data(), previous_size_, previous_input_);
+        if (mode == XcsMode::kExplore)
+          run_ga(previous_action_set_.data(), previous_size_, previous_input_);
       }
     }
     last_action_ = action;
@@ -164,13 +167,15 @@ class Xcs {
   // Multistep reward for the last decide(). On the last step of a trial [A]
   // is updated with P = r, the GA runs in [A] and [A]-1 is cleared;
   // otherwise [A] becomes [A]-1 and waits for the next decide() to bring
-  // max PA. No-op after exploit (exploit trials do not learn).
+  // max PA. After exploit it is a no-op unless learn_in_exploit is set; then
+  // the same updates happen without the GA.
   void reinforce(double r, bool last_step_of_trial) noexcept {
-    if (mode_ != XcsMode::kExplore || action_size_ == 0)
+    if (action_size_ == 0 || (mode_ != XcsMode::kExplore && !params_.learn_in_exploit))
       return;
     if (last_step_of_trial) {
       update_set(action_set_.data(), action_size_, r);
-      run_ga(action_set_.data(), action_size_, current_input_);
+      if (mode_ == XcsMode::kExplore)
+        run_ga(action_set_.data(), action_size_, current_input_);
       previous_size_ = 0;
     } else {
       std::copy_n(action_set_.data(), action_size_, previous_action_set_.data());
@@ -261,6 +266,8 @@ class Xcs {
     previous_size_ = 0;
     match_set_fresh_ = false;
     present_actions_ = 0;
+    prediction_array_.fill(0.0);
+    fitness_sum_array_.fill(0.0);
     time_ = time;
   }
 
@@ -334,7 +341,7 @@ class Xcs {
   // when the classifier is experienced (exp > theta_del) and its fitness per
   // micro-classifier is below delta * avF.
   double deletion_vote(std::uint32_t slot, double average_fitness) const noexcept {
-    const double num = static_cast<double>(numerosity_[slot]);
+    const auto num = static_cast<double>(numerosity_[slot]);
     double vote = action_set_size_[slot] * num;
     if (experience_[slot] > params_.theta_del && fitness_[slot] > 0.0 &&
         fitness_[slot] < params_.delta * average_fitness * num)
@@ -355,27 +362,8 @@ class Xcs {
         deletions_since_resync_ = 0;
       }
       const double average_fitness = fitness_total_ / static_cast<double>(micro_size_);
-      const double low_fitness = params_.delta * average_fitness;
-      const auto theta_del = params_.theta_del;
       double* votes = deletion_votes_.data();
-      const auto vote_at = [&](std::uint32_t i) {
-        const double num = static_cast<double>(numerosity_[i]);
-        const double f = fitness_[i];
-        const double vote = action_set_size_[i] * num;
-        // Rare case first: most classifiers are not below delta * avF.
-        if (f < low_fitness * num && experience_[i] > theta_del && f > 0.0)
-          return vote * average_fitness * num / f;
-        return vote;
-      };
-      double total = 0.0;
-      for (std::uint32_t first = 0; first < size_; first += kVoteBlock) {
-        const std::uint32_t last = std::min<std::uint32_t>(first + kVoteBlock, size_);
-        for (std::uint32_t i = first; i < last; ++i)
-          votes[i] = vote_at(i);
-        const double block = sum_of(votes + first, last - first);
-        vote_block_sums_[first / kVoteBlock] = block;
-        total += block;
-      }
+      const double total = compute_votes(average_fitness, votes);
       remove_micro(roulette_victim(votes, total));
     }
   }
@@ -449,10 +437,14 @@ class Xcs {
 
   // eq. (4): PA(a) = sum(p * F) / sum(F) over the classifiers of [M] with
   // action a; also the mask of actions present in [M].
+  // Entries of actions outside present_actions_ are kept at zero, so only
+  // the previous step's actions need clearing.
   void compute_prediction_array() noexcept {
-    const std::size_t actions = params_.number_of_actions;
-    std::fill_n(prediction_array_.data(), actions, 0.0);
-    std::fill_n(fitness_sum_array_.data(), actions, 0.0);
+    for (std::uint64_t m = present_actions_; m != 0; m &= m - 1) {
+      const auto a = static_cast<std::size_t>(std::countr_zero(m));
+      prediction_array_[a] = 0.0;
+      fitness_sum_array_[a] = 0.0;
+    }
     std::uint64_t present = 0;
     for (std::uint32_t k = 0; k < match_size_; ++k) {
       const std::uint32_t i = match_set_[k];
@@ -461,7 +453,8 @@ class Xcs {
       prediction_array_[a] += prediction_[i] * fitness_[i];
       fitness_sum_array_[a] += fitness_[i];
     }
-    for (std::size_t a = 0; a < actions; ++a) {
+    for (std::uint64_t m = present; m != 0; m &= m - 1) {
+      const auto a = static_cast<std::size_t>(std::countr_zero(m));
       if (fitness_sum_array_[a] > 0.0)
         prediction_array_[a] /= fitness_sum_array_[a];
     }
@@ -655,7 +648,7 @@ class Xcs {
     std::uint32_t winner = kNoAction;
     double winner_fitness = 0.0;
     for (std::uint32_t d = 0; d < draws; ++d) {
-      const double choice = static_cast<double>(rng_.below(static_cast<std::uint64_t>(micro)));
+      const auto choice = static_cast<double>(rng_.below(static_cast<std::uint64_t>(micro)));
       auto k = static_cast<std::uint32_t>(
           std::upper_bound(cumulative, cumulative + set_size, choice) - cumulative);
       const std::uint32_t i = set[std::min(k, set_size - 1)];
@@ -708,7 +701,7 @@ class Xcs {
     double numerosity_sum = 0.0;
     double stamp_sum = 0.0;
     for (std::uint32_t k = 0; k < set_size; ++k) {
-      const double num = static_cast<double>(numerosity_[set[k]]);
+      const auto num = static_cast<double>(numerosity_[set[k]]);
       numerosity_sum += num;
       stamp_sum += static_cast<double>(time_stamp_[set[k]]) * num;
     }
@@ -817,6 +810,158 @@ class Xcs {
   }
 
   static constexpr std::uint32_t kVoteBlock = 16;
+
+  // Every slot's deletion vote into votes[], the sum of each block of
+  // kVoteBlock votes into vote_block_sums_, and the total (the block sums
+  // added in order).
+  double compute_votes(double average_fitness, double* votes) noexcept {
+#if defined(SWARM_TERNARY_AVX2_DISPATCH)
+    if (avx2_)
+      return compute_votes_avx2(average_fitness, votes);
+#endif
+    double total = 0.0;
+    for (std::uint32_t first = 0; first < size_; first += kVoteBlock) {
+      const std::uint32_t last = std::min<std::uint32_t>(first + kVoteBlock, size_);
+      const double block = compute_block_votes(first, last, average_fitness, votes);
+      vote_block_sums_[first / kVoteBlock] = block;
+      total += block;
+    }
+    return total;
+  }
+
+  // The deletion votes of slots [first, last) (at most one block) into
+  // votes[], and their sum in sum_of's order (four running sums over the
+  // offsets modulo 4, the leftover slots into the first one), in AVX2, SSE2
+  // and plain code alike: the same votes and sums as vote_at and sum_of.
+  double compute_block_votes(std::uint32_t first, std::uint32_t last, double average_fitness,
+                             double* votes) const noexcept {
+    const double low_fitness = params_.delta * average_fitness;
+    std::uint32_t i = first;
+    double a0 = 0.0;
+    double a1 = 0.0;
+    double a2 = 0.0;
+    double a3 = 0.0;
+#if defined(__SSE2__)
+    {
+      const __m128d average = _mm_set1_pd(average_fitness);
+      const __m128d low = _mm_set1_pd(low_fitness);
+      const __m128d zero = _mm_setzero_pd();
+      const __m128d one = _mm_set1_pd(1.0);
+      // Unsigned compare exp > theta_del as a signed one on flipped sign bits.
+      const __m128i sign = _mm_set1_epi32(static_cast<int>(0x80000000U));
+      const __m128i theta =
+          _mm_xor_si128(_mm_set1_epi32(static_cast<int>(params_.theta_del)), sign);
+      const auto pair = [&](std::uint32_t k) {
+        const __m128d num = _mm_cvtepi32_pd(
+            _mm_loadl_epi64(reinterpret_cast<const __m128i*>(numerosity_.data() + k)));
+        const __m128d f = _mm_loadu_pd(fitness_.data() + k);
+        __m128d vote = _mm_mul_pd(_mm_loadu_pd(action_set_size_.data() + k), num);
+        const __m128i exp32 = _mm_xor_si128(
+            _mm_loadl_epi64(reinterpret_cast<const __m128i*>(experience_.data() + k)), sign);
+        const __m128i experienced32 = _mm_cmpgt_epi32(exp32, theta);
+        const __m128d experienced =
+            _mm_castsi128_pd(_mm_unpacklo_epi32(experienced32, experienced32));
+        const __m128d below = _mm_and_pd(
+            _mm_and_pd(_mm_cmplt_pd(f, _mm_mul_pd(low, num)), experienced), _mm_cmpgt_pd(f, zero));
+        if (_mm_movemask_pd(below) != 0) {
+          const __m128d safe_f = _mm_or_pd(_mm_and_pd(below, f), _mm_andnot_pd(below, one));
+          const __m128d scaled = _mm_div_pd(_mm_mul_pd(_mm_mul_pd(vote, average), num), safe_f);
+          vote = _mm_or_pd(_mm_and_pd(below, scaled), _mm_andnot_pd(below, vote));
+        }
+        _mm_storeu_pd(votes + k, vote);
+        return vote;
+      };
+      __m128d sum01 = _mm_setzero_pd();
+      __m128d sum23 = _mm_setzero_pd();
+      for (; i + 4 <= last; i += 4) {
+        sum01 = _mm_add_pd(sum01, pair(i));
+        sum23 = _mm_add_pd(sum23, pair(i + 2));
+      }
+      a0 = _mm_cvtsd_f64(sum01);
+      a1 = _mm_cvtsd_f64(_mm_unpackhi_pd(sum01, sum01));
+      a2 = _mm_cvtsd_f64(sum23);
+      a3 = _mm_cvtsd_f64(_mm_unpackhi_pd(sum23, sum23));
+    }
+#else
+    for (; i + 4 <= last; i += 4) {
+      votes[i] = vote_at(i, average_fitness, low_fitness);
+      votes[i + 1] = vote_at(i + 1, average_fitness, low_fitness);
+      votes[i + 2] = vote_at(i + 2, average_fitness, low_fitness);
+      votes[i + 3] = vote_at(i + 3, average_fitness, low_fitness);
+      a0 += votes[i];
+      a1 += votes[i + 1];
+      a2 += votes[i + 2];
+      a3 += votes[i + 3];
+    }
+#endif
+    for (; i < last; ++i) {
+      votes[i] = vote_at(i, average_fitness, low_fitness);
+      a0 += votes[i];
+    }
+    return (a0 + a1) + (a2 + a3);
+  }
+
+  // One deletion vote (DELETION VOTE with avF and delta * avF given).
+  double vote_at(std::uint32_t i, double average_fitness, double low_fitness) const noexcept {
+    const auto num = static_cast<double>(numerosity_[i]);
+    const double f = fitness_[i];
+    const double vote = action_set_size_[i] * num;
+    // Rare case first: most classifiers are not below delta * avF.
+    if (f < low_fitness * num && experience_[i] > params_.theta_del && f > 0.0)
+      return vote * average_fitness * num / f;
+    return vote;
+  }
+
+#if defined(SWARM_TERNARY_AVX2_DISPATCH)
+  // compute_votes with four slots per AVX2 operation.
+  __attribute__((target("avx2"))) double compute_votes_avx2(double average_fitness,
+                                                            double* votes) noexcept {
+    const double low_fitness = params_.delta * average_fitness;
+    const __m256d average = _mm256_set1_pd(average_fitness);
+    const __m256d low = _mm256_set1_pd(low_fitness);
+    const __m256d zero = _mm256_setzero_pd();
+    const __m256d one = _mm256_set1_pd(1.0);
+    const __m128i sign = _mm_set1_epi32(static_cast<int>(0x80000000U));
+    const __m128i theta = _mm_xor_si128(_mm_set1_epi32(static_cast<int>(params_.theta_del)), sign);
+    double total = 0.0;
+    for (std::uint32_t first = 0; first < size_; first += kVoteBlock) {
+      const std::uint32_t last = std::min<std::uint32_t>(first + kVoteBlock, size_);
+      __m256d sum = _mm256_setzero_pd();
+      std::uint32_t i = first;
+      for (; i + 4 <= last; i += 4) {
+        const __m256d num = _mm256_cvtepi32_pd(
+            _mm_loadu_si128(reinterpret_cast<const __m128i*>(numerosity_.data() + i)));
+        const __m256d f = _mm256_loadu_pd(fitness_.data() + i);
+        __m256d vote = _mm256_mul_pd(_mm256_loadu_pd(action_set_size_.data() + i), num);
+        const __m128i exp32 = _mm_xor_si128(
+            _mm_loadu_si128(reinterpret_cast<const __m128i*>(experience_.data() + i)), sign);
+        const __m256d experienced =
+            _mm256_castsi256_pd(_mm256_cvtepi32_epi64(_mm_cmpgt_epi32(exp32, theta)));
+        const __m256d below = _mm256_and_pd(
+            _mm256_and_pd(_mm256_cmp_pd(f, _mm256_mul_pd(low, num), _CMP_LT_OQ), experienced),
+            _mm256_cmp_pd(f, zero, _CMP_GT_OQ));
+        if (_mm256_movemask_pd(below) != 0) {
+          const __m256d safe_f = _mm256_blendv_pd(one, f, below);
+          const __m256d scaled =
+              _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(vote, average), num), safe_f);
+          vote = _mm256_blendv_pd(vote, scaled, below);
+        }
+        _mm256_storeu_pd(votes + i, vote);
+        sum = _mm256_add_pd(sum, vote);
+      }
+      alignas(32) double lanes[4];
+      _mm256_store_pd(lanes, sum);
+      for (; i < last; ++i) {
+        votes[i] = vote_at(i, average_fitness, low_fitness);
+        lanes[0] += votes[i];
+      }
+      const double block = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+      vote_block_sums_[first / kVoteBlock] = block;
+      total += block;
+    }
+    return total;
+  }
+#endif
 
   // Sum with four accumulators in a fixed order: fast and the same on every
   // platform.
@@ -978,6 +1123,9 @@ class Xcs {
 
   XcsParameters params_;
   Random rng_;
+#if defined(SWARM_TERNARY_AVX2_DISPATCH)
+  bool avx2_ = detail::cpu_has_avx2();
+#endif
   double inverse_beta_ = 5.0;
   bool nu_is_integer_ = true;
   int nu_integer_ = 5;

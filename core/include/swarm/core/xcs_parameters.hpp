@@ -67,6 +67,12 @@ struct XcsParameters {
   bool gradient_descent = true;
   // MAM (moyenne adaptive modifiee): 1/exp instead of beta while exp < 1/beta.
   bool mam = true;
+  // Multistep exploit steps also update predictions, errors, fitness and
+  // action-set sizes of [A]-1 (and of [A] on the last step), without GA and
+  // without advancing time, as Butz's XCSJava does. Off by default (Butz and
+  // Wilson 2001: exploit trials only measure). Single-step reward() never
+  // learns in exploit.
+  bool learn_in_exploit = false;
   ErrorUpdateOrder error_update_order = ErrorUpdateOrder::kErrorBeforePrediction;
   ExploreStrategy explore_strategy = ExploreStrategy::kRandom;
   // Paper section 3.1: BLX-alpha range extension of the policy-parameter crossover.

@@ -99,7 +99,7 @@ class MazeEnvironment {
   MazeEnvironment(const Maze& maze, int bits_per_sensor, std::uint64_t seed);
 
   std::size_t input_bits() const noexcept {
-    return static_cast<std::size_t>(Maze::kDirections * bits_per_sensor_);
+    return static_cast<std::size_t>(Maze::kDirections) * static_cast<std::size_t>(bits_per_sensor_);
   }
   static constexpr int actions() noexcept { return Maze::kDirections; }
 
