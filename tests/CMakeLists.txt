@@ -34,6 +34,12 @@ function(swarm_add_test name)
     PROPERTIES LABELS "${labels}" TIMEOUT ${ARG_TIMEOUT} ENVIRONMENT "${ARG_ENVIRONMENT}")
 endfunction()
 
+# Counting operator new/delete for allocation-free tests (tests/support).
+add_library(swarm_test_allocation_counter OBJECT support/allocation_counter.cpp)
+add_library(swarm::test_allocation_counter ALIAS swarm_test_allocation_counter)
+target_include_directories(swarm_test_allocation_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(swarm_test_allocation_counter PRIVATE swarm::warnings)
+
 add_subdirectory(core)
 add_subdirectory(drivers)
 if(SWARM_WITH_DDS)

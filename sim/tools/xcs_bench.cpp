@@ -111,6 +111,23 @@ class MovingAverage {
   double sum_ = 0.0;
 };
 
+// Fields every run reports: the learner's set-up and its counters.
+void add_run_fields(nlohmann::json& result, const XcsParameters& parameters,
+                    const BenchOptions& options, const swarm::core::XcsCounters& counters) {
+  result["seed"] = parameters.seed;
+  result["N"] = parameters.population_size;
+  result["window"] = options.window;
+  result["gradient"] = parameters.gradient_descent;
+  result["selection"] = options.selection;
+  result["exploit_learning"] = parameters.learn_in_exploit;
+  result["macro_classifiers"] = counters.macro_classifiers;
+  result["micro_classifiers"] = counters.micro_classifiers;
+  result["coverings"] = counters.coverings;
+  result["ga_runs"] = counters.ga_runs;
+  result["subsumptions"] = counters.subsumptions;
+  result["deletions"] = counters.deletions;
+}
+
 template <std::size_t Words>
 int run_mux(const BenchOptions& options) {
   using Store = swarm::core::TernaryConditionStore<Words, kBenchCapacity>;
@@ -155,21 +172,11 @@ int run_mux(const BenchOptions& options) {
 
   nlohmann::json result;
   result["env"] = "mux" + std::to_string(options.bits);
-  result["seed"] = parameters.seed;
-  result["N"] = parameters.population_size;
+  add_run_fields(result, parameters, options, counters);
   result["problems"] = options.problems;
-  result["window"] = options.window;
-  result["gradient"] = parameters.gradient_descent;
-  result["selection"] = options.selection;
   result["final_accuracy"] = accuracy.mean();
   result["problems_to_full_accuracy"] =
       problems_to_full_accuracy ? nlohmann::json(*problems_to_full_accuracy) : nlohmann::json();
-  result["macro_classifiers"] = counters.macro_classifiers;
-  result["micro_classifiers"] = counters.micro_classifiers;
-  result["coverings"] = counters.coverings;
-  result["ga_runs"] = counters.ga_runs;
-  result["subsumptions"] = counters.subsumptions;
-  result["deletions"] = counters.deletions;
   result["explore_problems_per_s"] = static_cast<double>(options.problems) / wall_s;
   result["wall_s"] = wall_s;
   result["peak_rss_kb"] = peak_rss_kb();
@@ -241,22 +248,11 @@ int run_maze(const BenchOptions& options) {
   result["env"] = name;
   result["file"] = options.maze_file;
   result["sensor_bits"] = options.sensor_bits;
-  result["seed"] = parameters.seed;
-  result["N"] = parameters.population_size;
+  add_run_fields(result, parameters, options, counters);
   result["trials"] = options.trials;
-  result["window"] = options.window;
   result["max_steps"] = options.max_steps;
-  result["gradient"] = parameters.gradient_descent;
-  result["selection"] = options.selection;
-  result["exploit_learning"] = parameters.learn_in_exploit;
   result["final_steps"] = steps_average.mean();
   result["optimal_steps"] = maze.optimal_average_steps();
-  result["macro_classifiers"] = counters.macro_classifiers;
-  result["micro_classifiers"] = counters.micro_classifiers;
-  result["coverings"] = counters.coverings;
-  result["ga_runs"] = counters.ga_runs;
-  result["subsumptions"] = counters.subsumptions;
-  result["deletions"] = counters.deletions;
   result["env_steps"] = env_steps;
   result["env_steps_per_s"] = static_cast<double>(env_steps) / wall_s;
   result["wall_s"] = wall_s;

@@ -11,11 +11,12 @@ swarm_add_test(core_xcs_test
   SOURCES xcs_operators_test.cpp xcs_learning_test.cpp
   LINKS swarm::core swarm::sim
   LABELS core)
-# Own executable: it replaces the global operator new/delete with a counter.
+# Own executable: it links the counting operator new/delete of tests/support.
 swarm_add_test(core_allocation_test
   SOURCES xcs_allocation_test.cpp
-  LINKS swarm::core swarm::sim
+  LINKS swarm::core swarm::sim swarm::test_allocation_counter
   LABELS core)
+target_compile_definitions(core_allocation_test PRIVATE SWARM_MAZES_DIR="${PROJECT_SOURCE_DIR}/sim/mazes")
 swarm_add_test(core_exchange_test
   SOURCES population_codec_test.cpp shared_rule_test.cpp
   LINKS swarm::core swarm::sim

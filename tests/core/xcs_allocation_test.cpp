@@ -1,102 +1,25 @@
-// Proves that the XCS-GD engine allocates nothing after construction: a
-// counting replacement of the global operator new/delete (this executable
-// only) watches 10,000 steady-state steps on the multiplexer and on a
-// multistep corridor.
+// Proves that the XCS-GD engine allocates nothing after construction: the
+// counting operator new/delete of tests/support watches 10,000 steady-state
+// steps on the multiplexer, a multistep corridor and Maze5.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
 #include <memory>
-#include <new>
+#include <string>
 
+#include "allocation_counter.hpp"
 #include "swarm/core/xcs.hpp"
+#include "swarm/sim/maze.hpp"
 #include "swarm/sim/multiplexer.hpp"
-
-namespace {
-
-std::atomic<long> heap_operations{0};
-
-void* counted_allocation(std::size_t size, std::size_t alignment) {
-  heap_operations.fetch_add(1, std::memory_order_relaxed);
-  if (size == 0)
-    size = 1;
-  void* p = alignment <= alignof(std::max_align_t)
-                ? std::malloc(size)
-                : std::aligned_alloc(alignment, (size + alignment - 1) / alignment * alignment);
-  if (p == nullptr)
-    throw std::bad_alloc();
-  return p;
-}
-
-void counted_free(void* p) noexcept {
-  if (p == nullptr)
-    return;
-  heap_operations.fetch_add(1, std::memory_order_relaxed);
-  std::free(p);
-}
-
-}  // namespace
-
-void* operator new(std::size_t size) {
-  return counted_allocation(size, 0);
-}
-void* operator new[](std::size_t size) {
-  return counted_allocation(size, 0);
-}
-void* operator new(std::size_t size, std::align_val_t a) {
-  return counted_allocation(size, static_cast<std::size_t>(a));
-}
-void* operator new[](std::size_t size, std::align_val_t a) {
-  return counted_allocation(size, static_cast<std::size_t>(a));
-}
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  try {
-    return counted_allocation(size, 0);
-  } catch (...) {
-    return nullptr;
-  }
-}
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
-  try {
-    return counted_allocation(size, 0);
-  } catch (...) {
-    return nullptr;
-  }
-}
-void operator delete(void* p) noexcept {
-  counted_free(p);
-}
-void operator delete[](void* p) noexcept {
-  counted_free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  counted_free(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-  counted_free(p);
-}
-void operator delete(void* p, std::align_val_t) noexcept {
-  counted_free(p);
-}
-void operator delete[](void* p, std::align_val_t) noexcept {
-  counted_free(p);
-}
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
-  counted_free(p);
-}
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
-  counted_free(p);
-}
 
 namespace swarm::core {
 namespace {
 
 TEST(XcsAllocation, CountingHookSeesAllocations) {
-  const long before = heap_operations.load();
+  const long before = swarm::testing::heap_operations();
   auto probe = std::make_unique<int>(3);
   EXPECT_EQ(*probe, 3);
   probe.reset();
-  EXPECT_EQ(heap_operations.load() - before, 2);
+  EXPECT_EQ(swarm::testing::heap_operations() - before, 2);
 }
 
 template <int PolicySize>
@@ -124,10 +47,10 @@ long multiplexer_heap_operations(std::size_t bits, std::size_t population, int w
   };
   for (int i = 0; i < warm_up; ++i)
     problem();
-  const long before = heap_operations.load();
+  const long before = swarm::testing::heap_operations();
   for (int i = 0; i < 5000; ++i)  // 10,000 steps: 5,000 explore + 5,000 exploit
     problem();
-  const long after = heap_operations.load();
+  const long after = swarm::testing::heap_operations();
   EXPECT_GT(xcs->counters().ga_runs, 0U);
   return after - before;
 }
@@ -171,10 +94,10 @@ long corridor_heap_operations(bool learn_in_exploit) {
     }
   };
   run_steps(5000);
-  const long before = heap_operations.load();
+  const long before = swarm::testing::heap_operations();
   run_steps(10000);
   EXPECT_GT(xcs->counters().ga_runs, 0U);
-  return heap_operations.load() - before;
+  return swarm::testing::heap_operations() - before;
 }
 
 TEST(XcsAllocation, MultistepCorridorAllocatesNothing) {
@@ -183,6 +106,51 @@ TEST(XcsAllocation, MultistepCorridorAllocatesNothing) {
 
 TEST(XcsAllocation, MultistepCorridorWithExploitLearningAllocatesNothing) {
   EXPECT_EQ(corridor_heap_operations(true), 0);
+}
+
+}  // namespace
+}  // namespace swarm::core
+
+namespace swarm::core {
+namespace {
+
+// 10,000 steady-state maze steps (explore and exploit trials alternating,
+// exploit learning as xcs_bench's maze defaults) after a warm-up.
+TEST(XcsAllocation, Maze5SteadyStateAllocatesNothing) {
+  auto loaded = sim::Maze::load(std::string(SWARM_MAZES_DIR) + "/maze5.txt");
+  ASSERT_TRUE(loaded.maze.has_value()) << loaded.error;
+  sim::MazeEnvironment env(*loaded.maze, 2, 9);
+  XcsParameters p;
+  p.population_size = 2000;
+  p.condition_length = env.input_bits();
+  p.number_of_actions = 8;
+  p.learn_in_exploit = true;
+  p.seed = 5;
+  auto xcs = std::make_unique<TernaryXcs<1, 2048>>(p);
+  long steps = 0;
+  const auto run_steps = [&](long count) {
+    const long until = steps + count;
+    bool explore = true;
+    while (steps < until) {
+      env.start_trial();
+      for (int s = 0; s < 50 && steps < until; ++s) {
+        const int action =
+            xcs->decide(env.sense(), explore ? XcsMode::kExplore : XcsMode::kExploit);
+        const auto outcome = env.step(action);
+        ++steps;
+        xcs->reinforce(outcome.reward, outcome.reached_food);
+        if (outcome.reached_food)
+          break;
+      }
+      xcs->end_trial();
+      explore = !explore;
+    }
+  };
+  run_steps(20000);
+  const long before = swarm::testing::heap_operations();
+  run_steps(10000);
+  EXPECT_EQ(swarm::testing::heap_operations() - before, 0);
+  EXPECT_GT(xcs->counters().ga_runs, 0U);
 }
 
 }  // namespace
