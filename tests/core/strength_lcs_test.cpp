@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <memory>
+
+#include "swarm/core/classifier_system.hpp"
+#include "swarm/core/xcs.hpp"
 #include "swarm/sim/multiplexer.hpp"
 
 namespace swarm::core {
@@ -148,6 +152,44 @@ TEST(StrengthLcs, LearnsTheSixMultiplexerBetterThanChance) {
       correct += action == env.correct_action(env.current()) ? 1 : 0;
   }
   EXPECT_GT(static_cast<double>(correct) / kLast, 0.7);
+}
+
+}  // namespace
+}  // namespace swarm::core
+
+namespace swarm::core {
+namespace {
+
+// Both learners sit behind the same interface.
+static_assert(ClassifierSystem<StrengthLcs<1, 512>>);
+static_assert(ClassifierSystem<TernaryXcs<1, 512>>);
+
+// One loop, written once against the interface, drives either learner.
+template <ClassifierSystem Learner>
+double mux6_exploit_accuracy(Learner& learner, int problems) {
+  auto env = *sim::Multiplexer::with_bits(6, 21);
+  int correct = 0;
+  for (int i = 0; i < problems; ++i) {
+    BitString<1> in;
+    in.words[0] = env.next_problem().words[0];
+    learner.reward(env.reward(learner.decide(in, XcsMode::kExplore)));
+    in.words[0] = env.next_problem().words[0];
+    correct += learner.decide(in, XcsMode::kExploit) == env.correct_action(env.current()) ? 1 : 0;
+  }
+  return static_cast<double>(correct) / problems;
+}
+
+TEST(ClassifierSystem, OneLoopDrivesBothLearners) {
+  auto lcs = std::make_unique<StrengthLcs<1, 512>>(mux6_parameters(1));
+  XcsParameters xp;
+  xp.population_size = 400;
+  xp.condition_length = 6;
+  auto xcs = std::make_unique<TernaryXcs<1, 512>>(xp);
+  const double lcs_accuracy = mux6_exploit_accuracy(*lcs, 6000);
+  const double xcs_accuracy = mux6_exploit_accuracy(*xcs, 6000);
+  EXPECT_GT(lcs_accuracy, 0.5);
+  EXPECT_GT(xcs_accuracy, 0.9);  // averaged over the whole run, early errors included
+  EXPECT_GT(xcs_accuracy, lcs_accuracy);
 }
 
 }  // namespace
