@@ -2,6 +2,10 @@
 # baselines and the plant side of HIL. Depends on core and drivers.
 swarm_folder_library(sim
   SOURCES
+    src/geometry.cpp
+    src/scene_index.cpp
+    src/kinematics.cpp
+    src/waypoint_path.cpp
     src/maze.cpp
     src/multiplexer.cpp
   PUBLIC_LINKS swarm::core swarm::drivers)

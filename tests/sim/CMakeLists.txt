@@ -1,5 +1,6 @@
 swarm_add_test(sim_test
-  SOURCES maze_test.cpp multiplexer_test.cpp
+  SOURCES geometry_test.cpp scene_index_test.cpp kinematics_test.cpp waypoint_path_test.cpp
+          maze_test.cpp multiplexer_test.cpp
   LINKS swarm::sim
   LABELS sim)
 target_compile_definitions(sim_test PRIVATE SWARM_MAZES_DIR="${PROJECT_SOURCE_DIR}/sim/mazes")
@@ -8,3 +9,8 @@ add_test(NAME xcs_bench_cli
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/xcs_bench_cli_test.sh $<TARGET_FILE:xcs_bench>
                  ${PROJECT_SOURCE_DIR}/sim/mazes)
 set_tests_properties(xcs_bench_cli PROPERTIES LABELS "sim:host-only" TIMEOUT 120)
+
+swarm_add_test(sim_allocation_test
+  SOURCES sim_allocation_test.cpp
+  LINKS swarm::sim swarm::test_allocation_counter
+  LABELS sim)

@@ -1,0 +1,55 @@
+// The simulator's per-step queries allocate nothing once built: ray casts
+// and disc contacts against an indexed scene, unicycle steps and moving
+// obstacle positions (counting operator new/delete of tests/support).
+#include <gtest/gtest.h>
+
+#include <array>
+
+#include "allocation_counter.hpp"
+#include "swarm/core/random.hpp"
+#include "swarm/sim/kinematics.hpp"
+#include "swarm/sim/scene_index.hpp"
+#include "swarm/sim/waypoint_path.hpp"
+
+namespace swarm::sim {
+namespace {
+
+TEST(SimAllocation, SceneQueriesKinematicsAndPathsAllocateNothing) {
+  core::Random rng(8);
+  StaticScene scene;
+  for (int i = 0; i < 300; ++i) {
+    const Vec2 c{rng.uniform(0.0, 50.0), rng.uniform(0.0, 50.0)};
+    if (i % 2 == 0) {
+      scene.add(Circle{c, rng.uniform(0.1, 1.0)});
+    } else {
+      scene.add(Segment{c, Vec2{c.x + rng.uniform(-2.0, 2.0), c.y + rng.uniform(-2.0, 2.0)}});
+    }
+  }
+  auto built = SceneIndex::build(scene, 2.0);
+  ASSERT_TRUE(built.index.has_value()) << built.error;
+  const SceneIndex& index = *built.index;
+  auto scratch = index.make_scratch();
+  const PathPoint points[2] = {{1.0, 1.0}, {1.0, 9.0}};
+  const auto path = WaypointPath::make(points, 2, 0.5, PathMode::kBackAndForth).path.value();
+  std::array<SceneContact, 8> contacts{};
+  UnicycleState robot{25.0, 25.0, 0.0, 0.0, 0.0};
+
+  const long before = swarm::testing::heap_operations();
+  double sum = 0.0;
+  for (int step = 0; step < 10000; ++step) {
+    for (int k = 0; k < 8; ++k) {
+      const Ray ray{Vec2{robot.x, robot.y}, unit_from_angle(robot.theta + k * 0.785398), 5.0};
+      if (const auto hit = index.cast(ray, scratch))
+        sum += hit->distance;
+    }
+    sum +=
+        static_cast<double>(index.contacts(Circle{Vec2{robot.x, robot.y}, 0.3}, contacts, scratch));
+    robot = step_unicycle(robot, {0.3, 0.5}, UnicycleLimits{}, 0.05);
+    sum += path.position_at(step * 0.05).y;
+  }
+  EXPECT_EQ(swarm::testing::heap_operations() - before, 0);
+  EXPECT_GT(sum, 0.0);
+}
+
+}  // namespace
+}  // namespace swarm::sim
