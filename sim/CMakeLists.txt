@@ -6,6 +6,7 @@ swarm_folder_library(sim
     src/scene_index.cpp
     src/kinematics.cpp
     src/waypoint_path.cpp
+    src/world.cpp
     src/maze.cpp
     src/multiplexer.cpp
   PUBLIC_LINKS swarm::core swarm::drivers)

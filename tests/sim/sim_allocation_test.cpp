@@ -4,12 +4,15 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <span>
+#include <vector>
 
 #include "allocation_counter.hpp"
 #include "swarm/core/random.hpp"
 #include "swarm/sim/kinematics.hpp"
 #include "swarm/sim/scene_index.hpp"
 #include "swarm/sim/waypoint_path.hpp"
+#include "swarm/sim/world.hpp"
 
 namespace swarm::sim {
 namespace {
@@ -49,6 +52,47 @@ TEST(SimAllocation, SceneQueriesKinematicsAndPathsAllocateNothing) {
   }
   EXPECT_EQ(swarm::testing::heap_operations() - before, 0);
   EXPECT_GT(sum, 0.0);
+}
+
+}  // namespace
+}  // namespace swarm::sim
+
+namespace swarm::sim {
+namespace {
+
+TEST(SimAllocation, WorldStepsAndSensingAllocateNothing) {
+  WorldSetup setup;
+  setup.width = 20.0;
+  setup.height = 12.0;
+  setup.sensor = RangeSensorModel::evenly_spaced(8, 2.0);
+  setup.sensor.noise_std = 0.01;
+  setup.sensor.dropout = 0.05;
+  StaticScene scene;
+  scene.add(Circle{{10.0, 6.0}, 1.0});
+  const PathPoint path[2] = {{5.0, 2.0}, {5.0, 10.0}};
+  MovingObstacle mover;
+  mover.path = WaypointPath::make(path, 2, 0.3, PathMode::kBackAndForth).path.value();
+  std::vector<RobotSetup> robots(4);
+  for (std::size_t i = 0; i < robots.size(); ++i) {
+    robots[i].start = {1.0, 2.0 + 2.0 * static_cast<double>(i), 0.0, 0.0, 0.0};
+    robots[i].goal = {18.0, 6.0};
+  }
+  auto built = World::build(setup, scene, std::span(&mover, 1), robots);
+  ASSERT_TRUE(built.world.has_value()) << built.error;
+  World& world = *built.world;
+  std::array<MotionCommand, 4> commands{};
+  RangeScan scan;
+  const long before = swarm::testing::heap_operations();
+  for (int step = 0; step < 10000; ++step) {
+    for (std::size_t i = 0; i < 4; ++i) {
+      world.sense(i, scan);
+      // Turn away from whatever is closest ahead, else drive on.
+      commands[i] = scan.distance[0] < 0.5 ? MotionCommand{0.0, 1.5} : MotionCommand{0.4, 0.0};
+    }
+    world.step(commands);
+  }
+  EXPECT_EQ(swarm::testing::heap_operations() - before, 0);
+  EXPECT_GT(world.robot(0).path_length, 1.0);
 }
 
 }  // namespace
