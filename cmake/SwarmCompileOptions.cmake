@@ -10,6 +10,11 @@ if(SWARM_WERROR)
   target_compile_options(swarm_warnings INTERFACE -Werror)
 endif()
 
+# No fused multiply-add contraction: the robots (aarch64, armhf) and the
+# simulator host (x86-64) then round every floating-point operation alike,
+# so a learned population and a run replay identically on all of them.
+add_compile_options(-ffp-contract=off)
+
 if(SWARM_SANITIZE)
   # Whole build, so that every object (and the tests' main) agrees on the
   # instrumentation.

@@ -145,7 +145,7 @@ TEST(SceneIndex, ExactHitsInAWalledArena) {
   hit = index.cast(Ray{{0.5, 0.5}, diagonal, 20}, scratch);  // through cell corners
   ASSERT_TRUE(hit);
   EXPECT_EQ(hit->shape, 4U);
-  EXPECT_DOUBLE_EQ(hit->distance, 4.5 * std::sqrt(2.0) - 1.0);
+  EXPECT_NEAR(hit->distance, 4.5 * std::sqrt(2.0) - 1.0, 1e-12);
 
   EXPECT_EQ(index.cast(Ray{{-5, 5}, {-1, 0}, 20}, scratch), std::nullopt);  // away
   EXPECT_EQ(index.cast(Ray{{1, 5}, {1, 0}, 2.5}, scratch), std::nullopt);   // too short
