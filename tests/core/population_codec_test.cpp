@@ -77,6 +77,9 @@ void put(std::vector<std::uint8_t>& bytes, std::size_t offset, T value) {
   std::memcpy(bytes.data() + offset, &value, sizeof value);  // little-endian host
 }
 
+// CRC-32 of save_population(trained(7, 2000)), measured on x86-64.
+constexpr std::uint32_t kPinnedPopulationCrc = 0x2144df1c;
+
 constexpr std::size_t kRecord0 = kPopulationHeaderBytes;
 constexpr std::size_t kActionOffset = 16;  // after value and care words
 constexpr std::size_t kPredictionOffset = 20;
@@ -178,6 +181,21 @@ TEST(PopulationCodec, RefusesALearnerOfAnotherShape) {
   auto wide = std::make_unique<WideLearner>(mux6(1));
   EXPECT_NE(load_population(*wide, bytes).error.find("classifier shape differs"),
             std::string::npos);
+}
+
+}  // namespace
+}  // namespace swarm::core
+
+namespace swarm::core {
+namespace {
+
+// The same seed and inputs give the same population bit for bit on every
+// platform the project builds for (x86-64, aarch64, armhf under qemu): the
+// CRC-32 of the saved population after 2,000 explore problems is pinned.
+// Floating-point contraction is off project-wide, so FMA cannot differ.
+TEST(PopulationCodec, LearningIsBitIdenticalAcrossPlatforms) {
+  const auto bytes = save_population(*trained(7, 2000));
+  EXPECT_EQ(crc32(bytes), kPinnedPopulationCrc) << std::hex << crc32(bytes);
 }
 
 }  // namespace
