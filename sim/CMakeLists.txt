@@ -7,6 +7,7 @@ swarm_folder_library(sim
     src/kinematics.cpp
     src/waypoint_path.cpp
     src/world.cpp
+    src/baselines.cpp
     src/maze.cpp
     src/multiplexer.cpp
   PUBLIC_LINKS swarm::core swarm::drivers)
