@@ -45,24 +45,11 @@ struct XcsCounters {
   std::uint64_t steps = 0;         // decide() calls
 };
 
-// Read-only copy of one macroclassifier, for introspection.
+// One macroclassifier as plain values: what introspection returns (a
+// copy) and what a hand-made, loaded or imported classifier is built from.
+// The defaults are those of a fresh classifier (p_I, F_I of Butz and Wilson).
 template <class Condition, int PolicySize>
-struct ClassifierView {
-  Condition condition;
-  int action = 0;
-  double prediction = 0.0;
-  double error = 0.0;
-  double fitness = 0.0;
-  std::uint32_t numerosity = 0;
-  std::uint32_t experience = 0;
-  std::uint64_t time_stamp = 0;
-  double action_set_size = 0.0;
-  Eigen::Matrix<double, PolicySize, 1> policy = Eigen::Matrix<double, PolicySize, 1>::Zero();
-};
-
-// Everything a hand-made classifier needs (tests, tools, imported rules).
-template <class Condition, int PolicySize>
-struct ClassifierInit {
+struct ClassifierRecord {
   Condition condition;
   int action = 0;
   double prediction = 10.0;
@@ -74,6 +61,11 @@ struct ClassifierInit {
   double action_set_size = 1.0;
   Eigen::Matrix<double, PolicySize, 1> policy = Eigen::Matrix<double, PolicySize, 1>::Zero();
 };
+
+template <class Condition, int PolicySize>
+using ClassifierView = ClassifierRecord<Condition, PolicySize>;
+template <class Condition, int PolicySize>
+using ClassifierInit = ClassifierRecord<Condition, PolicySize>;
 
 // What became of a classifier offered by another robot.
 enum class SharedRuleOutcome {
