@@ -312,21 +312,7 @@ class Xcs {
     ensure_free_slots(1);
     if (size_ >= kCapacity)
       return kNoSlot;
-    const std::uint32_t slot = size_++;
-    store_.set(slot, init.condition);
-    action_[slot] = static_cast<std::uint32_t>(init.action);
-    prediction_[slot] = init.prediction;
-    error_[slot] = init.error;
-    fitness_[slot] = init.fitness;
-    fitness_total_ += init.fitness;
-    numerosity_[slot] = init.numerosity;
-    experience_[slot] = init.experience;
-    time_stamp_[slot] = init.time_stamp;
-    action_set_size_[slot] = init.action_set_size;
-    if constexpr (PolicySize > 0)
-      policy_[slot] = init.policy;
-    micro_size_ += init.numerosity;
-    return slot;
+    return append_slot(init);
   }
 
   // Butz and Wilson DELETION VOTE: as * num, multiplied by avF / (F / num)
@@ -408,22 +394,18 @@ class Xcs {
     ensure_free_slots(1);
     if (size_ >= kCapacity)
       return;  // cannot happen while micro size <= N <= capacity - 2
-    const std::uint32_t slot = size_++;
-    store_.set(slot, Store::cover(input, params_.condition_length, params_.p_hash, rng_));
-    action_[slot] = action;
-    prediction_[slot] = params_.p_initial;
-    error_[slot] = params_.epsilon_initial;
-    fitness_[slot] = params_.fitness_initial;
-    fitness_total_ += params_.fitness_initial;
-    numerosity_[slot] = 1;
-    experience_[slot] = 0;
-    time_stamp_[slot] = time_;
-    action_set_size_[slot] = 1.0;
+    Init covering;
+    covering.condition = Store::cover(input, params_.condition_length, params_.p_hash, rng_);
+    covering.action = static_cast<int>(action);
+    covering.prediction = params_.p_initial;
+    covering.error = params_.epsilon_initial;
+    covering.fitness = params_.fitness_initial;
+    covering.time_stamp = time_;
     if constexpr (PolicySize > 0) {
       for (int k = 0; k < PolicySize; ++k)
-        policy_[slot][k] = rng_.uniform(params_.policy_initial_min, params_.policy_initial_max);
+        covering.policy[k] = rng_.uniform(params_.policy_initial_min, params_.policy_initial_max);
     }
-    ++micro_size_;
+    append_slot(covering);
     ++counters_.coverings;
   }
 
@@ -785,20 +767,36 @@ class Xcs {
     }
     if (size_ >= kCapacity)  // run_ga made room for both children; never compact here
       return;
-    const std::uint32_t slot = size_++;
-    store_.set(slot, child.condition);
-    action_[slot] = child.action;
-    prediction_[slot] = child.prediction;
-    error_[slot] = child.error;
-    fitness_[slot] = child.fitness;
-    fitness_total_ += child.fitness;
-    numerosity_[slot] = 1;
-    experience_[slot] = 0;
-    time_stamp_[slot] = time_;
-    action_set_size_[slot] = child.action_set_size;
+    Init offspring;
+    offspring.condition = child.condition;
+    offspring.action = static_cast<int>(child.action);
+    offspring.prediction = child.prediction;
+    offspring.error = child.error;
+    offspring.fitness = child.fitness;
+    offspring.time_stamp = time_;
+    offspring.action_set_size = child.action_set_size;
     if constexpr (PolicySize > 0)
-      policy_[slot] = child.policy;
-    ++micro_size_;
+      offspring.policy = child.policy;
+    append_slot(offspring);
+  }
+
+  // Writes a classifier into the next slot; the caller has made room.
+  std::uint32_t append_slot(const Init& c) noexcept {
+    const std::uint32_t slot = size_++;
+    store_.set(slot, c.condition);
+    action_[slot] = static_cast<std::uint32_t>(c.action);
+    prediction_[slot] = c.prediction;
+    error_[slot] = c.error;
+    fitness_[slot] = c.fitness;
+    fitness_total_ += c.fitness;
+    numerosity_[slot] = c.numerosity;
+    experience_[slot] = c.experience;
+    time_stamp_[slot] = c.time_stamp;
+    action_set_size_[slot] = c.action_set_size;
+    if constexpr (PolicySize > 0)
+      policy_[slot] = c.policy;
+    micro_size_ += c.numerosity;
+    return slot;
   }
 
   static constexpr std::uint32_t kVoteBlock = 16;
