@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "swarm/core/ternary.hpp"
+
 namespace swarm::transport {
 
 std::string_view describe(RuleRejection rejection) noexcept {
@@ -41,19 +43,12 @@ RuleRejection validate_rule(const msg::SharedRule& rule, const RuleLimits& limit
   if (length != limits.condition_length || length == 0 || length > 64U * msg::kMaxConditionWords) {
     return RuleRejection::kConditionLength;
   }
-  for (std::size_t w = 0; w < msg::kMaxConditionWords; ++w) {
-    const std::size_t first = w * 64;
-    std::uint64_t inside = 0;
-    if (length >= first + 64) {
-      inside = ~std::uint64_t{0};
-    } else if (length > first) {
-      inside = (std::uint64_t{1} << (length - first)) - 1U;
-    }
-    const std::uint64_t value = rule.condition_value()[w];
-    const std::uint64_t care = rule.condition_care()[w];
-    if ((value & ~care) != 0 || (care & ~inside) != 0)
-      return RuleRejection::kConditionNotCanonical;
-  }
+  // The core's own invariant: no value bit outside care, nothing past the length.
+  core::TernaryCondition<msg::kMaxConditionWords> condition;
+  condition.value = rule.condition_value();
+  condition.care = rule.condition_care();
+  if (!condition.is_canonical(length))
+    return RuleRejection::kConditionNotCanonical;
   if (rule.action() >= limits.actions)
     return RuleRejection::kActionOutOfRange;
   const double numbers[] = {rule.prediction(), rule.prediction_error(), rule.fitness()};

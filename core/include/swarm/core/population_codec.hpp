@@ -205,7 +205,8 @@ PopulationLoadResult load_population(Learner& learner, std::span<const std::uint
   std::uint64_t micro = 0;
   typename Learner::Condition condition;
   for (std::uint32_t r = 0; r < count; ++r) {
-    const std::string where = "classifier " + std::to_string(r) + ": ";
+    // Built only for a message: a valid file costs no string per record.
+    const auto where = [r] { return "classifier " + std::to_string(r) + ": "; };
     for (std::size_t w = 0; w < words; ++w)
       condition.value[w] = in.u64();
     for (std::size_t w = 0; w < words; ++w)
@@ -219,23 +220,23 @@ PopulationLoadResult load_population(Learner& learner, std::span<const std::uint
     const std::uint64_t time_stamp = in.u64();
     const double action_set_size = in.f64();
     if (!condition.is_canonical(length))
-      return fail(where + "condition bits outside its length or care mask");
+      return fail(where() + "condition bits outside its length or care mask");
     if (action >= actions)
-      return fail(where + "action " + std::to_string(action) + " out of range");
+      return fail(where() + "action " + std::to_string(action) + " out of range");
     if (!std::isfinite(prediction) || !std::isfinite(error) || !std::isfinite(fitness) ||
         !std::isfinite(action_set_size)) {
-      return fail(where + "NaN or infinite number");
+      return fail(where() + "NaN or infinite number");
     }
     if (error < 0.0 || fitness < 0.0 || fitness > 1.0 + 1e-9 || action_set_size < 0.0) {
-      return fail(where + "error, fitness or action-set size out of range");
+      return fail(where() + "error, fitness or action-set size out of range");
     }
     if (numerosity == 0)
-      return fail(where + "numerosity 0");
+      return fail(where() + "numerosity 0");
     if (time_stamp > time)
-      return fail(where + "time stamp after the learner time");
+      return fail(where() + "time stamp after the learner time");
     for (int k = 0; k < Learner::kPolicySize; ++k) {
       if (!std::isfinite(in.f64()))
-        return fail(where + "NaN or infinite policy parameter");
+        return fail(where() + "NaN or infinite policy parameter");
     }
     micro += numerosity;
   }
