@@ -19,6 +19,7 @@ include(SwarmCompileOptions)
 # Third-party packages (Debian 12; scripts/setup-debian.sh installs them).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
+include(SwarmYamlCpp)
 if(SWARM_WITH_DDS)
   find_package(fastcdr REQUIRED)
   find_package(fastrtps 2.9 REQUIRED)

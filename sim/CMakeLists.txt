@@ -8,9 +8,13 @@ swarm_folder_library(sim
     src/waypoint_path.cpp
     src/world.cpp
     src/baselines.cpp
+    src/scenario.cpp
+    src/episode_runner.cpp
+    src/controller_catalogue.cpp
     src/maze.cpp
     src/multiplexer.cpp
-  PUBLIC_LINKS swarm::core swarm::drivers)
+  PUBLIC_LINKS swarm::core swarm::drivers
+  PRIVATE_LINKS swarm::yaml_cpp)
 
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -18,3 +22,12 @@ find_package(nlohmann_json 3.10 REQUIRED)
 # xcs_bench: the core's benchmark program (multiplexer; mazes follow).
 add_executable(xcs_bench tools/xcs_bench.cpp)
 target_link_libraries(xcs_bench PRIVATE swarm::sim CLI11::CLI11 nlohmann_json::nlohmann_json swarm::warnings)
+
+# swarm_sim: the simulator program (run, bench). The target is swarm_sim_cli
+# because swarm_sim is the folder's library.
+add_executable(swarm_sim_cli tools/swarm_sim.cpp)
+set_target_properties(swarm_sim_cli PROPERTIES OUTPUT_NAME swarm_sim)
+target_compile_definitions(swarm_sim_cli PRIVATE
+  SWARM_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/tools/plot_run.py")
+target_link_libraries(swarm_sim_cli PRIVATE swarm::sim CLI11::CLI11 nlohmann_json::nlohmann_json
+                                            Threads::Threads swarm::warnings)

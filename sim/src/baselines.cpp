@@ -7,16 +7,6 @@
 
 namespace swarm::sim {
 
-void observe(World& world, std::size_t robot, Observation& observation) noexcept {
-  observation.robot = static_cast<std::uint32_t>(robot);
-  observation.time = world.time();
-  world.sense(robot, observation.scan);
-  observation.sensor = &world.setup().sensor;
-  observation.self = world.robot(robot).state;
-  observation.goal = world.robot_setup(robot).goal;
-  observation.goal_radius = world.robot_setup(robot).goal_radius;
-}
-
 namespace {
 
 // Turn towards a wanted heading; drive slower the larger the error.
@@ -71,7 +61,11 @@ MotionCommand Bug2Controller::decide(const Observation& o) {
   const Vec2 to_goal = o.goal - position;
   const double goal_distance = length(to_goal);
   const double goal_bearing = wrap_angle(std::atan2(to_goal.y, to_goal.x) - o.self.theta);
-  const double front = reading_towards(o, 0.0);
+  // Ahead: the front ray, and the two rays beside it where a reading this
+  // close is on the disc's way (sparse rays miss corners between them).
+  const double front =
+      std::min({reading_towards(o, 0.0), reading_towards(o, std::numbers::pi / 4.0) * 0.8,
+                reading_towards(o, -std::numbers::pi / 4.0) * 0.8});
   if (!following_) {
     if (front < settings_.obstacle_ahead) {
       following_ = true;

@@ -184,6 +184,46 @@ SceneIndexBuildResult SceneIndex::build(StaticScene scene, double cell_size) {
   for (ShapeId id = 0; id < shape_count; ++id)
     for_each_cell_of(id, [&](std::size_t cell) { index.cell_shapes_[next[cell]++] = id; });
   index.cell_start_ = std::move(counts);
+
+  // The ray primitives and their cells, the same way.
+  for (ShapeId id = 0; id < shape_count; ++id) {
+    if (scene.kind(id) == ShapeKind::kPolygon) {
+      const Polygon& polygon = scene.polygons_[scene.refs_[id].slot];
+      for (std::uint32_t e = 0; e < polygon.vertex_count; ++e)
+        index.ray_primitives_.push_back({id, e});
+    } else {
+      index.ray_primitives_.push_back({id, kWholeShape});
+    }
+  }
+  const auto for_each_cell_of_primitive = [&](const RayPrimitive& primitive, auto&& visit) {
+    if (primitive.edge == kWholeShape) {
+      for_each_cell_of(primitive.shape, visit);
+      return;
+    }
+    const Segment edge = scene.polygons_[scene.refs_[primitive.shape].slot].edge(primitive.edge);
+    const CellRange range = index.cells_covering(widened(sim::bounding_box(edge), slack));
+    for (std::size_t row = range.first_row; row <= range.last_row; ++row) {
+      for (std::size_t column = range.first_column; column <= range.last_column; ++column) {
+        const Vec2 low = index.grid_origin_ + Vec2{static_cast<double>(column) * cell_size,
+                                                   static_cast<double>(row) * cell_size};
+        if (segment_touches_box(edge, widened(Aabb{low, low + Vec2{cell_size, cell_size}}, slack)))
+          visit(row * index.columns_ + column);
+      }
+    }
+  };
+  std::vector<std::uint32_t> ray_counts(cell_count + 1, 0);
+  for (const RayPrimitive& primitive : index.ray_primitives_)
+    for_each_cell_of_primitive(primitive, [&](std::size_t cell) { ++ray_counts[cell + 1]; });
+  for (std::size_t cell = 0; cell < cell_count; ++cell)
+    ray_counts[cell + 1] += ray_counts[cell];
+  index.ray_cell_primitives_.resize(ray_counts[cell_count]);
+  std::vector<std::uint32_t> ray_next(ray_counts.begin(), ray_counts.end() - 1);
+  for (std::uint32_t p = 0; p < index.ray_primitives_.size(); ++p) {
+    for_each_cell_of_primitive(index.ray_primitives_[p], [&](std::size_t cell) {
+      index.ray_cell_primitives_[ray_next[cell]++] = p;
+    });
+  }
+  index.ray_cell_start_ = std::move(ray_counts);
   index.scene_ = std::move(scene);
   result.index = std::move(index);
   return result;
@@ -192,6 +232,7 @@ SceneIndexBuildResult SceneIndex::build(StaticScene scene, double cell_size) {
 SceneQueryScratch SceneIndex::make_scratch() const {
   SceneQueryScratch scratch;
   scratch.stamp_of_shape_.assign(scene_.size(), 0);
+  scratch.stamp_of_ray_primitive_.assign(ray_primitives_.size(), 0);
   return scratch;
 }
 
@@ -211,6 +252,7 @@ std::span<const ShapeId> SceneIndex::shapes_in_cell(std::size_t column,
 std::uint32_t SceneIndex::begin_query(SceneQueryScratch& scratch) const noexcept {
   if (++scratch.current_stamp_ == 0) {
     std::fill(scratch.stamp_of_shape_.begin(), scratch.stamp_of_shape_.end(), 0U);
+    std::fill(scratch.stamp_of_ray_primitive_.begin(), scratch.stamp_of_ray_primitive_.end(), 0U);
     scratch.current_stamp_ = 1;
   }
   return scratch.current_stamp_;
@@ -218,7 +260,7 @@ std::uint32_t SceneIndex::begin_query(SceneQueryScratch& scratch) const noexcept
 
 std::optional<SceneRayHit> SceneIndex::cast(const Ray& ray,
                                             SceneQueryScratch& scratch) const noexcept {
-  if (scratch.stamp_of_shape_.size() < scene_.size() || scene_.size() == 0)
+  if (scratch.stamp_of_ray_primitive_.size() < ray_primitives_.size() || scene_.size() == 0)
     return std::nullopt;
   const std::optional<RayInterval> inside = ray_box_interval(ray, grid_box());
   if (!inside)
@@ -247,11 +289,18 @@ std::optional<SceneRayHit> SceneIndex::cast(const Ray& ray,
 
   std::optional<SceneRayHit> nearest;
   for (;;) {
-    for (const ShapeId id : shapes_in_cell(column, row)) {
-      if (scratch.stamp_of_shape_[id] == stamp)
+    const std::size_t cell = row * columns_ + column;
+    for (std::uint32_t k = ray_cell_start_[cell]; k < ray_cell_start_[cell + 1]; ++k) {
+      const std::uint32_t p = ray_cell_primitives_[k];
+      if (scratch.stamp_of_ray_primitive_[p] == stamp)
         continue;
-      scratch.stamp_of_shape_[id] = stamp;
-      const std::optional<double> t = scene_.ray_hit(id, ray);
+      scratch.stamp_of_ray_primitive_[p] = stamp;
+      const RayPrimitive primitive = ray_primitives_[p];
+      const ShapeId id = primitive.shape;
+      const std::optional<double> t =
+          primitive.edge == kWholeShape
+              ? scene_.ray_hit(id, ray)
+              : sim::ray_hit(ray, scene_.polygons_[scene_.refs_[id].slot].edge(primitive.edge));
       if (t &&
           (!nearest || *t < nearest->distance || (*t == nearest->distance && id < nearest->shape)))
         nearest = SceneRayHit{id, *t};

@@ -19,6 +19,12 @@ bool finite_state(const UnicycleState& s) noexcept {
   return std::isfinite(s.x) && std::isfinite(s.y) && std::isfinite(s.theta);
 }
 
+// Above this many robots and moving obstacles the dynamic grid beats
+// testing them all (measured with bench/sim_bench).
+constexpr std::size_t kDynamicGridThreshold = 12;
+// Most cells of the dynamic grid (its rebuild clears them every step).
+constexpr std::size_t kMaxDynamicGridCells = 4096;
+
 }  // namespace
 
 RangeSensorModel RangeSensorModel::evenly_spaced(std::size_t rays, double max_range) {
@@ -103,6 +109,31 @@ WorldBuildResult World::build(const WorldSetup& setup, const StaticScene& obstac
     world.records_[i].state.omega = 0.0;
   }
   world.robot_count_ = robots.size();
+
+  for (std::size_t k = 0; k < setup.sensor.rays; ++k) {
+    world.ray_cos_[k] = std::cos(setup.sensor.angles[k]);
+    world.ray_sin_[k] = std::sin(setup.sensor.angles[k]);
+  }
+  for (std::size_t i = 0; i < robots.size(); ++i) {
+    world.largest_dynamic_radius_ = std::max(world.largest_dynamic_radius_, robots[i].radius);
+    world.largest_robot_step_ =
+        std::max(world.largest_robot_step_, std::abs(robots[i].limits.max_speed) * setup.time_step);
+  }
+  for (std::size_t m = 0; m < moving.size(); ++m)
+    world.largest_dynamic_radius_ = std::max(world.largest_dynamic_radius_, moving[m].radius);
+  DynamicGrid& grid = world.grid_;
+  grid.enabled = robots.size() + moving.size() > kDynamicGridThreshold;
+  if (grid.enabled) {
+    // Cells of about a sensing reach, fewer when the arena is large.
+    grid.cell_size = std::max(1.0, 0.5 * setup.sensor.max_range);
+    while (std::ceil(setup.width / grid.cell_size) * std::ceil(setup.height / grid.cell_size) >
+           static_cast<double>(kMaxDynamicGridCells))
+      grid.cell_size *= 1.5;
+    grid.columns = static_cast<std::size_t>(std::ceil(setup.width / grid.cell_size));
+    grid.rows = static_cast<std::size_t>(std::ceil(setup.height / grid.cell_size));
+    grid.cell_start.assign(grid.columns * grid.rows + 1, 0);
+    world.index_dynamic_discs();
+  }
   result.world = std::move(world);
   return result;
 }
@@ -119,19 +150,98 @@ bool World::all_at_goal() const noexcept {
   return true;
 }
 
+Circle World::dynamic_disc(std::size_t item) const noexcept {
+  if (item < kMaxRobots) {
+    const UnicycleState& s = records_[item].state;
+    return {{s.x, s.y}, setups_[item].radius};
+  }
+  return moving_obstacle(item - kMaxRobots);
+}
+
+void World::index_dynamic_discs() noexcept {
+  DynamicGrid& g = grid_;
+  const auto cell_of = [&g](Vec2 p) {
+    const auto clamp_cell = [&g](double v, std::size_t cells) {
+      const double c = std::floor(v / g.cell_size);
+      if (!(c >= 0.0))
+        return std::size_t{0};
+      return std::min(static_cast<std::size_t>(c), cells - 1);
+    };
+    return static_cast<std::uint32_t>(clamp_cell(p.y, g.rows) * g.columns +
+                                      clamp_cell(p.x, g.columns));
+  };
+  // Counting sort by cell: items are robots 0.. and moving obstacles
+  // kMaxRobots + m.
+  std::fill(g.cell_start.begin(), g.cell_start.end(), 0U);
+  const std::size_t total = robot_count_ + moving_count_;
+  for (std::size_t n = 0; n < total; ++n) {
+    const std::size_t item = n < robot_count_ ? n : kMaxRobots + (n - robot_count_);
+    g.cell_of[n] = cell_of(dynamic_disc(item).center);
+    ++g.cell_start[g.cell_of[n] + 1];
+  }
+  for (std::size_t c = 1; c < g.cell_start.size(); ++c)
+    g.cell_start[c] += g.cell_start[c - 1];
+  // Fill back to front so that each cell keeps item order.
+  for (std::size_t n = total; n-- > 0;) {
+    const std::size_t item = n < robot_count_ ? n : kMaxRobots + (n - robot_count_);
+    // cell_start[c + 1] counts down to cell_start[c] as the cell fills.
+    g.items[--g.cell_start[g.cell_of[n] + 1]] = static_cast<std::uint16_t>(item);
+  }
+  // Now cell_start[c + 1] is the first item of cell c: shift back by one.
+  for (std::size_t c = 0; c + 1 < g.cell_start.size(); ++c)
+    g.cell_start[c] = g.cell_start[c + 1];
+  g.cell_start.back() = static_cast<std::uint32_t>(total);
+}
+
+std::size_t World::dynamic_discs_near(Vec2 centre, double reach, std::size_t skip) noexcept {
+  std::size_t found = 0;
+  const auto consider = [&](std::size_t item) {
+    if (item == skip)
+      return;
+    const Circle disc = dynamic_disc(item);
+    const Vec2 d = disc.center - centre;
+    const double limit = reach + disc.radius;
+    if (dot(d, d) <= limit * limit)
+      candidates_[found++] = disc;
+  };
+  if (!grid_.enabled) {
+    for (std::size_t m = 0; m < moving_count_; ++m)
+      consider(kMaxRobots + m);
+    for (std::size_t other = 0; other < robot_count_; ++other)
+      consider(other);
+    return found;
+  }
+  const DynamicGrid& g = grid_;
+  const double widen = reach + largest_dynamic_radius_ + largest_robot_step_;
+  const auto cell_range = [&g](double low, double high, std::size_t cells) {
+    const auto to_cell = [&g, cells](double v) {
+      const double c = std::floor(v / g.cell_size);
+      if (!(c >= 0.0))
+        return std::size_t{0};
+      return std::min(static_cast<std::size_t>(c), cells - 1);
+    };
+    return std::pair{to_cell(low), to_cell(high)};
+  };
+  const auto [first_column, last_column] =
+      cell_range(centre.x - widen, centre.x + widen, g.columns);
+  const auto [first_row, last_row] = cell_range(centre.y - widen, centre.y + widen, g.rows);
+  for (std::size_t row = first_row; row <= last_row; ++row) {
+    for (std::size_t column = first_column; column <= last_column; ++column) {
+      const std::size_t cell = row * g.columns + column;
+      for (std::uint32_t k = g.cell_start[cell]; k < g.cell_start[cell + 1]; ++k)
+        consider(g.items[k]);
+    }
+  }
+  return found;
+}
+
 bool World::touches_anything(std::size_t robot, const UnicycleState& state) noexcept {
   const Circle disc{{state.x, state.y}, setups_[robot].radius};
   if (index_.deepest_contact(disc, scratch_))
     return true;
-  for (std::size_t m = 0; m < moving_count_; ++m) {
-    if (disc_contact(disc, moving_obstacle(m)))
-      return true;
-  }
-  for (std::size_t other = 0; other < robot_count_; ++other) {
-    if (other == robot)
-      continue;
-    const auto& s = records_[other].state;
-    if (disc_contact(disc, Circle{{s.x, s.y}, setups_[other].radius}))
+  const std::size_t near = dynamic_discs_near(disc.center, disc.radius, robot);
+  for (std::size_t n = 0; n < near; ++n) {
+    if (disc_contact(disc, candidates_[n]))
       return true;
   }
   return false;
@@ -145,6 +255,8 @@ void World::step(std::span<const MotionCommand> commands) noexcept {
     const PathPoint p = moving_[m].path.position_at(time_);
     moving_position_[m] = {p.x, p.y};
   }
+  if (grid_.enabled)
+    index_dynamic_discs();
   // Robots move one after the other in index order (deterministic); each
   // checks contacts against the others' latest poses.
   for (std::size_t i = 0; i < robot_count_; ++i) {
@@ -159,9 +271,11 @@ void World::step(std::span<const MotionCommand> commands) noexcept {
       if (!record.in_contact)
         ++record.contacts;
       record.in_contact = true;
-      after = before;
+      // Blocked: back to the position before the step, speed zero; the
+      // turn is kept (a disc turning on the spot cannot touch anything new).
+      after.x = before.x;
+      after.y = before.y;
       after.v = 0.0;
-      after.omega = 0.0;
     } else {
       record.in_contact = false;
       record.path_length += std::hypot(after.x - before.x, after.y - before.y);
@@ -176,35 +290,28 @@ void World::step(std::span<const MotionCommand> commands) noexcept {
   }
 }
 
-double World::cast_from(std::size_t robot, const Ray& ray) noexcept {
-  double nearest = ray.max_range;
-  if (const auto hit = index_.cast(ray, scratch_))
-    nearest = std::min(nearest, hit->distance);
-  for (std::size_t m = 0; m < moving_count_; ++m) {
-    if (const auto t = ray_hit(ray, moving_obstacle(m)))
-      nearest = std::min(nearest, *t);
-  }
-  for (std::size_t other = 0; other < robot_count_; ++other) {
-    if (other == robot)
-      continue;
-    const auto& s = records_[other].state;
-    if (const auto t = ray_hit(ray, Circle{{s.x, s.y}, setups_[other].radius})) {
-      nearest = std::min(nearest, *t);
-    }
-  }
-  return nearest;
-}
-
 void World::sense(std::size_t robot, RangeScan& scan) noexcept {
   const RangeSensorModel& model = setup_.sensor;
   const UnicycleState& s = records_[robot].state;
+  const double rim = setups_[robot].radius;
+  // Only the robots and moving obstacles within reach can be seen.
+  const Vec2 centre{s.x, s.y};
+  const std::size_t near = dynamic_discs_near(centre, rim + model.max_range, robot);
+  const double heading_cos = std::cos(s.theta);
+  const double heading_sin = std::sin(s.theta);
   scan.rays = model.rays;
   for (std::size_t k = 0; k < model.rays; ++k) {
     // Rays start on the robot's rim, as a sensor mounted on its body would.
-    const Vec2 direction = unit_from_angle(s.theta + model.angles[k]);
-    const double rim = setups_[robot].radius;
-    const Ray ray{Vec2{s.x, s.y} + rim * direction, direction, model.max_range};
-    double d = cast_from(robot, ray);
+    const Vec2 direction{heading_cos * ray_cos_[k] - heading_sin * ray_sin_[k],
+                         heading_sin * ray_cos_[k] + heading_cos * ray_sin_[k]};
+    const Ray ray{centre + rim * direction, direction, model.max_range};
+    double d = model.max_range;
+    if (const auto hit = index_.cast(ray, scratch_))
+      d = std::min(d, hit->distance);
+    for (std::size_t n = 0; n < near; ++n) {
+      if (const auto t = ray_hit(ray, candidates_[n]))
+        d = std::min(d, *t);
+    }
     scan.dropped[k] = model.dropout > 0.0 && rng_.chance(model.dropout);
     if (scan.dropped[k]) {
       d = model.max_range;

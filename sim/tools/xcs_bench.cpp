@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "progress_bar.hpp"
 #include "swarm/core/ternary_condition_store.hpp"
 #include "swarm/core/xcs.hpp"
 #include "swarm/sim/maze.hpp"
@@ -63,32 +64,6 @@ long peak_rss_kb() {
   getrusage(RUSAGE_SELF, &usage);
   return usage.ru_maxrss;
 }
-
-class ProgressBar {
- public:
-  ProgressBar(bool enabled, std::size_t total)
-      : enabled_(enabled && isatty(STDERR_FILENO) == 1), total_(total) {}
-  void update(std::size_t done, double accuracy) {
-    if (!enabled_ || total_ == 0)
-      return;
-    const std::size_t percent = done * 100 / total_;
-    if (percent == last_percent_)
-      return;
-    last_percent_ = percent;
-    constexpr int kWidth = 40;
-    const auto filled = static_cast<int>(percent * kWidth / 100);
-    std::fprintf(stderr, "\r[%.*s%*s] %3zu%%  %zu/%zu  accuracy %.3f", filled,
-                 "########################################", kWidth - filled, "", percent, done,
-                 total_, accuracy);
-    if (done == total_)
-      std::fputc('\n', stderr);
-  }
-
- private:
-  bool enabled_;
-  std::size_t total_;
-  std::size_t last_percent_ = 101;
-};
 
 // Moving average of the last `window` 0/1 outcomes, in a buffer sized once.
 class MovingAverage {
@@ -142,7 +117,7 @@ int run_mux(const BenchOptions& options) {
   auto environment = swarm::sim::Multiplexer::with_bits(options.bits, parameters.seed ^ 0x5eedULL);
   auto learner = std::make_unique<Learner>(parameters);
   MovingAverage accuracy(options.window);
-  ProgressBar progress(options.progress, options.problems);
+  swarm::tools::TerminalProgressBar progress(options.progress, options.problems);
   std::optional<std::size_t> problems_to_full_accuracy;
 
   typename Learner::Input input{};
@@ -163,7 +138,11 @@ int run_mux(const BenchOptions& options) {
       problems_to_full_accuracy = problem;
     }
     if ((problem & 1023U) == 0 || problem == options.problems) {
-      progress.update(problem, accuracy.mean());
+      if (progress.enabled()) {
+        char detail[32];
+        std::snprintf(detail, sizeof detail, "accuracy %.3f", accuracy.mean());
+        progress.update(problem, detail);
+      }
     }
   }
   const double wall_s =
@@ -203,7 +182,7 @@ int run_maze(const BenchOptions& options) {
   }
   auto learner = std::make_unique<Learner>(parameters);
   MovingAverage steps_average(options.window);
-  ProgressBar progress(options.progress, options.trials);
+  swarm::tools::TerminalProgressBar progress(options.progress, options.trials);
   std::size_t env_steps = 0;
 
   const auto start = std::chrono::steady_clock::now();
@@ -232,8 +211,11 @@ int run_maze(const BenchOptions& options) {
     }
     learner->end_trial();
     steps_average.add(static_cast<double>(steps));
-    if ((trial & 63U) == 0 || trial == options.trials)
-      progress.update(trial, steps_average.mean());
+    if (((trial & 63U) == 0 || trial == options.trials) && progress.enabled()) {
+      char detail[32];
+      std::snprintf(detail, sizeof detail, "steps %.3f", steps_average.mean());
+      progress.update(trial, detail);
+    }
   }
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

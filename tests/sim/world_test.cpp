@@ -67,6 +67,23 @@ TEST(World, WallContactPutsTheRobotBackAndCountsOncePerEpisode) {
   EXPECT_EQ(world.robot(0).contacts, 2U);  // a new episode
 }
 
+TEST(World, ABlockedRobotKeepsItsTurnButNotItsMove) {
+  World world = make_world({robot_at(9.52, 5.0, 0.0, {1.0, 1.0})});
+  const MotionCommand forward{0.5, 0.0};
+  for (int i = 0; i < 20; ++i)
+    world.step(std::span(&forward, 1));
+  ASSERT_TRUE(world.robot(0).in_contact);
+  const double x = world.robot(0).state.x;
+  const MotionCommand forward_turning{0.5, 1.0};
+  world.step(std::span(&forward_turning, 1));
+  const auto& r = world.robot(0);
+  EXPECT_TRUE(r.in_contact);  // still pushing into the wall: no move
+  EXPECT_EQ(r.state.x, x);
+  EXPECT_EQ(r.state.v, 0.0);
+  EXPECT_GT(r.state.theta, 0.0);  // but it turned
+  EXPECT_GT(r.state.omega, 0.0);
+}
+
 TEST(World, RangeRaysStartAtTheRimAndSeeTheWalls) {
   WorldSetup setup;
   setup.sensor = RangeSensorModel::evenly_spaced(4, 10.0);

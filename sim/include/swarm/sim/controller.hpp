@@ -5,12 +5,23 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 
 #include "swarm/sim/geometry.hpp"
 #include "swarm/sim/kinematics.hpp"
 #include "swarm/sim/world.hpp"
 
 namespace swarm::sim {
+
+// What a robot hears from a neighbour within communication range (the
+// paper's wireless network; on the robots it arrives over DDS).
+struct NeighbourMessage {
+  std::uint32_t robot = 0;
+  Vec2 position;
+  double heading = 0.0;  // rad
+  double speed = 0.0;    // m/s
+  bool reached_goal = false;
+};
 
 struct Observation {
   std::uint32_t robot = 0;
@@ -20,6 +31,9 @@ struct Observation {
   UnicycleState self;                        // pose and speeds (localisation)
   Vec2 goal;
   double goal_radius = 0.3;
+  // Neighbours heard this step; empty unless the run sets a communication
+  // range. Valid during decide() only.
+  std::span<const NeighbourMessage> neighbours;
 };
 
 class RobotController {
@@ -30,7 +44,13 @@ class RobotController {
   virtual MotionCommand decide(const Observation& observation) = 0;
 };
 
-// Fills an observation of robot i of the world (sensing included).
+// Fills an observation of robot i of the world (sensing included); leaves
+// `neighbours` as it is.
 void observe(World& world, std::size_t robot, Observation& observation) noexcept;
+
+// Writes the messages of the robots within `range` metres of robot i (not
+// itself), in robot order, up to out.size(); returns how many it wrote.
+std::size_t gather_neighbours(const World& world, std::size_t robot, double range,
+                              std::span<NeighbourMessage> out) noexcept;
 
 }  // namespace swarm::sim

@@ -76,6 +76,7 @@ class SceneQueryScratch {
  private:
   friend class SceneIndex;
   std::vector<std::uint32_t> stamp_of_shape_;
+  std::vector<std::uint32_t> stamp_of_ray_primitive_;
   std::uint32_t current_stamp_ = 0;
 };
 
@@ -134,6 +135,18 @@ class SceneIndex {
   // Compressed rows: cell c holds cell_shapes_[cell_start_[c], cell_start_[c+1]).
   std::vector<std::uint32_t> cell_start_;
   std::vector<ShapeId> cell_shapes_;
+
+  // Ray casts test polygons edge by edge, each edge kept only in the cells
+  // it crosses (a large concave polygon costs a ray its nearby edges, not
+  // all of them); segments and circles are primitives of their own.
+  static constexpr std::uint32_t kWholeShape = 0xFFFFFFFFU;
+  struct RayPrimitive {
+    ShapeId shape;
+    std::uint32_t edge;  // polygon edge, or kWholeShape
+  };
+  std::vector<RayPrimitive> ray_primitives_;
+  std::vector<std::uint32_t> ray_cell_start_;
+  std::vector<std::uint32_t> ray_cell_primitives_;
 };
 
 // The index, or a message saying why it could not be built.

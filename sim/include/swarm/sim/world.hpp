@@ -7,9 +7,11 @@
 //
 // Rules of the world (documented for users of the simulator):
 // - A contact is a robot's disc overlapping a wall, an obstacle or another
-//   robot after a step. The robot is put back at its pose before that step
-//   with both speeds zero, and the contact is counted once per contact
-//   episode (a new count only after a step without contact).
+//   robot after a step. The robot is put back at its position before that
+//   step with speed zero; the turn of that step is kept (turning on the
+//   spot cannot make a disc touch anything), so a blocked robot can always
+//   turn away. The contact is counted once per contact episode (a new count
+//   only after a step without contact).
 // - A robot whose centre is within its goal radius has reached its goal: it
 //   stops and stays where it is, as an obstacle for the others.
 // - Range sensors see walls, static and moving obstacles and other robots;
@@ -22,6 +24,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "swarm/core/random.hpp"
 #include "swarm/sim/geometry.hpp"
@@ -114,7 +117,25 @@ class World {
  private:
   World(const WorldSetup& setup, SceneIndex index);
   bool touches_anything(std::size_t robot, const UnicycleState& state) noexcept;
-  double cast_from(std::size_t robot, const Ray& ray) noexcept;
+  // Robots and moving obstacles whose disc comes within `reach` of
+  // `centre` (robot `skip` left out), written to candidates_; returns how
+  // many. Uses the dynamic grid when there are many of them.
+  std::size_t dynamic_discs_near(Vec2 centre, double reach, std::size_t skip) noexcept;
+  void index_dynamic_discs() noexcept;
+  Circle dynamic_disc(std::size_t item) const noexcept;
+
+  // Uniform grid over the arena of the robots and moving obstacles, by
+  // centre, rebuilt once a step (after the obstacles moved, before the
+  // robots do); queries widen by the most a robot moves in a step.
+  struct DynamicGrid {
+    bool enabled = false;
+    double cell_size = 1.0;
+    std::size_t columns = 1;
+    std::size_t rows = 1;
+    std::vector<std::uint32_t> cell_start;  // columns * rows + 1
+    std::array<std::uint16_t, kMaxRobots + kMaxMovingObstacles> items{};
+    std::array<std::uint32_t, kMaxRobots + kMaxMovingObstacles> cell_of{};
+  };
 
   WorldSetup setup_;
   SceneIndex index_;
@@ -126,6 +147,12 @@ class World {
   std::array<RobotSetup, kMaxRobots> setups_{};
   std::array<RobotRecord, kMaxRobots> records_{};
   std::size_t robot_count_ = 0;
+  DynamicGrid grid_;
+  double largest_dynamic_radius_ = 0.0;
+  double largest_robot_step_ = 0.0;  // m, max speed times the time step
+  std::array<double, kMaxRangeRays> ray_cos_{};
+  std::array<double, kMaxRangeRays> ray_sin_{};
+  std::array<Circle, kMaxRobots + kMaxMovingObstacles> candidates_{};
   double time_ = 0.0;
   std::uint64_t steps_ = 0;
 };

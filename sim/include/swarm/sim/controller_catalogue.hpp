@@ -1,0 +1,32 @@
+// The controllers swarm_sim (and HIL) can run, by name. A kind that learns
+// keeps its state from one episode to the next, so the episodes of one seed
+// run in order; the others are independent per episode and can run in
+// parallel.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string_view>
+
+#include "swarm/sim/controller.hpp"
+
+namespace swarm::sim {
+
+struct ControllerKind {
+  std::string_view name;
+  std::string_view description;
+  bool learns = false;
+};
+
+std::span<const ControllerKind> controller_kinds() noexcept;
+const ControllerKind* find_controller_kind(std::string_view name) noexcept;
+
+// A controller of the named kind for robot `robot` of a run with `seed`
+// (learning kinds seed their generators from both); nullptr when the name
+// is unknown.
+std::unique_ptr<RobotController> make_controller(std::string_view name, std::uint64_t seed,
+                                                 std::size_t robot);
+
+}  // namespace swarm::sim

@@ -1,0 +1,56 @@
+#include "swarm/sim/controller_catalogue.hpp"
+
+#include <algorithm>
+#include <array>
+
+#include "swarm/sim/baselines.hpp"
+
+namespace swarm::sim {
+namespace {
+
+// The benchmark's trivial controller: full speed ahead, turn left on the
+// spot while the front reading is short.
+class WanderController final : public RobotController {
+ public:
+  void start_episode(const Observation&) override {}
+  MotionCommand decide(const Observation& o) override {
+    const double front = o.scan.rays > 0 ? o.scan.distance[0] : 1e9;
+    if (front < 0.5)
+      return {0.0, 2.0};
+    return {0.5, 0.0};
+  }
+};
+
+constexpr std::array kKinds{
+    ControllerKind{"potential_field",
+                   "artificial potential field: attraction to the goal, repulsion from range "
+                   "readings (deterministic)",
+                   false},
+    ControllerKind{"bug2", "Bug2 goal seeker with wall following (deterministic)", false},
+    ControllerKind{"wander", "full speed ahead, turn left while blocked (benchmark load)", false},
+};
+
+}  // namespace
+
+std::span<const ControllerKind> controller_kinds() noexcept {
+  return kKinds;
+}
+
+const ControllerKind* find_controller_kind(std::string_view name) noexcept {
+  const auto it = std::find_if(kKinds.begin(), kKinds.end(),
+                               [name](const ControllerKind& k) { return k.name == name; });
+  return it == kKinds.end() ? nullptr : &*it;
+}
+
+std::unique_ptr<RobotController> make_controller(std::string_view name, std::uint64_t /*seed*/,
+                                                 std::size_t /*robot*/) {
+  if (name == "potential_field")
+    return std::make_unique<PotentialFieldController>();
+  if (name == "bug2")
+    return std::make_unique<Bug2Controller>();
+  if (name == "wander")
+    return std::make_unique<WanderController>();
+  return nullptr;
+}
+
+}  // namespace swarm::sim
