@@ -90,6 +90,12 @@ MotionCommand Bug2Controller::decide(const Observation& o) {
     following_ = false;
     return steer(goal_bearing, settings_.max_speed, settings_.heading_gain);
   }
+  if (followed_for_ > settings_.give_up_after &&
+      reading_towards(o, goal_bearing) > 2.0 * settings_.obstacle_ahead) {
+    following_ = false;
+    start_ = position;  // a new M-line from here
+    return steer(goal_bearing, settings_.max_speed, settings_.heading_gain);
+  }
   // Follow the boundary with the obstacle on the right.
   if (front < settings_.obstacle_ahead)
     return {0.0, settings_.heading_gain * 0.5};

@@ -22,9 +22,9 @@ class WanderController final : public RobotController {
 };
 
 constexpr std::array kKinds{
-    ControllerKind{"potential_field",
+    ControllerKind{"apf",
                    "artificial potential field: attraction to the goal, repulsion from range "
-                   "readings (deterministic)",
+                   "readings (deterministic; alias potential_field)",
                    false},
     ControllerKind{"bug2", "Bug2 goal seeker with wall following (deterministic)", false},
     ControllerKind{"wander", "full speed ahead, turn left while blocked (benchmark load)", false},
@@ -37,6 +37,8 @@ std::span<const ControllerKind> controller_kinds() noexcept {
 }
 
 const ControllerKind* find_controller_kind(std::string_view name) noexcept {
+  if (name == "potential_field")
+    name = "apf";
   const auto it = std::find_if(kKinds.begin(), kKinds.end(),
                                [name](const ControllerKind& k) { return k.name == name; });
   return it == kKinds.end() ? nullptr : &*it;
@@ -44,7 +46,7 @@ const ControllerKind* find_controller_kind(std::string_view name) noexcept {
 
 std::unique_ptr<RobotController> make_controller(std::string_view name, std::uint64_t /*seed*/,
                                                  std::size_t /*robot*/) {
-  if (name == "potential_field")
+  if (name == "apf" || name == "potential_field")
     return std::make_unique<PotentialFieldController>();
   if (name == "bug2")
     return std::make_unique<Bug2Controller>();

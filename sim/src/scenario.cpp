@@ -23,6 +23,10 @@ namespace {
 
 constexpr double kDegree = std::numbers::pi / 180.0;
 constexpr int kPlacementAttempts = 1000;
+// Most (shape, grid cell) pairs the static obstacles may give the scene
+// index, counted a little more generously than SceneIndex::build does, so
+// that the loader refuses (with a line) what the index would refuse.
+constexpr auto kMaxIndexEntries = static_cast<double>(kMaxSceneIndexEntries) / 2.0;
 
 // An error at a node, turned into "file:line: message" at the top.
 struct ScenarioError {
@@ -55,6 +59,12 @@ void require_map(const YAML::Node& node, std::string_view what,
     if (!it->first.IsScalar())
       fail(it->first, std::string(what) + ": keys must be plain names");
     const std::string& key = it->first.Scalar();
+    // yaml-cpp keeps both entries of a repeated key and node[key] returns
+    // the first, so the later value would be ignored without a word.
+    for (auto earlier = node.begin(); earlier != it; ++earlier) {
+      if (earlier->first.Scalar() == key)
+        fail(it->first, std::string(what) + ": duplicate key '" + key + "'");
+    }
     if (std::find(allowed.begin(), allowed.end(), key) == allowed.end() &&
         std::find(more_allowed.begin(), more_allowed.end(), key) == more_allowed.end()) {
       std::string message = std::string(what) + ": unknown key '" + key + "' (known:";
@@ -69,6 +79,9 @@ void require_map(const YAML::Node& node, std::string_view what,
       message += ')';
       fail(it->first, message);
     }
+    // An empty value's mark is that of the next token, often a later line.
+    if (it->second.IsNull())
+      fail(it->first, std::string(what) + ": " + key + " has no value");
   }
 }
 
@@ -79,8 +92,11 @@ double number(const YAML::Node& node, std::string_view what) {
   double value = 0.0;
   const char* first = text.data();
   const char* last = text.data() + text.size();
-  if (first != last && *first == '+')
+  if (first != last && *first == '+') {
     ++first;
+    if (first != last && *first == '-')
+      fail(node, std::string(what) + " must be a finite number, not '" + text + "'");
+  }
   const auto [end, error] = std::from_chars(first, last, value);
   if (error != std::errc{} || end != last || first == last || !std::isfinite(value))
     fail(node, std::string(what) + " must be a finite number, not '" + text + "'");
@@ -137,10 +153,14 @@ std::vector<Vec2> points(const YAML::Node& node, std::string_view what, std::siz
   if (!node.IsSequence())
     fail(node, std::string(what) + " must be a list of points [[x, y], ...]");
   if (node.size() < min_count || node.size() > max_count) {
-    fail(node, std::string(what) + " needs " + std::to_string(min_count) + " to " +
-                   std::to_string(max_count) + " points, has " + std::to_string(node.size()));
+    const std::string wanted = min_count == max_count
+                                   ? std::to_string(min_count)
+                                   : std::to_string(min_count) + " to " + std::to_string(max_count);
+    fail(node,
+         std::string(what) + " needs " + wanted + " points, has " + std::to_string(node.size()));
   }
   std::vector<Vec2> result;
+  result.reserve(node.size());
   for (std::size_t i = 0; i < node.size(); ++i)
     result.push_back(point(node[i], std::string(what) + " point " + std::to_string(i + 1)));
   return result;
@@ -239,6 +259,7 @@ ScenarioMovingObstacle moving_obstacle(const YAML::Node& node, std::size_t index
   const std::vector<Vec2> way =
       points(node["path"], what + " path", 1, WaypointPath::kMaxWaypoints);
   std::vector<PathPoint> path_points;
+  path_points.reserve(way.size());
   for (const Vec2& p : way)
     path_points.push_back({p.x, p.y});
   auto path = WaypointPath::make(path_points.data(), path_points.size(), speed, mode);
@@ -325,8 +346,10 @@ RobotSpawn spawn(const YAML::Node& node, const RobotSetup& defaults) {
               kRobotBodyKeys);
   if (!node["start_region"])
     fail(node, "spawn needs start_region {min: [x, y], max: [x, y]}");
-  if (node["goal"].IsDefined() == node["goal_region"].IsDefined())
-    fail(node, "spawn needs exactly one of goal [x, y] or goal_region");
+  if (node["goal"] && node["goal_region"])
+    fail(node["goal_region"], "spawn has both goal and goal_region (give exactly one)");
+  if (!node["goal"] && !node["goal_region"])
+    fail(node, "spawn needs one of goal [x, y] or goal_region");
   RobotSpawn result;
   result.prototype = defaults;
   read_robot_body(node, "spawn", result.prototype);
@@ -346,28 +369,73 @@ bool inside(const Aabb& box, Vec2 p) {
   return p.x >= box.min.x && p.x <= box.max.x && p.y >= box.min.y && p.y <= box.max.y;
 }
 
+// The static obstacle (0-based, in file order) that holds point p, if any.
+std::optional<std::size_t> index_of_obstacle_at(Vec2 p, const SceneIndex& index,
+                                                SceneQueryScratch& scratch) {
+  if (const auto contact = index.deepest_contact(Circle{p, 1e-9}, scratch))
+    return contact->shape;
+  return std::nullopt;
+}
+
 double placement_cell_size(const Scenario& s) {
   return std::max(0.25, std::min(s.world.sensor.max_range, 2.0));
 }
 
-bool start_is_free(const Circle& disc, const Scenario& scenario, const SceneIndex& index,
-                   SceneQueryScratch& scratch, const std::vector<RobotSetup>& placed) {
+Aabb box_of(const StaticShape& shape) {
+  return std::visit([](const auto& s) { return bounding_box(s); }, shape);
+}
+
+// What a start disc overlaps, if anything.
+struct StartConflict {
+  enum class Kind { kNone, kBorder, kObstacle, kMovingObstacle, kRobot };
+  Kind kind = Kind::kNone;
+  std::size_t index = 0;  // of the obstacle, moving obstacle or placed robot
+};
+
+StartConflict start_conflict(const Circle& disc, const Scenario& scenario, const SceneIndex& index,
+                             SceneQueryScratch& scratch, const std::vector<RobotSetup>& placed) {
+  using Kind = StartConflict::Kind;
   if (disc.center.x - disc.radius < 0.0 || disc.center.y - disc.radius < 0.0 ||
       disc.center.x + disc.radius > scenario.world.width ||
       disc.center.y + disc.radius > scenario.world.height)
-    return false;
-  if (index.deepest_contact(disc, scratch))
-    return false;
-  for (const ScenarioMovingObstacle& m : scenario.moving_obstacles) {
-    const PathPoint p = m.obstacle.path.position_at(0.0);
-    if (disc_contact(disc, Circle{{p.x, p.y}, m.obstacle.radius}))
-      return false;
+    return {Kind::kBorder, 0};
+  if (const auto contact = index.deepest_contact(disc, scratch))
+    return {Kind::kObstacle, contact->shape};  // shapes are the obstacles in order
+  for (std::size_t m = 0; m < scenario.moving_obstacles.size(); ++m) {
+    const MovingObstacle& o = scenario.moving_obstacles[m].obstacle;
+    const PathPoint p = o.path.position_at(0.0);
+    if (disc_contact(disc, Circle{{p.x, p.y}, o.radius}))
+      return {Kind::kMovingObstacle, m};
   }
-  for (const RobotSetup& other : placed) {
+  for (std::size_t r = 0; r < placed.size(); ++r) {
+    const RobotSetup& other = placed[r];
     if (disc_contact(disc, Circle{{other.start.x, other.start.y}, other.radius}))
-      return false;
+      return {Kind::kRobot, r};
   }
-  return true;
+  return {};
+}
+
+std::string robot_name(const Scenario& scenario, std::size_t i) {
+  return i < scenario.robots.size() ? scenario.robots[i].name
+                                    : "spawned robot " + std::to_string(i + 1);
+}
+
+std::string describe(const StartConflict& conflict, const Scenario& scenario) {
+  switch (conflict.kind) {
+    case StartConflict::Kind::kNone:
+      break;
+    case StartConflict::Kind::kBorder:
+      return "the arena border";
+    case StartConflict::Kind::kObstacle:
+      return "obstacle " + std::to_string(conflict.index + 1);
+    case StartConflict::Kind::kMovingObstacle:
+      return "moving obstacle " + scenario.moving_obstacles[conflict.index].name + " (at t = 0)";
+    case StartConflict::Kind::kRobot:
+      return conflict.index < scenario.robots.size()
+                 ? "robot " + robot_name(scenario, conflict.index)
+                 : robot_name(scenario, conflict.index);
+  }
+  return "nothing";
 }
 
 Scenario scenario_from(const YAML::Node& root, std::string_view file_name) {
@@ -446,18 +514,60 @@ Scenario scenario_from(const YAML::Node& root, std::string_view file_name) {
   }
   if (s.spawn) {
     const YAML::Node at = root["spawn"];
-    for (const Aabb* box : {&s.spawn->start_region, &s.spawn->goal_region}) {
-      if (!inside(arena_box, box->min) || !inside(arena_box, box->max))
-        fail(at, "spawn regions must lie in the arena");
+    const RobotSpawn& sp = *s.spawn;
+    if (!inside(arena_box, sp.start_region.min) || !inside(arena_box, sp.start_region.max))
+      fail(at["start_region"], "spawn start_region must lie in the arena");
+    if (!inside(arena_box, sp.goal_region.min) || !inside(arena_box, sp.goal_region.max)) {
+      if (at["goal"])
+        fail(at["goal"], "spawn goal is outside the arena");
+      fail(at["goal_region"], "spawn goal_region must lie in the arena");
     }
   }
   for (std::size_t i = 0; i < s.moving_obstacles.size(); ++i) {
     const WaypointPath& path = s.moving_obstacles[i].obstacle.path;
     for (std::size_t k = 0; k < path.waypoint_count(); ++k) {
-      if (!inside(arena_box, {path.waypoint(k).x, path.waypoint(k).y}))
-        fail(root["moving_obstacles"][i]["path"],
-             "moving obstacle " + std::to_string(i + 1) + " path leaves the arena");
+      if (!inside(arena_box, {path.waypoint(k).x, path.waypoint(k).y})) {
+        fail(root["moving_obstacles"][i]["path"][k], "moving obstacle " + std::to_string(i + 1) +
+                                                         " path leaves the arena at point " +
+                                                         std::to_string(k + 1));
+      }
     }
+  }
+  // World::build indexes the obstacles and the arena walls on a grid of
+  // placement_cell_size cells; refuse here, with a line, what it would
+  // refuse, and obstacles that would fill the grid with too many entries.
+  const double cell = placement_cell_size(s);
+  const auto cells_of = [cell](const Aabb& box) {
+    return (std::floor((box.max.x - box.min.x) / cell) + 2.0) *
+           (std::floor((box.max.y - box.min.y) / cell) + 2.0);
+  };
+  Aabb span = arena_box;
+  double entries = 0.0;
+  for (std::size_t i = 0; i < s.obstacles.size(); ++i) {
+    const Aabb box = box_of(s.obstacles[i]);
+    if (!overlaps(box, arena_box))
+      fail(root["obstacles"][i], "obstacle " + std::to_string(i + 1) + " lies outside the arena");
+    span = merge(span, box);
+    entries += cells_of(box);
+    if (const auto* polygon = std::get_if<Polygon>(&s.obstacles[i])) {
+      for (std::size_t e = 0; e < polygon->vertex_count; ++e)
+        entries += cells_of(bounding_box(polygon->edge(e)));
+    }
+    if (!(entries <= kMaxIndexEntries)) {
+      std::ostringstream message;
+      message << "obstacles 1 to " << i + 1 << " cover too much of the scene grid (cells of "
+              << cell << " m); use fewer or smaller obstacles";
+      fail(root["obstacles"][i], message.str());
+    }
+  }
+  const double columns = std::floor((span.max.x - span.min.x) / cell) + 1.0;
+  const double rows = std::floor((span.max.y - span.min.y) / cell) + 1.0;
+  if (!(columns * rows <= static_cast<double>(kMaxSceneGridCells))) {
+    std::ostringstream message;
+    message << "the arena and its obstacles span " << span.max.x - span.min.x << " x "
+            << span.max.y - span.min.y << " m, more than a scene grid of " << kMaxSceneGridCells
+            << " cells of " << cell << " m holds (the cell is the sensor max_range, 0.25 to 2 m)";
+    fail(arena, message.str());
   }
   // The static obstacles must index, and each listed robot's start (before
   // jitter) must be free of obstacles, the border and the robots before it.
@@ -468,12 +578,18 @@ Scenario scenario_from(const YAML::Node& root, std::string_view file_name) {
   std::vector<RobotSetup> placed;
   for (std::size_t i = 0; i < s.robots.size(); ++i) {
     const RobotSetup& r = s.robots[i].setup;
-    if (!start_is_free({{r.start.x, r.start.y}, r.radius}, s, *built.index, scratch, placed)) {
+    const StartConflict conflict =
+        start_conflict({{r.start.x, r.start.y}, r.radius}, s, *built.index, scratch, placed);
+    if (conflict.kind != StartConflict::Kind::kNone) {
       fail(robots[i]["start"],
-           "robot " + std::to_string(i + 1) +
-               " start overlaps an obstacle, the arena border or another robot");
+           "robot " + std::to_string(i + 1) + " start overlaps " + describe(conflict, s));
     }
     placed.push_back(r);
+    if (index_of_obstacle_at(r.goal, *built.index, scratch)) {
+      fail(robots[i]["goal"],
+           "robot " + std::to_string(i + 1) + " goal lies inside obstacle " +
+               std::to_string(*index_of_obstacle_at(r.goal, *built.index, scratch) + 1));
+    }
   }
   return s;
 }
@@ -540,6 +656,7 @@ EpisodeRobotsResult place_episode_robots(const Scenario& scenario, std::size_t c
   SceneQueryScratch scratch = built.index->make_scratch();
   for (std::size_t i = 0; i < count; ++i) {
     bool placed = false;
+    StartConflict conflict;
     for (int attempt = 0; attempt < kPlacementAttempts && !placed; ++attempt) {
       RobotSetup candidate;
       if (i < scenario.robots.size()) {
@@ -564,7 +681,13 @@ EpisodeRobotsResult place_episode_robots(const Scenario& scenario, std::size_t c
                           rng.uniform(sp.goal_region.min.y, sp.goal_region.max.y)};
       }
       const Circle disc{{candidate.start.x, candidate.start.y}, candidate.radius};
-      if (start_is_free(disc, scenario, *built.index, scratch, result.robots)) {
+      conflict = start_conflict(disc, scenario, *built.index, scratch, result.robots);
+      if (conflict.kind == StartConflict::Kind::kNone && i >= scenario.robots.size()) {
+        // A spawned goal inside an obstacle is drawn again too.
+        if (const auto inside = index_of_obstacle_at(candidate.goal, *built.index, scratch))
+          conflict = {StartConflict::Kind::kObstacle, *inside};
+      }
+      if (conflict.kind == StartConflict::Kind::kNone) {
         result.robots.push_back(candidate);
         placed = true;
       } else if (i < scenario.robots.size() && scenario.robots[i].jitter.position == 0.0 &&
@@ -573,12 +696,10 @@ EpisodeRobotsResult place_episode_robots(const Scenario& scenario, std::size_t c
       }
     }
     if (!placed) {
-      const std::string name = i < scenario.robots.size()
-                                   ? scenario.robots[i].name
-                                   : "spawned robot " + std::to_string(i + 1);
       result.robots.clear();
-      result.error = "scenario '" + scenario.name + "': no free start for " + name +
-                     " (it overlaps an obstacle, the arena border or another robot)";
+      result.error = "scenario '" + scenario.name + "': no free start for " +
+                     robot_name(scenario, i) + " (the last one tried overlaps " +
+                     describe(conflict, scenario) + ")";
       return result;
     }
   }

@@ -148,6 +148,32 @@ SceneIndexBuildResult SceneIndex::build(StaticScene scene, double cell_size) {
   index.columns_ = static_cast<std::size_t>(columns);
   index.rows_ = static_cast<std::size_t>(rows);
   const std::size_t cell_count = index.columns_ * index.rows_;
+  // An upper bound of the entries (every cell of each bounding box) before
+  // anything is allocated.
+  {
+    const auto cells_of = [&index](const Aabb& box) {
+      const CellRange r = index.cells_covering(box);
+      return static_cast<double>(r.last_column - r.first_column + 1) *
+             static_cast<double>(r.last_row - r.first_row + 1);
+    };
+    double entries = 0.0;
+    for (ShapeId id = 0; id < shape_count; ++id) {
+      entries += cells_of(scene.bounding_box(id));
+      if (scene.kind(id) == ShapeKind::kPolygon) {
+        const Polygon& polygon = scene.polygons_[scene.refs_[id].slot];
+        for (std::size_t e = 0; e < polygon.vertex_count; ++e)
+          entries += cells_of(sim::bounding_box(polygon.edge(e)));
+      } else {
+        entries += cells_of(scene.bounding_box(id));
+      }
+      if (entries > static_cast<double>(kMaxSceneIndexEntries)) {
+        result.error = "shapes 0 to " + std::to_string(id) + " cover more than " +
+                       std::to_string(kMaxSceneIndexEntries) + " cells of " +
+                       std::to_string(cell_size) + " m; use fewer or smaller shapes";
+        return result;
+      }
+    }
+  }
   const double slack = kCellSlackShare * cell_size;
 
   // Does this shape touch cell (column, row)? Polygons are kept in every

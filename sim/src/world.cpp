@@ -21,9 +21,10 @@ bool finite_state(const UnicycleState& s) noexcept {
 
 // Above this many robots and moving obstacles the dynamic grid beats
 // testing them all (measured with bench/sim_bench).
-constexpr std::size_t kDynamicGridThreshold = 12;
-// Most cells of the dynamic grid (its rebuild clears them every step).
-constexpr std::size_t kMaxDynamicGridCells = 4096;
+constexpr std::size_t kDynamicGridThreshold = 32;
+// Most cells of the dynamic grid per disc in it (its rebuild clears every
+// cell each step).
+constexpr std::size_t kDynamicGridCellsPerDisc = 8;
 
 }  // namespace
 
@@ -114,20 +115,22 @@ WorldBuildResult World::build(const WorldSetup& setup, const StaticScene& obstac
     world.ray_cos_[k] = std::cos(setup.sensor.angles[k]);
     world.ray_sin_[k] = std::sin(setup.sensor.angles[k]);
   }
-  for (std::size_t i = 0; i < robots.size(); ++i) {
-    world.largest_dynamic_radius_ = std::max(world.largest_dynamic_radius_, robots[i].radius);
+  for (const RobotSetup& r : robots) {
+    world.largest_dynamic_radius_ = std::max(world.largest_dynamic_radius_, r.radius);
     world.largest_robot_step_ =
-        std::max(world.largest_robot_step_, std::abs(robots[i].limits.max_speed) * setup.time_step);
+        std::max(world.largest_robot_step_, std::abs(r.limits.max_speed) * setup.time_step);
   }
-  for (std::size_t m = 0; m < moving.size(); ++m)
-    world.largest_dynamic_radius_ = std::max(world.largest_dynamic_radius_, moving[m].radius);
+  for (const MovingObstacle& m : moving)
+    world.largest_dynamic_radius_ = std::max(world.largest_dynamic_radius_, m.radius);
   DynamicGrid& grid = world.grid_;
   grid.enabled = robots.size() + moving.size() > kDynamicGridThreshold;
   if (grid.enabled) {
     // Cells of about a sensing reach, fewer when the arena is large.
     grid.cell_size = std::max(1.0, 0.5 * setup.sensor.max_range);
+    const auto most_cells =
+        static_cast<double>(kDynamicGridCellsPerDisc * (robots.size() + moving.size()));
     while (std::ceil(setup.width / grid.cell_size) * std::ceil(setup.height / grid.cell_size) >
-           static_cast<double>(kMaxDynamicGridCells))
+           most_cells)
       grid.cell_size *= 1.5;
     grid.columns = static_cast<std::size_t>(std::ceil(setup.width / grid.cell_size));
     grid.rows = static_cast<std::size_t>(std::ceil(setup.height / grid.cell_size));

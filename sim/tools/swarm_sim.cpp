@@ -692,6 +692,11 @@ int main(int argc, char** argv) {
                   k.learns ? " [learns]" : "");
     return 0;
   }
+  // Aliases (potential_field) report under the controller's name (apf).
+  for (std::string* name : {&run.controller, &bench.controller}) {
+    if (const auto* kind = swarm::sim::find_controller_kind(*name))
+      *name = std::string(kind->name);
+  }
   if (*bench_cmd)
     return bench_command(bench);
   return run_command(run);

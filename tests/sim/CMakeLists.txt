@@ -2,9 +2,11 @@ swarm_add_test(sim_test
   SOURCES geometry_test.cpp scene_index_test.cpp kinematics_test.cpp waypoint_path_test.cpp world_test.cpp
           baselines_test.cpp
           maze_test.cpp multiplexer_test.cpp
+          scenario_test.cpp determinism_test.cpp
   LINKS swarm::sim
   LABELS sim)
-target_compile_definitions(sim_test PRIVATE SWARM_MAZES_DIR="${PROJECT_SOURCE_DIR}/sim/mazes")
+target_compile_definitions(sim_test PRIVATE SWARM_MAZES_DIR="${PROJECT_SOURCE_DIR}/sim/mazes"
+                                            SWARM_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/sim/scenarios")
 
 add_test(NAME xcs_bench_cli
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/xcs_bench_cli_test.sh $<TARGET_FILE:xcs_bench>
@@ -15,3 +17,10 @@ swarm_add_test(sim_allocation_test
   SOURCES sim_allocation_test.cpp
   LINKS swarm::sim swarm::test_allocation_counter
   LABELS sim)
+
+# swarm_sim end to end: outputs, same seed byte-identical traces (also across
+# --jobs), bench line, bad input exit 2; --plot needs the host's matplotlib.
+add_test(NAME swarm_sim_cli
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/swarm_sim_cli_test.sh $<TARGET_FILE:swarm_sim_cli>
+                 ${PROJECT_SOURCE_DIR}/sim/scenarios)
+set_tests_properties(swarm_sim_cli PROPERTIES LABELS "sim:host-only" TIMEOUT 300)

@@ -97,3 +97,64 @@ TEST(SimAllocation, WorldStepsAndSensingAllocateNothing) {
 
 }  // namespace
 }  // namespace swarm::sim
+
+#include "swarm/sim/baselines.hpp"
+#include "swarm/sim/episode_runner.hpp"
+
+namespace swarm::sim {
+namespace {
+
+// The control loop of the simulator: 40 robots (the dynamic-disc grid is
+// on), moving obstacles, noisy sensors, neighbour messages and a recorded
+// trace; the second episode of a runner allocates nothing.
+TEST(SimAllocation, AnEpisodeOfManyRobotsAllocatesNothingAfterTheFirst) {
+  WorldSetup setup;
+  setup.width = 30.0;
+  setup.height = 30.0;
+  setup.sensor = RangeSensorModel::evenly_spaced(8, 2.0);
+  setup.sensor.noise_std = 0.01;
+  setup.sensor.dropout = 0.02;
+  StaticScene scene;
+  scene.add(Circle{{15.0, 15.0}, 2.0});
+  const PathPoint path[2] = {{8.0, 4.0}, {8.0, 26.0}};
+  std::array<MovingObstacle, 3> movers{};
+  for (std::size_t m = 0; m < movers.size(); ++m) {
+    const PathPoint shifted[2] = {{path[0].x + 6.0 * static_cast<double>(m), path[0].y},
+                                  {path[1].x + 6.0 * static_cast<double>(m), path[1].y}};
+    movers[m].path = WaypointPath::make(shifted, 2, 0.3, PathMode::kBackAndForth).path.value();
+  }
+  std::vector<RobotSetup> robots(40);
+  for (std::size_t i = 0; i < robots.size(); ++i) {
+    robots[i].start = {1.0, 0.7 * static_cast<double>(i) + 1.0, 0.0, 0.0, 0.0};
+    robots[i].goal = {28.0, 30.0 - robots[i].start.y};
+  }
+  std::vector<PotentialFieldController> fields(20);
+  std::vector<Bug2Controller> bugs(20);
+  std::vector<RobotController*> controllers;
+  for (std::size_t i = 0; i < 20; ++i) {
+    controllers.push_back(&fields[i]);
+    controllers.push_back(&bugs[i]);
+  }
+  EpisodeRunSettings settings;
+  settings.step_limit = 400;
+  settings.max_robots = robots.size();
+  settings.record_trace = true;
+  settings.trace_every = 3;
+  settings.communication_range = 3.0;
+  EpisodeRunner runner(settings);
+
+  auto first = World::build(setup, scene, movers, robots);
+  ASSERT_TRUE(first.world.has_value()) << first.error;
+  auto second = World::build(setup, scene, movers, robots);
+  ASSERT_TRUE(second.world.has_value()) << second.error;
+  runner.run(*first.world, controllers);
+
+  const long before = swarm::testing::heap_operations();
+  const EpisodeOutcome outcome = runner.run(*second.world, controllers);
+  EXPECT_EQ(swarm::testing::heap_operations() - before, 0);
+  EXPECT_EQ(outcome.robots.size(), 40U);
+  EXPECT_GT(outcome.trace.size(), 40U * 100U);
+}
+
+}  // namespace
+}  // namespace swarm::sim

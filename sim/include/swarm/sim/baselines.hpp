@@ -32,11 +32,17 @@ struct Bug2Settings {
   double obstacle_ahead = 0.35;   // m: a front reading below this starts wall following
   double wall_distance = 0.3;     // m kept to the wall while following it
   double m_line_tolerance = 0.1;  // m: "on the M-line"
+  // s of wall following after which the robot heads for the goal again on a
+  // new M-line from where it is, if the way to the goal is free (boundaries
+  // that never meet the M-line, for example after following one obstacle
+  // onto another, would otherwise be followed for ever).
+  double give_up_after = 40.0;
 };
 
 // Bug2: drive along the M-line (start to goal); on meeting an obstacle,
 // follow its boundary (keeping it on the right) until the M-line is met
-// again closer to the goal than where the obstacle was hit.
+// again closer to the goal than where the obstacle was hit, or, after
+// `give_up_after` seconds, start over with a new M-line from there.
 class Bug2Controller final : public RobotController {
  public:
   explicit Bug2Controller(const Bug2Settings& settings = {}) : settings_(settings) {}

@@ -28,6 +28,10 @@ enum class ShapeKind : std::uint8_t { kSegment, kCircle, kPolygon };
 
 // Most grid cells a SceneIndex accepts (bounds the build's memory).
 inline constexpr std::size_t kMaxSceneGridCells = std::size_t{1} << 22;
+// Most (shape, cell) entries a SceneIndex accepts, counted over the cells of
+// each shape's bounding box and of each polygon edge's (bounds the build's
+// memory and keeps its 32-bit offsets from overflowing).
+inline constexpr std::size_t kMaxSceneIndexEntries = std::size_t{1} << 24;
 
 // A list of static shapes of mixed kinds; build-time only.
 class StaticScene {
@@ -85,8 +89,9 @@ struct SceneIndexBuildResult;
 class SceneIndex {
  public:
   // Fails (with a message) when cell_size is not a positive finite number,
-  // a shape has a non-finite coordinate or a negative radius, or the grid
-  // would exceed kMaxSceneGridCells cells.
+  // a shape has a non-finite coordinate or a negative radius, the grid
+  // would exceed kMaxSceneGridCells cells or the entries
+  // kMaxSceneIndexEntries.
   static SceneIndexBuildResult build(StaticScene scene, double cell_size);
 
   const StaticScene& scene() const noexcept { return scene_; }

@@ -1,0 +1,103 @@
+#!/usr/bin/env bash
+# swarm_sim end to end: the run folder's files and summary line; same seed
+# gives byte-identical episodes.csv and trajectories.csv (also with --jobs 2
+# against --jobs 1), another seed differs; bench prints its JSON line; bad
+# flags and scenario files exit with code 2 and name what is wrong.
+#   swarm_sim_cli_test.sh SWARM_SIM SCENARIOS_DIR
+set -u
+sim=$1
+scenarios=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+failures=0
+fail() {
+  echo "FAIL: $*"
+  failures=$((failures + 1))
+}
+
+run() {  # run OUT_DIR SEED EXTRA_FLAGS...
+  local out=$1
+  local seed=$2
+  shift 2
+  "$sim" run --scenario "$scenarios/u_trap.yaml" --controller bug2 --episodes 4 --seed "$seed" \
+    --step-limit 300 --out "$tmp/$out" --no-progress "$@" > "$tmp/$out.stdout" 2> "$tmp/$out.stderr"
+}
+
+run a 5 || fail "run a exited $?: $(cat "$tmp/a.stderr")"
+run b 5 || fail "run b exited $?"
+run c 5 --jobs 2 || fail "run c exited $?"
+run d 6 || fail "run d exited $?"
+for f in episodes.csv trajectories.csv summary.json scenario.json; do
+  [ -s "$tmp/a/$f" ] || fail "run a wrote no $f"
+done
+head -n 1 "$tmp/a/episodes.csv" | grep -qx 'episode,robot,steps,reached,collisions,path_length,seed' ||
+  fail "episodes.csv header: $(head -n 1 "$tmp/a/episodes.csv")"
+head -n 1 "$tmp/a/trajectories.csv" | grep -qx 'episode,t,robot,x,y,theta,seed' ||
+  fail "trajectories.csv header: $(head -n 1 "$tmp/a/trajectories.csv")"
+[ "$(wc -l < "$tmp/a/episodes.csv")" -eq 17 ] || fail "episodes.csv has $(wc -l < "$tmp/a/episodes.csv") lines, want 1 + 4 x 4"
+for f in episodes.csv trajectories.csv; do
+  cmp -s "$tmp/a/$f" "$tmp/b/$f" || fail "same seed, different $f"
+  cmp -s "$tmp/a/$f" "$tmp/c/$f" || fail "--jobs 2 changed $f"
+done
+cmp -s "$tmp/a/trajectories.csv" "$tmp/d/trajectories.csv" && fail "seed 6 gave seed 5's trajectories"
+/usr/bin/python3 - "$tmp/a.stdout" "$tmp/a/summary.json" <<'PY' || fail "summary line"
+import json, sys
+line = json.loads(open(sys.argv[1]).read().strip().splitlines()[-1])
+saved = json.load(open(sys.argv[2]))
+for key in ("scenario", "controller", "episodes", "robots", "success_rate",
+            "success_rate_last50", "mean_steps", "collisions"):
+    assert key in line, key
+assert line["scenario"] == "u_trap" and line["controller"] == "bug2", line
+assert line["episodes"] == 4 and line["robots"] == 4, line
+assert 0.0 <= line["success_rate"] <= 1.0
+assert line["success_rate"] == saved["success_rate"]
+PY
+# --plot: the figures beside the data, the summary still the last line.
+run e 5 --plot || fail "run e --plot exited $?: $(tail -n 3 "$tmp/e.stderr")"
+for f in trajectories.png trajectories.svg convergence.png convergence.svg; do
+  [ -s "$tmp/e/$f" ] || fail "--plot wrote no $f"
+done
+tail -n 1 "$tmp/e.stdout" | /usr/bin/python3 -c 'import json, sys; json.loads(sys.stdin.read())' ||
+  fail "--plot: last stdout line is not the summary"
+[ "$failures" -eq 0 ] && echo "ok: run files, summary line, same seed byte-identical (jobs 1 and 2), other seed differs"
+
+"$sim" bench --scenario "$scenarios/u_trap.yaml" --seconds 0.2 > "$tmp/bench.stdout" ||
+  fail "bench exited $?"
+/usr/bin/python3 - "$tmp/bench.stdout" <<'PY' || fail "bench line: $(cat "$tmp/bench.stdout")"
+import json, sys
+line = json.loads(open(sys.argv[1]).read().strip().splitlines()[-1])
+assert line["robots"] == 4 and line["rays"] == 8 and line["obstacles"] == 4, line
+assert line["robot_steps_per_s"] > 0, line
+PY
+
+expect_bad_input() {  # expect_bad_input "FRAGMENT" ARGS...
+  local fragment=$1
+  shift
+  "$sim" "$@" > "$tmp/out" 2> "$tmp/err"
+  local rc=$?
+  if [ "$rc" -ne 2 ] || ! grep -qF -- "$fragment" "$tmp/err"; then
+    fail "swarm_sim $* -> exit $rc, stderr: $(head -c 300 "$tmp/err") (wanted exit 2 and '$fragment')"
+  else
+    echo "ok: exit 2: $(head -n 1 "$tmp/err")"
+  fi
+}
+printf 'arena: {width: 10, height: 5}\nstep_limit: 100\nrobots:\n  - {start: [1, 1, 0], goal: [8, 4]}\n  - {start: [1, 1.2, 0], goal: [8, 4]}\n' > "$tmp/overlap.yaml"
+printf 'arena: {width: 10, height: 5}\nstep_limit: 100\nrobots:\n  - {start: [1, 1, 0], goal: [8, 4], sped: 2}\n' > "$tmp/typo.yaml"
+printf 'arena: {width: 10, height: 5\n' > "$tmp/syntax.yaml"
+expect_bad_input "overlap.yaml:5:" run --scenario "$tmp/overlap.yaml" --controller bug2 --out "$tmp/x"
+expect_bad_input "typo.yaml:4: robot 1: unknown key 'sped'" run --scenario "$tmp/typo.yaml" --controller bug2 --out "$tmp/x"
+expect_bad_input "syntax.yaml:" run --scenario "$tmp/syntax.yaml" --controller bug2 --out "$tmp/x"
+expect_bad_input "missing.yaml:0: cannot open" run --scenario "$tmp/missing.yaml" --controller bug2 --out "$tmp/x"
+expect_bad_input "unknown controller 'nope'" run --scenario "$scenarios/u_trap.yaml" --controller nope --out "$tmp/x"
+expect_bad_input "--episodes" run --scenario "$scenarios/u_trap.yaml" --controller bug2 --episodes 0 --out "$tmp/x"
+expect_bad_input "--robots" run --scenario "$scenarios/u_trap.yaml" --controller bug2 --robots 300 --out "$tmp/x"
+expect_bad_input "--trace" run --scenario "$scenarios/u_trap.yaml" --controller bug2 --trace some --out "$tmp/x"
+expect_bad_input "no free start" run --scenario "$scenarios/u_trap.yaml" --controller bug2 --robots 250 --out "$tmp/x"
+expect_bad_input "--out" run --scenario "$scenarios/u_trap.yaml" --controller bug2
+[ -e "$tmp/x" ] && fail "a rejected run created its output folder"
+
+if [ "$failures" -ne 0 ]; then
+  echo "$failures failure(s)"
+  exit 1
+fi
+echo "all swarm_sim checks passed"
