@@ -9,7 +9,7 @@ step_limit: 1500
 sensor: {rays: 8, max_range: 2.0}
 robot_defaults:
   radius: 0.2
-  goal_radius: 0.6
+  goal_radius: 1.0
   max_speed: 0.5
   max_turn_rate: 2.0
   max_acceleration: 1.0
