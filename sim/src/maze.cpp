@@ -1,9 +1,10 @@
 #include "swarm/sim/maze.hpp"
 
 #include <deque>
-#include <fstream>
 #include <numeric>
 #include <sstream>
+
+#include "whole_file.hpp"
 
 namespace swarm::sim {
 namespace {
@@ -101,15 +102,13 @@ MazeParseResult Maze::parse(std::string_view text, std::string_view source) {
 }
 
 MazeParseResult Maze::load(const std::string& path) {
-  std::ifstream file(path, std::ios::binary);
-  if (!file) {
+  const std::optional<std::string> text = read_whole_file(path);
+  if (!text) {
     MazeParseResult result;
     result.error = path + ": cannot open file";
     return result;
   }
-  std::ostringstream text;
-  text << file.rdbuf();
-  return parse(text.str(), path);
+  return parse(*text, path);
 }
 
 MazePosition Maze::neighbour(MazePosition p, int direction) const noexcept {

@@ -10,13 +10,14 @@
 #include <array>
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <initializer_list>
 #include <numbers>
 #include <span>
 #include <sstream>
 #include <string>
 #include <utility>
+
+#include "whole_file.hpp"
 
 namespace swarm::sim {
 namespace {
@@ -617,15 +618,13 @@ ScenarioLoadResult parse_scenario(std::string_view yaml_text, std::string_view f
 }
 
 ScenarioLoadResult load_scenario_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
+  const std::optional<std::string> text = read_whole_file(path);
+  if (!text) {
     ScenarioLoadResult result;
     result.error = path + ":0: cannot open the file";
     return result;
   }
-  std::ostringstream contents;
-  contents << in.rdbuf();
-  return parse_scenario(contents.str(), path);
+  return parse_scenario(*text, path);
 }
 
 StaticScene static_scene_of(const Scenario& scenario) {

@@ -128,7 +128,7 @@ TEST(Scenario, UTrapHasFourRobotsThreeMovingObstaclesAndAConcaveU) {
   EXPECT_DOUBLE_EQ(s.world.width, 12.0);
   EXPECT_DOUBLE_EQ(s.world.height, 8.0);
   EXPECT_DOUBLE_EQ(s.robots[3].setup.start.y, 4.9);
-  EXPECT_DOUBLE_EQ(s.robots[0].setup.goal_radius, 0.6);  // from robot_defaults
+  EXPECT_DOUBLE_EQ(s.robots[0].setup.goal_radius, 1.0);  // from robot_defaults
   EXPECT_DOUBLE_EQ(s.robots[0].jitter.heading, 10.0 * kDeg);
   ASSERT_TRUE(s.spawn.has_value());
   ASSERT_TRUE(s.spawn->heading.has_value());
