@@ -321,7 +321,9 @@ ScenarioRobot robot(const YAML::Node& node, std::size_t index, const RobotSetup&
 RangeSensorModel sensor(const YAML::Node& node) {
   require_map(node, "sensor", {"rays", "angles_deg", "max_range", "noise_std", "dropout"});
   const std::size_t rays =
-      node["rays"] ? whole_number(node["rays"], "sensor rays", 1, kMaxRangeRays) : 8;
+      node["rays"]
+          ? static_cast<std::size_t>(whole_number(node["rays"], "sensor rays", 1, kMaxRangeRays))
+          : std::size_t{8};
   const double max_range =
       node["max_range"] ? number_in(node["max_range"], "sensor max_range", 0.01, 1000.0) : 2.0;
   RangeSensorModel model = RangeSensorModel::evenly_spaced(rays, max_range);
