@@ -11,6 +11,7 @@ swarm_folder_library(sim
     src/scenario.cpp
     src/episode_runner.cpp
     src/controller_catalogue.cpp
+    src/learning_controllers.cpp
     src/maze.cpp
     src/multiplexer.cpp
   PUBLIC_LINKS swarm::core swarm::drivers

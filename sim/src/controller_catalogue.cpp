@@ -4,6 +4,7 @@
 #include <array>
 
 #include "swarm/sim/baselines.hpp"
+#include "swarm/sim/learning_controllers.hpp"
 
 namespace swarm::sim {
 namespace {
@@ -28,7 +29,17 @@ constexpr std::array kKinds{
                    false},
     ControllerKind{"bug2", "Bug2 goal seeker with wall following (deterministic)", false},
     ControllerKind{"wander", "full speed ahead, turn left while blocked (benchmark load)", false},
+    ControllerKind{"xcsgd", "XCS-GD navigator (core/xcs_navigator.hpp), learns online", true},
+    ControllerKind{"xcs", "the same navigator without the gradient (plain XCS)", true},
 };
+
+// splitmix64 finaliser, for each robot's learner seed.
+std::uint64_t mix(std::uint64_t z) {
+  z += 0x9E3779B97F4A7C15ULL;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
 
 }  // namespace
 
@@ -44,8 +55,14 @@ const ControllerKind* find_controller_kind(std::string_view name) noexcept {
   return it == kKinds.end() ? nullptr : &*it;
 }
 
-std::unique_ptr<RobotController> make_controller(std::string_view name, std::uint64_t /*seed*/,
-                                                 std::size_t /*robot*/) {
+std::unique_ptr<RobotController> make_controller(std::string_view name, std::uint64_t seed,
+                                                 std::size_t robot) {
+  if (name == "xcsgd" || name == "xcs") {
+    LearningControllerOptions options;
+    options.gradient_descent = name == "xcsgd";
+    options.seed = mix(mix(seed) ^ robot);
+    return std::make_unique<XcsNavigationController>(options);
+  }
   if (name == "apf" || name == "potential_field")
     return std::make_unique<PotentialFieldController>();
   if (name == "bug2")

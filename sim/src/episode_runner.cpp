@@ -20,6 +20,11 @@ void observe(World& world, std::size_t robot, Observation& observation) noexcept
   observation.self = world.robot(robot).state;
   observation.goal = world.robot_setup(robot).goal;
   observation.goal_radius = world.robot_setup(robot).goal_radius;
+  observation.max_speed = world.robot_setup(robot).limits.max_speed;
+  observation.max_turn_rate = world.robot_setup(robot).limits.max_turn_rate;
+  observation.contacts = world.robot(robot).contacts;
+  observation.in_contact = world.robot(robot).in_contact;
+  observation.reached_goal = world.robot(robot).reached_goal;
 }
 
 std::size_t gather_neighbours(const World& world, std::size_t robot, double range,
@@ -83,9 +88,18 @@ EpisodeOutcome EpisodeRunner::run(World& world, std::span<RobotController* const
 
   std::uint32_t step = 0;
   bool last_recorded = true;
+  std::fill(finished_.begin(), finished_.end(), false);
+  const auto finish = [&](std::size_t i) {
+    finished_[i] = true;
+    observation_.neighbours = {};
+    observe(world, i, observation_);
+    controllers[i]->finish_episode(observation_);
+  };
   while (step < settings_.step_limit && !world.all_at_goal()) {
     for (std::size_t i = 0; i < robots; ++i) {
       if (world.robot(i).reached_goal) {
+        if (!finished_[i])
+          finish(i);
         commands_[i] = {};
         continue;
       }
@@ -109,6 +123,8 @@ EpisodeOutcome EpisodeRunner::run(World& world, std::span<RobotController* const
     record(world, step);
 
   for (std::size_t i = 0; i < robots; ++i) {
+    if (!finished_[i])
+      finish(i);
     const RobotRecord& r = world.robot(i);
     results_[i] = {r.steps, r.reached_goal, r.contacts, r.path_length};
   }

@@ -21,3 +21,7 @@ swarm_add_test(core_exchange_test
   SOURCES population_codec_test.cpp shared_rule_test.cpp
   LINKS swarm::core swarm::sim
   LABELS core)
+swarm_add_test(core_swarm_fitness_test
+  SOURCES swarm_fitness_test.cpp
+  LINKS swarm::core
+  LABELS core)

@@ -102,3 +102,63 @@ TEST(XcsLearning, MultistepCorridorLearnsTheShortestPathAndDiscountedValues) {
 
 }  // namespace
 }  // namespace swarm::core
+
+namespace swarm::core {
+namespace {
+
+// ga_runs after `problems` explore problems of the 6-multiplexer, the GA
+// gate and the eq. (16) selection as given; `reward_scale` 0 makes every
+// prediction 0.
+std::uint64_t ga_runs_on_six_multiplexer(double gate, bool integrated, double reward_scale) {
+  XcsParameters p;
+  p.population_size = 400;
+  p.condition_length = 6;
+  p.seed = 3;
+  p.p_initial = 0.0;
+  p.integrated_fitness_selection = integrated;
+  auto xcs = std::make_unique<Xcs6>(p);
+  xcs->set_ga_gate(gate);
+  auto mux = sim::Multiplexer::with_bits(6, 11);
+  for (int problem = 0; problem < 2000; ++problem) {
+    const int action = xcs->decide(one_word(mux->next_problem()), XcsMode::kExplore);
+    xcs->reward(reward_scale * mux->reward(action));
+  }
+  return xcs->counters().ga_runs;
+}
+
+TEST(XcsSwarmFitness, AClosedGateStopsTheGa) {
+  EXPECT_GT(ga_runs_on_six_multiplexer(1.0, false, 1.0), 100U);
+  EXPECT_EQ(ga_runs_on_six_multiplexer(0.0, false, 1.0), 0U);
+  EXPECT_EQ(ga_runs_on_six_multiplexer(0.0, true, 1.0), 0U);
+}
+
+TEST(XcsSwarmFitness, IntegratedSelectionNeedsAPositiveStrength) {
+  // fit2 = max(p, 0): with every reward 0 no parent can be chosen.
+  EXPECT_GT(ga_runs_on_six_multiplexer(1.0, false, 0.0), 100U);
+  EXPECT_EQ(ga_runs_on_six_multiplexer(1.0, true, 0.0), 0U);
+  EXPECT_GT(ga_runs_on_six_multiplexer(1.0, true, 1.0), 100U);
+}
+
+TEST(XcsSwarmFitness, IntegratedSelectionStillLearnsTheSixMultiplexer) {
+  XcsParameters p;
+  p.population_size = 400;
+  p.condition_length = 6;
+  p.seed = 5;
+  p.integrated_fitness_selection = true;
+  auto xcs = std::make_unique<Xcs6>(p);
+  auto mux = sim::Multiplexer::with_bits(6, 17);
+  int correct = 0;
+  for (int problem = 0; problem < 10000; ++problem) {
+    const int action = xcs->decide(one_word(mux->next_problem()), XcsMode::kExplore);
+    xcs->reward(mux->reward(action));
+    const auto& exploit_input = mux->next_problem();
+    const bool ok = xcs->decide(one_word(exploit_input), XcsMode::kExploit) ==
+                    mux->correct_action(exploit_input);
+    if (problem >= 9000)
+      correct += ok ? 1 : 0;
+  }
+  EXPECT_GE(correct, 950);  // of the last 1000 exploit problems
+}
+
+}  // namespace
+}  // namespace swarm::core

@@ -20,6 +20,7 @@
 
 #include "swarm/core/policy_crossover.hpp"
 #include "swarm/core/random.hpp"
+#include "swarm/core/swarm_fitness.hpp"
 #include "swarm/core/ternary_condition_store.hpp"
 #include "swarm/core/xcs_parameters.hpp"
 
@@ -184,6 +185,19 @@ class Xcs {
     previous_size_ = 0;
     action_size_ = 0;
   }
+
+  // The situation's factor (1 + fit1) * fit3 of the paper's integrated
+  // fitness, eq. (16), for the GA runs that follow (swarm_fitness.hpp): at
+  // 0 (robot unsafe, or swarm plan infeasible) the GA does not run, and the
+  // niche keeps its GA clock so that it runs when the gate opens. 1 by
+  // default.
+  void set_ga_gate(double gate) noexcept { ga_gate_ = gate; }
+  // Changes p_explr of the epsilon-greedy explore strategy (for example an
+  // annealing schedule); values outside [0, 1] are clamped.
+  void set_explore_probability(double p) noexcept {
+    params_.p_explr = p < 0.0 ? 0.0 : (p > 1.0 ? 1.0 : p);
+  }
+  double ga_gate() const noexcept { return ga_gate_; }
 
   // ---- Introspection -----------------------------------------------------
 
@@ -602,6 +616,14 @@ class Xcs {
 
   // ---- Genetic algorithm -------------------------------------------------
 
+  // F_j, or with integrated_fitness_selection fit2 * F_j = max(p_j, 0) * F_j
+  // (paper eq. 16 without its per-situation factors, see set_ga_gate).
+  double selection_weight(std::uint32_t slot) const noexcept {
+    if (!params_.integrated_fitness_selection)
+      return fitness_[slot];
+    return strength_fitness(prediction_[slot]) * fitness_[slot];
+  }
+
   // Roulette wheel over fitness (Butz and Wilson SELECT OFFSPRING), from a
   // running-sum array over the set built once for both parents.
   std::uint32_t roulette_select(const std::uint32_t* set, std::uint32_t set_size) noexcept {
@@ -626,7 +648,7 @@ class Xcs {
       auto k = static_cast<std::uint32_t>(
           std::upper_bound(cumulative, cumulative + set_size, choice) - cumulative);
       const std::uint32_t i = set[std::min(k, set_size - 1)];
-      const double f = fitness_[i] / static_cast<double>(numerosity_[i]);
+      const double f = selection_weight(i) / static_cast<double>(numerosity_[i]);
       if (winner == kNoAction || f > winner_fitness) {
         winner = i;
         winner_fitness = f;
@@ -681,6 +703,8 @@ class Xcs {
     }
     if (static_cast<double>(time_) - stamp_sum / numerosity_sum <= params_.theta_ga)
       return;
+    if (!(ga_gate_ > 0.0))
+      return;  // eq. (16) gate closed: (1 + fit1) * fit3 = 0
     for (std::uint32_t k = 0; k < set_size; ++k)
       time_stamp_[set[k]] = time_;
     ensure_free_slots(2);  // may compact; `set` is remapped in place
@@ -688,9 +712,11 @@ class Xcs {
     double running = 0.0;
     const bool roulette = params_.selection == SelectionKind::kRouletteWheel;
     for (std::uint32_t k = 0; k < set_size; ++k) {
-      running += roulette ? fitness_[set[k]] : static_cast<double>(numerosity_[set[k]]);
+      running += roulette ? selection_weight(set[k]) : static_cast<double>(numerosity_[set[k]]);
       set_scratch_[k] = running;
     }
+    if (!(running > 0.0))
+      return;  // every weight 0 (eq. 16 with no positive prediction)
     const std::uint32_t parent1 =
         roulette ? roulette_select(set, set_size) : tournament_select(set, set_size);
     const std::uint32_t parent2 =
@@ -1117,6 +1143,7 @@ class Xcs {
   bool avx2_ = detail::cpu_has_avx2();
 #endif
   double inverse_beta_ = 5.0;
+  double ga_gate_ = 1.0;
   bool nu_is_integer_ = true;
   int nu_integer_ = 5;
   std::size_t theta_mna_ = 2;

@@ -75,6 +75,12 @@ struct XcsParameters {
   bool learn_in_exploit = false;
   ErrorUpdateOrder error_update_order = ErrorUpdateOrder::kErrorBeforePrediction;
   ExploreStrategy explore_strategy = ExploreStrategy::kRandom;
+  // Paper eq. (16) in GA selection (swarm_fitness.hpp): parents are chosen
+  // in proportion to fit2 * F_j = max(p_j, 0) * F_j instead of F_j
+  // (roulette), or by the highest max(p_j, 0) * F_j / num_j (tournament).
+  // The per-situation factors (1 + fit1) * fit3 gate the GA through
+  // Xcs::set_ga_gate.
+  bool integrated_fitness_selection = false;
   // Paper section 3.1: BLX-alpha range extension of the policy-parameter crossover.
   double blx_alpha = 0.5;
   // Covering draws each policy parameter uniformly in [policy_initial_min, policy_initial_max].

@@ -31,6 +31,11 @@ struct Observation {
   UnicycleState self;                        // pose and speeds (localisation)
   Vec2 goal;
   double goal_radius = 0.3;
+  double max_speed = 0.5;  // the robot's limits
+  double max_turn_rate = 2.0;
+  std::uint32_t contacts = 0;  // contact streaks so far this episode (a bumper count)
+  bool in_contact = false;     // blocked at the last step
+  bool reached_goal = false;
   // Neighbours heard this step; empty unless the run sets a communication
   // range. Valid during decide() only.
   std::span<const NeighbourMessage> neighbours;
@@ -42,6 +47,10 @@ class RobotController {
   // A new episode starts; `first` is the observation at its first step.
   virtual void start_episode(const Observation& first) = 0;
   virtual MotionCommand decide(const Observation& observation) = 0;
+  // The episode is over for this robot: it reached its goal
+  // (last.reached_goal) or the episode hit its step limit. Learning
+  // controllers take their final reward here.
+  virtual void finish_episode(const Observation& /*last*/) {}
 };
 
 // Fills an observation of robot i of the world (sensing included); leaves

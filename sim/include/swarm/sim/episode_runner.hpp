@@ -1,9 +1,10 @@
 // Runs one episode of a world with one controller per robot: each step every
 // robot observes (range scan, pose, goal, neighbours' messages), its
 // controller decides, and the world steps; the episode ends when every robot
-// is at its goal or at the step limit. It records each robot's outcome and,
-// if asked, a trajectory trace. Buffers are sized at construction, so an
-// episode allocates nothing (the controllers permitting).
+// is at its goal or at the step limit. Each controller hears
+// finish_episode once: when its robot reaches the goal, or at the end. It records each robot's
+// outcome and, if asked, a trajectory trace. Buffers are sized at construction, so an episode
+// allocates nothing (the controllers permitting).
 #pragma once
 
 #include <array>
@@ -67,6 +68,7 @@ class EpisodeRunner {
   std::vector<RobotEpisodeResult> results_;
   std::vector<TracePoint> trace_;
   std::array<NeighbourMessage, kMaxRobots> neighbours_{};
+  std::array<bool, kMaxRobots> finished_{};  // finish_episode called
   Observation observation_;
 };
 

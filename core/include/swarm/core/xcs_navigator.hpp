@@ -1,0 +1,160 @@
+// The robot's learning navigator: XCS-GD (or plain XCS) over the encoding
+// of navigation_encoding.hpp, learning online and multistep while the robot
+// drives. One decision: reward the previous decision from what the robot
+// sees now, then encode, decide and return the motion command. Fixed memory,
+// allocation-free after construction.
+#pragma once
+
+#include <cstddef>
+#include <optional>
+#include <string>
+
+#include "swarm/core/navigation_encoding.hpp"
+#include "swarm/core/swarm_fitness.hpp"
+#include "swarm/core/xcs.hpp"
+
+namespace swarm::core {
+
+struct NavigatorSettings {
+  // condition_length and number_of_actions are set by the navigator.
+  XcsParameters xcs;
+  NavigationEncodingSettings encoding;
+  NavigationRewardSettings reward;
+  double max_speed = 0.5;        // m/s of the robot
+  double max_turn_rate = 2.0;    // rad/s
+  double decision_period = 0.5;  // s between decisions
+  // Paper eq. (16) gate on the GA: (1 + fit1) * fit3 (see swarm_fitness.hpp).
+  bool swarm_fitness = true;
+  // epsilon-greedy exploration, annealed per episode:
+  // p = max(explore_min, explore_start * explore_decay^episode).
+  double explore_start = 0.3;
+  double explore_min = 0.02;
+  double explore_decay = 0.97;
+};
+
+// The settings the navigator works with: the defaults tuned for navigation
+// (multistep XCS-GD, epsilon-greedy, tournament selection).
+inline NavigatorSettings default_navigator_settings() {
+  NavigatorSettings s;
+  s.xcs.population_size = 3000;
+  s.xcs.beta = 0.2;
+  s.xcs.gamma = 0.71;
+  s.xcs.epsilon0 = 10.0;
+  s.xcs.alpha = 0.1;
+  s.xcs.nu = 5.0;
+  s.xcs.theta_ga = 25.0;
+  s.xcs.p_hash = 0.6;
+  s.xcs.mu = 0.04;
+  s.xcs.p_initial = 500.0;
+  s.xcs.selection = SelectionKind::kTournament;
+  s.xcs.explore_strategy = ExploreStrategy::kEpsilonGreedy;
+  s.xcs.p_explr = s.explore_start;
+  s.xcs.do_action_set_subsumption = false;
+  s.xcs.integrated_fitness_selection = true;
+  return s;
+}
+
+template <std::size_t Capacity = 4096>
+class XcsNavigator {
+ public:
+  using Learner = TernaryXcs<1, Capacity>;
+
+  static NavigatorSettings completed(NavigatorSettings s) {
+    s.xcs.condition_length = kNavigationConditionBits;
+    s.xcs.number_of_actions = kMotionPrimitives;
+    return s;
+  }
+  // nullopt when the settings are usable; otherwise what is wrong.
+  static std::optional<std::string> validate(const NavigatorSettings& settings) {
+    const NavigatorSettings s = completed(settings);
+    if (!(s.max_speed > 0.0) || !(s.max_turn_rate > 0.0) || !(s.decision_period > 0.0))
+      return std::string("max_speed, max_turn_rate and decision_period must be > 0");
+    return Learner::validate(s.xcs);
+  }
+
+  // Precondition: validate(settings) is nullopt. Large: use make_unique.
+  explicit XcsNavigator(const NavigatorSettings& settings) noexcept
+      : settings_(completed(settings)), learner_(settings_.xcs) {}
+
+  // A new episode: forget the pending decision (the population stays).
+  void start_episode(const NavigationObservation& first) noexcept {
+    learner_.end_trial();
+    escape_.reset(std::hypot(first.goal_x - first.x, first.goal_y - first.y), first.time);
+    pending_ = false;
+    learner_.set_explore_probability(explore_probability());
+  }
+
+  // One decision. In explore mode the previous decision is rewarded and the
+  // population learns (GA gated by eq. 16 when swarm_fitness is on, with
+  // fit3 = `feasibility`); in exploit mode it only acts.
+  VelocityCommand decide(const NavigationObservation& now, XcsMode mode,
+                         double feasibility = 1.0) noexcept {
+    const EncodedSituation situation_before_update =
+        encode_situation(now, escape_, settings_.encoding);
+    if (pending_) {
+      last_outcome_ = decision_reward(previous_, previous_pose_, situation_before_update, now,
+                                      previous_escaping_, previous_keep_left_, reach(),
+                                      settings_.encoding, settings_.reward);
+      const double fit1 =
+          safety_fitness(situation_before_update.nearest_range, settings_.encoding.safety_radius);
+      learner_.set_ga_gate(settings_.swarm_fitness ? (1.0 + fit1) * feasibility : 1.0);
+      learner_.reinforce(last_outcome_.reward, last_outcome_.ends_trial);
+      pending_ = false;
+    }
+    if (now.at_goal)
+      return {};
+    // Escape memory: left and right space from the side sectors.
+    const auto& r = situation_before_update.sector_range;
+    const bool goal_way_blocked =
+        r[situation_before_update.goal_sector] < settings_.encoding.caution_distance;
+    escape_.update(situation_before_update.distance_to_goal, now.time, goal_way_blocked,
+                   r[1] + r[2], r[6] + r[7], settings_.encoding);
+    const EncodedSituation situation = encode_situation(now, escape_, settings_.encoding);
+    const int action = learner_.decide(situation.input, mode);
+    previous_ = situation;
+    previous_pose_ = now;
+    previous_escaping_ = escape_.escaping();
+    previous_keep_left_ = escape_.keep_left();
+    pending_ = mode == XcsMode::kExplore || settings_.xcs.learn_in_exploit;
+    last_action_ = static_cast<MotionPrimitive>(action);
+    return command_for(last_action_, settings_.max_speed, settings_.max_turn_rate);
+  }
+
+  // The episode ends for this robot: at its goal (rewarded by the last
+  // decide), or at the step limit (the pending decision is dropped).
+  void end_episode() noexcept {
+    learner_.end_trial();
+    pending_ = false;
+    ++episodes_;
+  }
+
+  double explore_probability() const noexcept {
+    const double p =
+        settings_.explore_start * std::pow(settings_.explore_decay, static_cast<double>(episodes_));
+    return p > settings_.explore_min ? p : settings_.explore_min;
+  }
+
+  Learner& learner() noexcept { return learner_; }
+  const Learner& learner() const noexcept { return learner_; }
+  const NavigatorSettings& settings() const noexcept { return settings_; }
+  bool escaping() const noexcept { return escape_.escaping(); }
+  MotionPrimitive last_action() const noexcept { return last_action_; }
+  DecisionOutcome last_outcome() const noexcept { return last_outcome_; }
+
+ private:
+  double reach() const noexcept { return settings_.max_speed * settings_.decision_period; }
+
+  NavigatorSettings settings_;
+  Learner learner_;
+  EscapeMemory escape_;
+  EncodedSituation previous_{};
+  NavigationObservation previous_pose_{};
+  bool previous_escaping_ = false;
+  bool previous_keep_left_ = false;
+  bool pending_ = false;
+  MotionPrimitive last_action_ = MotionPrimitive::kForward;
+  DecisionOutcome last_outcome_{};
+  std::size_t episodes_ = 0;
+};
+
+}  // namespace swarm::core

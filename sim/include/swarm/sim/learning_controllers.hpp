@@ -1,0 +1,45 @@
+// The learning controllers of swarm_sim: the core's XCS navigator (XCS-GD,
+// or plain XCS without the gradient) behind the simulator's controller
+// interface. It decides every decision_period seconds and holds the command
+// in between; in training it learns while it drives (explore mode, online,
+// multistep), in evaluation it only acts (exploit).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include "swarm/core/xcs_navigator.hpp"
+#include "swarm/sim/controller.hpp"
+
+namespace swarm::sim {
+
+struct LearningControllerOptions {
+  bool gradient_descent = true;  // XCS-GD; false: plain XCS
+  bool evaluation = false;       // exploit only, no learning
+  std::uint64_t seed = 1;
+};
+
+class XcsNavigationController final : public RobotController {
+ public:
+  using Navigator = core::XcsNavigator<4096>;
+
+  explicit XcsNavigationController(const LearningControllerOptions& options);
+  ~XcsNavigationController() override;
+
+  void start_episode(const Observation& first) override;
+  MotionCommand decide(const Observation& observation) override;
+  void finish_episode(const Observation& last) override;
+
+  Navigator* navigator() noexcept { return navigator_.get(); }
+
+ private:
+  core::NavigationObservation convert(const Observation& o) const noexcept;
+
+  LearningControllerOptions options_;
+  std::unique_ptr<Navigator> navigator_;  // made at the first episode (needs the robot's limits)
+  double next_decision_ = 0.0;
+  std::uint32_t contacts_seen_ = 0;
+  MotionCommand command_{};
+};
+
+}  // namespace swarm::sim
