@@ -91,3 +91,43 @@ void BM_XcsRobotLikeStep(benchmark::State& state) {
 BENCHMARK(BM_XcsRobotLikeStep);
 
 }  // namespace
+
+#include "swarm/core/xcs_navigator.hpp"
+
+namespace {
+
+// One full robot decision of the XCS navigator (encode the scan, reward the
+// previous decision, learn with the GA gated by eq. 16, decide), N = 3000,
+// with changing readings, in steady state after a warm-up.
+void BM_XcsNavigatorDecision(benchmark::State& state) {
+  using swarm::core::NavigationObservation;
+  swarm::core::NavigatorSettings settings = swarm::core::default_navigator_settings();
+  settings.xcs.seed = 9;
+  auto navigator = std::make_unique<swarm::core::XcsNavigator<4096>>(settings);
+  NavigationObservation o;
+  o.rays = 8;
+  for (std::size_t k = 0; k < 8; ++k) {
+    o.angle[k] = 0.785398 * static_cast<double>(k);
+    o.range[k] = 2.0;
+  }
+  o.goal_x = 5.0;
+  navigator->start_episode(o);
+  Random rng(5);
+  auto one_decision = [&] {
+    o.time += 0.5;
+    o.range[rng.below(8)] = rng.uniform(0.1, 2.0);
+    o.x += rng.uniform(-0.1, 0.1);
+    o.heading = rng.uniform(-3.1, 3.1);
+    o.contact = rng.chance(0.02);
+    benchmark::DoNotOptimize(navigator->decide(o, swarm::core::XcsMode::kExplore));
+  };
+  for (int i = 0; i < 50000; ++i)
+    one_decision();
+  for (auto _ : state)
+    one_decision();
+  state.counters["macro_classifiers"] =
+      static_cast<double>(navigator->learner().counters().macro_classifiers);
+}
+BENCHMARK(BM_XcsNavigatorDecision);
+
+}  // namespace

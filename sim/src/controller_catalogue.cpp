@@ -56,11 +56,15 @@ const ControllerKind* find_controller_kind(std::string_view name) noexcept {
 }
 
 std::unique_ptr<RobotController> make_controller(std::string_view name, std::uint64_t seed,
-                                                 std::size_t robot) {
+                                                 std::size_t robot,
+                                                 const ControllerContext& context) {
   if (name == "xcsgd" || name == "xcs") {
     LearningControllerOptions options;
     options.gradient_descent = name == "xcsgd";
     options.seed = mix(mix(seed) ^ robot);
+    options.robot = static_cast<std::uint32_t>(robot);
+    options.evaluation = context.evaluation;
+    options.rule_board = context.rule_board;
     return std::make_unique<XcsNavigationController>(options);
   }
   if (name == "apf" || name == "potential_field")

@@ -2,10 +2,12 @@
 
 #include <algorithm>
 
+#include "swarm/sim/shared_rule_board.hpp"
+
 namespace swarm::sim {
 
 XcsNavigationController::XcsNavigationController(const LearningControllerOptions& options)
-    : options_(options) {}
+    : options_(options), sharer_(options.sharing) {}
 
 XcsNavigationController::~XcsNavigationController() = default;
 
@@ -38,21 +40,43 @@ void XcsNavigationController::start_episode(const Observation& first) {
     navigator_ = std::make_unique<Navigator>(settings);
   }
   contacts_seen_ = first.contacts;
+  sharer_.restart_schedule();
   navigator_->start_episode(convert(first));
   next_decision_ = first.time;
   command_ = {};
 }
 
 MotionCommand XcsNavigationController::decide(const Observation& o) {
-  if (o.time + 1e-9 >= next_decision_) {
+  // A decision is due every decision_period, and at once when the shield
+  // (checked at every control step) no longer allows the held primitive.
+  if (o.time + 1e-9 >= next_decision_ || !navigator_->holds_safe_action(convert(o))) {
     const core::XcsMode mode =
         options_.evaluation ? core::XcsMode::kExploit : core::XcsMode::kExplore;
     const core::VelocityCommand c = navigator_->decide(convert(o), mode);
     contacts_seen_ = o.contacts;
     command_ = {c.v, c.omega};
+    share_rules(o);
     next_decision_ = o.time + navigator_->settings().decision_period;
   }
   return command_;
+}
+
+void XcsNavigationController::share_rules(const Observation& o) {
+  if (options_.rule_board == nullptr || options_.evaluation)
+    return;
+  // Publish: the gate (1 + fit1) * fit3 with fit3 = 1 (no leader estimate
+  // in process yet), fit1 from the nearest reading.
+  double nearest = o.sensor != nullptr ? o.sensor->max_range : 2.0;
+  for (std::size_t k = 0; k < o.scan.rays; ++k)
+    nearest = std::min(nearest, o.scan.distance[k]);
+  const double gate =
+      1.0 + core::safety_fitness(nearest, navigator_->settings().encoding.safety_radius);
+  const std::size_t picked = sharer_.pick(navigator_->learner(), o.time, gate, rule_buffer_);
+  options_.rule_board->publish(options_.robot, {rule_buffer_.data(), picked});
+  // Take in what the others published since the last look.
+  const std::size_t received =
+      options_.rule_board->read(options_.robot, board_cursor_, rule_buffer_);
+  sharer_.take(navigator_->learner(), {rule_buffer_.data(), received});
 }
 
 void XcsNavigationController::finish_episode(const Observation& last) {

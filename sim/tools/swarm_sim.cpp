@@ -44,6 +44,7 @@
 #include "swarm/sim/controller_catalogue.hpp"
 #include "swarm/sim/episode_runner.hpp"
 #include "swarm/sim/scenario.hpp"
+#include "swarm/sim/shared_rule_board.hpp"
 
 extern char** environ;
 
@@ -101,6 +102,7 @@ struct RunOptions {
   std::string trace = "all";
   std::uint32_t trace_every = 1;
   double comm_range = 0.0;
+  std::string share = "on";
   bool plot = false;
   bool progress = true;
 };
@@ -140,6 +142,7 @@ struct RunContext {
   swarm::sim::StaticScene scene;
   std::vector<swarm::sim::MovingObstacle> moving;
   std::string controller;
+  bool share_rules = true;
   std::size_t robots = 0;
   std::size_t episodes = 0;
   EpisodeRunSettings runner_settings;
@@ -163,10 +166,16 @@ bool traced(TraceChoice choice, std::size_t episode, std::size_t episodes) {
 UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
                     std::atomic<std::size_t>& episodes_done) {
   UnitOutput out;
+  // The swarm's public rule set: one per unit, i.e. per seed for the
+  // controllers that learn (their episodes of a seed run in one unit).
+  auto board = std::make_unique<swarm::sim::SharedRuleBoard>();
+  swarm::sim::ControllerContext controller_context;
+  controller_context.rule_board = context.share_rules ? board.get() : nullptr;
   std::vector<std::unique_ptr<RobotController>> owned;
   std::vector<RobotController*> controllers;
   for (std::size_t i = 0; i < context.robots; ++i) {
-    owned.push_back(swarm::sim::make_controller(context.controller, unit.seed, i));
+    owned.push_back(
+        swarm::sim::make_controller(context.controller, unit.seed, i, controller_context));
     controllers.push_back(owned.back().get());
   }
   EpisodeRunSettings traced_settings = context.runner_settings;
@@ -302,6 +311,8 @@ nlohmann::ordered_json summarise(const RunOptions& o, const Scenario& s, std::si
                                  std::uint32_t step_limit, const std::vector<EpisodeRow>& rows,
                                  double wall_s) {
   std::size_t reached = 0;
+  std::size_t clean = 0;  // reached without any contact
+  std::size_t clean_last = 0;
   std::size_t reached_last = 0;
   std::size_t count_last = 0;
   std::uint64_t steps = 0;
@@ -310,12 +321,15 @@ nlohmann::ordered_json summarise(const RunOptions& o, const Scenario& s, std::si
   const std::size_t last_from = o.episodes > 50 ? o.episodes - 50 : 0;
   for (const EpisodeRow& row : rows) {
     reached += row.result.reached_goal ? 1 : 0;
+    const bool clean_run = row.result.reached_goal && row.result.collisions == 0;
+    clean += clean_run ? 1 : 0;
     steps += row.result.steps;
     collisions += row.result.collisions;
     path += row.result.path_length;
     if (row.episode >= last_from) {
       ++count_last;
       reached_last += row.result.reached_goal ? 1 : 0;
+      clean_last += clean_run ? 1 : 0;
     }
   }
   const double n = rows.empty() ? 1.0 : static_cast<double>(rows.size());
@@ -330,10 +344,14 @@ nlohmann::ordered_json summarise(const RunOptions& o, const Scenario& s, std::si
       {"robots", robots},
       {"seeds", seeds},
       {"step_limit", step_limit},
+      {"share", o.share},
       {"robot_episodes", rows.size()},
       {"success_rate", static_cast<double>(reached) / n},
       {"success_rate_last50",
        count_last == 0 ? 0.0 : static_cast<double>(reached_last) / static_cast<double>(count_last)},
+      {"success_without_contact_rate", static_cast<double>(clean) / n},
+      {"success_without_contact_rate_last50",
+       count_last == 0 ? 0.0 : static_cast<double>(clean_last) / static_cast<double>(count_last)},
       {"mean_steps", static_cast<double>(steps) / n},
       {"collisions", collisions},
       {"collisions_per_robot_episode", static_cast<double>(collisions) / n},
@@ -419,6 +437,7 @@ int run_command(const RunOptions& o) {
   for (const auto& m : scenario->moving_obstacles)
     context.moving.push_back(m.obstacle);
   context.controller = o.controller;
+  context.share_rules = o.share == "on";
   context.robots = o.robots.value_or(scenario->robots.size());
   context.episodes = o.episodes;
   context.trace = trace;
@@ -663,6 +682,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   run_cmd->add_option("--comm-range", run.comm_range, "m within which robots hear each other")
       ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
+  run_cmd->add_option("--share", run.share, "learning controllers share rules (public rule set)")
+      ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   run_cmd->add_flag("--plot", run.plot, "draw figures with sim/tools/plot_run.py");
   run_cmd->add_flag("!--no-progress", run.progress, "no progress bar");

@@ -25,3 +25,11 @@ swarm_add_test(core_swarm_fitness_test
   SOURCES swarm_fitness_test.cpp
   LINKS swarm::core
   LABELS core)
+swarm_add_test(core_navigation_test
+  SOURCES navigation_encoding_test.cpp
+  LINKS swarm::core swarm::test_allocation_counter
+  LABELS core)
+swarm_add_test(core_rule_sharing_test
+  SOURCES rule_sharing_test.cpp
+  LINKS swarm::core
+  LABELS core)

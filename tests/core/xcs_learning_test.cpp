@@ -162,3 +162,33 @@ TEST(XcsSwarmFitness, IntegratedSelectionStillLearnsTheSixMultiplexer) {
 
 }  // namespace
 }  // namespace swarm::core
+
+namespace swarm::core {
+namespace {
+
+TEST(XcsActionMask, DecisionsStayWithinTheAllowedActions) {
+  XcsParameters p;
+  p.population_size = 400;
+  p.condition_length = 6;
+  p.number_of_actions = 2;
+  p.seed = 8;
+  auto xcs = std::make_unique<Xcs6>(p);
+  auto mux = sim::Multiplexer::with_bits(6, 19);
+  xcs->set_action_mask(std::uint64_t{1} << 1U);  // only action 1
+  int ones = 0;
+  for (int problem = 0; problem < 500; ++problem) {
+    const int explore = xcs->decide(one_word(mux->next_problem()), XcsMode::kExplore);
+    xcs->reward(mux->reward(explore));
+    const int exploit = xcs->decide(one_word(mux->next_problem()), XcsMode::kExploit);
+    ones += (explore == 1 ? 1 : 0) + (exploit == 1 ? 1 : 0);
+  }
+  EXPECT_EQ(ones, 1000);  // covering keeps both actions in [M]; the mask picks
+  xcs->set_action_mask(~std::uint64_t{0});
+  int zeros = 0;
+  for (int problem = 0; problem < 200; ++problem)
+    zeros += xcs->decide(one_word(mux->next_problem()), XcsMode::kExplore) == 0 ? 1 : 0;
+  EXPECT_GT(zeros, 50);
+}
+
+}  // namespace
+}  // namespace swarm::core

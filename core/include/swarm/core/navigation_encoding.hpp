@@ -29,17 +29,23 @@
 // its own observations:
 //   goal reached                        1000, the trial ends
 //   a contact during the decision          0, the trial ends
-//   otherwise, seeking the goal         500 + 400 * progress, progress the
+//   otherwise, seeking the goal         200 + 400 * progress, progress the
 //                                       decrease of the distance to the goal
 //                                       over the most a decision can drive
 //                                       (in [-1, 1])
-//   otherwise, in escape mode           500 + 400 * advance when the boundary
+//   otherwise, in escape mode           200 + 400 * advance when the boundary
 //                                       is on the chosen side within the
 //                                       caution distance (advance: distance
 //                                       driven along the heading over the
 //                                       most a decision can drive), else 300
-//   unsafe (fit1 = -1, eq. 11)          at most 200 (the paper's safety
+//   unsafe (fit1 = -1, eq. 11)          at most 100 (the paper's safety
 //                                       fitness as a penalty)
+// The base of 200 keeps a step without progress worth less than the goal
+// over the horizon (200 / (1 - gamma) = 690 < 1000 at gamma = 0.71); with
+// 500 (1720) driving about outweighed reaching the goal.
+//
+// Safety shield (safe_actions): the primitives that would drive into a
+// sector closer than shield_distance are masked out of action selection.
 #pragma once
 
 #include <array>
@@ -120,6 +126,9 @@ struct NavigationEncodingSettings {
   double stall_time = 8.0;          // s without progress before escape mode
   double progress_margin = 0.25;    // m that count as progress
   double escape_timeout = 60.0;     // s of escape mode before seeking again
+  // Safety shield (safe_actions): the clearance, m from the robot's rim,
+  // that a sector needs for the primitives driving into it.
+  double shield_distance = 0.35;
 };
 
 inline double wrap_to_pi(double a) noexcept {
@@ -242,13 +251,38 @@ inline EncodedSituation encode_situation(const NavigationObservation& o, const E
   return e;
 }
 
+// Safety shield: bit a set when primitive a may be chosen. A primitive that
+// drives forward needs shield_distance of clearance ahead (sector 0) and, for
+// an arc and full speed, on the side it turns to (sectors 1, 7); slow
+// forward and back off need half of it ahead (sector 0) or behind (3-5).
+// The turns on the spot cannot make a contact and are always allowed.
+inline std::uint64_t safe_actions(const EncodedSituation& e,
+                                  const NavigationEncodingSettings& s) noexcept {
+  const auto& r = e.sector_range;
+  const double d = s.shield_distance;
+  const bool ahead = r[0] >= d;
+  const bool left = r[1] >= d;
+  const bool right = r[7] >= d;
+  const bool behind = std::fmin(r[4], std::fmin(r[3], r[5])) >= 0.5 * d;
+  const auto bit = [](MotionPrimitive p, bool allowed) {
+    return allowed ? std::uint64_t{1} << static_cast<unsigned>(p) : std::uint64_t{0};
+  };
+  return bit(MotionPrimitive::kForward, ahead && left && right) |
+         bit(MotionPrimitive::kForwardLeft, ahead && left) |
+         bit(MotionPrimitive::kForwardRight, ahead && right) |
+         bit(MotionPrimitive::kTurnLeft, true) | bit(MotionPrimitive::kTurnRight, true) |
+         bit(MotionPrimitive::kSlowForward, r[0] >= 0.5 * d) |
+         bit(MotionPrimitive::kBackOff, behind);
+}
+
 struct NavigationRewardSettings {
   double reached = 1000.0;
   double contact = 0.0;
-  double base = 500.0;
+  bool contact_ends_trial = true;
+  double base = 200.0;
   double progress_gain = 400.0;
   double off_boundary = 300.0;  // escape mode without the boundary on the chosen side
-  double unsafe_cap = 200.0;    // eq. (11) fit1 = -1
+  double unsafe_cap = 100.0;    // eq. (11) fit1 = -1
 };
 
 struct DecisionOutcome {
@@ -268,7 +302,7 @@ inline DecisionOutcome decision_reward(const EncodedSituation& before,
   if (now_pose.at_goal)
     return {r.reached, true};
   if (now_pose.contact)
-    return {r.contact, true};
+    return {r.contact, r.contact_ends_trial};
   const double scale = reach > 0.0 ? 1.0 / reach : 0.0;
   double reward = 0.0;
   if (!was_escaping) {

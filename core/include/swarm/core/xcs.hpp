@@ -198,6 +198,11 @@ class Xcs {
     params_.p_explr = p < 0.0 ? 0.0 : (p > 1.0 ? 1.0 : p);
   }
   double ga_gate() const noexcept { return ga_gate_; }
+  // Restricts the actions the next decide() may choose (bit a: action a
+  // allowed), a safety shield: action selection and the max PA of the
+  // multistep payoff see only allowed actions present in [M] (all present
+  // actions when none of them is allowed). ~0 (every action) by default.
+  void set_action_mask(std::uint64_t allowed) noexcept { allowed_actions_ = allowed; }
 
   // ---- Introspection -----------------------------------------------------
 
@@ -449,10 +454,16 @@ class Xcs {
     present_actions_ = present;
   }
 
+  // The actions of [M] that the action mask allows (all of [M] when none).
+  std::uint64_t usable_actions() const noexcept {
+    const std::uint64_t allowed = present_actions_ & allowed_actions_;
+    return allowed != 0 ? allowed : present_actions_;
+  }
+
   double max_prediction() const noexcept {
     double best = 0.0;
     bool any = false;
-    for (std::uint64_t m = present_actions_; m != 0; m &= m - 1) {
+    for (std::uint64_t m = usable_actions(); m != 0; m &= m - 1) {
       const double v = prediction_array_[static_cast<std::size_t>(std::countr_zero(m))];
       if (!any || v > best)
         best = v;
@@ -464,7 +475,7 @@ class Xcs {
   std::uint32_t best_action() const noexcept {
     std::uint32_t best = 0;
     bool any = false;
-    for (std::uint64_t m = present_actions_; m != 0; m &= m - 1) {
+    for (std::uint64_t m = usable_actions(); m != 0; m &= m - 1) {
       const auto a = static_cast<std::uint32_t>(std::countr_zero(m));
       if (!any || prediction_array_[a] > prediction_array_[best])
         best = a;
@@ -474,12 +485,13 @@ class Xcs {
   }
 
   std::uint32_t random_present_action() noexcept {
-    return nth_set_bit(present_actions_,
-                       rng_.below(static_cast<std::uint64_t>(popcount64(present_actions_))));
+    const std::uint64_t usable = usable_actions();
+    return nth_set_bit(usable, rng_.below(static_cast<std::uint64_t>(popcount64(usable))));
   }
 
   // SELECT ACTION: explore picks uniformly among the actions in [M] (or
-  // epsilon-greedy with p_explr); exploit picks the best PA (first of ties).
+  // epsilon-greedy with p_explr); exploit picks the best PA (first of ties);
+  // both only among the actions the action mask allows.
   std::uint32_t select_action(XcsMode mode) noexcept {
     if (present_actions_ == 0)
       return 0;  // only after failed covering rounds with a degenerate N
@@ -1180,6 +1192,7 @@ class Xcs {
   std::array<double, kMaxXcsActions> prediction_array_{};
   std::array<double, kMaxXcsActions> fitness_sum_array_{};
   std::uint64_t present_actions_ = 0;
+  std::uint64_t allowed_actions_ = ~std::uint64_t{0};
   // [M] lists every classifier in slots [0, match_slot_end_) matching match_input_.
   Input match_input_{};
   std::uint32_t match_slot_end_ = 0;

@@ -30,13 +30,15 @@ struct NavigatorSettings {
   double explore_start = 0.3;
   double explore_min = 0.02;
   double explore_decay = 0.97;
+  // Safety shield: choose only among safe_actions() (navigation_encoding.hpp).
+  bool shield = true;
 };
 
 // The settings the navigator works with: the defaults tuned for navigation
 // (multistep XCS-GD, epsilon-greedy, tournament selection).
 inline NavigatorSettings default_navigator_settings() {
   NavigatorSettings s;
-  s.xcs.population_size = 3000;
+  s.xcs.population_size = 4000;
   s.xcs.beta = 0.2;
   s.xcs.gamma = 0.71;
   s.xcs.epsilon0 = 10.0;
@@ -49,6 +51,7 @@ inline NavigatorSettings default_navigator_settings() {
   s.xcs.selection = SelectionKind::kTournament;
   s.xcs.explore_strategy = ExploreStrategy::kEpsilonGreedy;
   s.xcs.p_explr = s.explore_start;
+  s.swarm_fitness = false;  // the eq. (16) gate keeps the GA out of the niches near obstacles
   s.xcs.do_action_set_subsumption = false;
   s.xcs.integrated_fitness_selection = true;
   return s;
@@ -110,6 +113,8 @@ class XcsNavigator {
     escape_.update(situation_before_update.distance_to_goal, now.time, goal_way_blocked,
                    r[1] + r[2], r[6] + r[7], settings_.encoding);
     const EncodedSituation situation = encode_situation(now, escape_, settings_.encoding);
+    learner_.set_action_mask(settings_.shield ? safe_actions(situation, settings_.encoding)
+                                              : ~std::uint64_t{0});
     const int action = learner_.decide(situation.input, mode);
     previous_ = situation;
     previous_pose_ = now;
@@ -126,6 +131,17 @@ class XcsNavigator {
     learner_.end_trial();
     pending_ = false;
     ++episodes_;
+  }
+
+  // Whether the primitive being held is still allowed by the safety shield
+  // in `now`; a caller that checks this at every control step and decides
+  // anew when it is not runs the shield at its control rate. Always true
+  // without the shield.
+  bool holds_safe_action(const NavigationObservation& now) const noexcept {
+    if (!settings_.shield)
+      return true;
+    const EncodedSituation e = encode_situation(now, escape_, settings_.encoding);
+    return ((safe_actions(e, settings_.encoding) >> static_cast<unsigned>(last_action_)) & 1U) != 0;
   }
 
   double explore_probability() const noexcept {

@@ -20,6 +20,16 @@ struct ControllerKind {
   bool learns = false;
 };
 
+class SharedRuleBoard;
+
+// What a run gives the controllers it makes.
+struct ControllerContext {
+  // The swarm's public rule set; learning kinds share rules through it when
+  // set (swarm_sim --share on), not at all when null.
+  SharedRuleBoard* rule_board = nullptr;
+  bool evaluation = false;  // learning kinds: exploit only, no learning
+};
+
 std::span<const ControllerKind> controller_kinds() noexcept;
 const ControllerKind* find_controller_kind(std::string_view name) noexcept;
 
@@ -27,6 +37,7 @@ const ControllerKind* find_controller_kind(std::string_view name) noexcept;
 // (learning kinds seed their generators from both); nullptr when the name
 // is unknown.
 std::unique_ptr<RobotController> make_controller(std::string_view name, std::uint64_t seed,
-                                                 std::size_t robot);
+                                                 std::size_t robot,
+                                                 const ControllerContext& context = {});
 
 }  // namespace swarm::sim

@@ -1,0 +1,188 @@
+// The navigation encoding: sectors, bits, motion primitives, rewards, the
+// escape memory; and the XCS navigator's decision step allocates nothing.
+#include "swarm/core/navigation_encoding.hpp"
+
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cmath>
+#include <memory>
+#include <numbers>
+
+#include "allocation_counter.hpp"
+#include "swarm/core/xcs_navigator.hpp"
+
+namespace swarm::core {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+NavigationObservation open_field() {
+  NavigationObservation o;
+  o.rays = 8;
+  for (std::size_t k = 0; k < 8; ++k) {
+    o.angle[k] = 2.0 * kPi * static_cast<double>(k) / 8.0;
+    o.range[k] = 2.0;
+  }
+  o.max_range = 2.0;
+  o.goal_x = 5.0;
+  return o;
+}
+
+TEST(NavigationEncoding, SectorsAreCentredOnTheHeading) {
+  EXPECT_EQ(sector_of(0.0), 0U);
+  EXPECT_EQ(sector_of(kPi / 8.0 - 1e-9), 0U);
+  EXPECT_EQ(sector_of(kPi / 8.0 + 1e-9), 1U);
+  EXPECT_EQ(sector_of(kPi / 2.0), 2U);
+  EXPECT_EQ(sector_of(kPi), 4U);
+  EXPECT_EQ(sector_of(-kPi / 2.0), 6U);
+  EXPECT_EQ(sector_of(-kPi / 8.0 + 1e-9), 0U);
+  EXPECT_EQ(sector_of(-kPi / 8.0 - 1e-9), 7U);
+  EXPECT_EQ(sector_of(2.0 * kPi + 0.1), 0U);
+}
+
+TEST(NavigationEncoding, ObstacleBitsGoalBearingAndModes) {
+  NavigationObservation o = open_field();
+  o.range[0] = 0.3;  // ahead: near and close
+  o.range[2] = 0.7;  // left: close only
+  const NavigationEncodingSettings s;
+  EscapeMemory escape;
+  escape.reset(5.0, 0.0);
+  EncodedSituation e = encode_situation(o, escape, s);
+  EXPECT_TRUE(e.input.bit(0));
+  EXPECT_TRUE(e.input.bit(1));
+  EXPECT_FALSE(e.input.bit(4));
+  EXPECT_TRUE(e.input.bit(5));
+  for (std::size_t b : {2U, 3U, 6U, 7U, 8U, 9U, 10U, 11U, 12U, 13U, 14U, 15U})
+    EXPECT_FALSE(e.input.bit(b)) << b;
+  EXPECT_EQ(e.goal_sector, 0U);  // goal straight ahead: Gray 000
+  EXPECT_FALSE(e.input.bit(16) || e.input.bit(17) || e.input.bit(18));
+  EXPECT_FALSE(e.input.bit(19));  // 5 m away
+  EXPECT_DOUBLE_EQ(e.nearest_range, 0.3);
+  // Goal behind (sector 4, Gray 110) and near.
+  o.goal_x = -1.0;
+  e = encode_situation(o, escape, s);
+  EXPECT_EQ(e.goal_sector, 4U);
+  EXPECT_FALSE(e.input.bit(16));
+  EXPECT_TRUE(e.input.bit(17));
+  EXPECT_TRUE(e.input.bit(18));
+  EXPECT_TRUE(e.input.bit(19));
+  // Neighbouring goal sectors differ in one bit.
+  for (std::size_t k = 0; k < 8; ++k)
+    EXPECT_EQ(std::popcount(static_cast<unsigned>(kGrayCode[k] ^ kGrayCode[(k + 1) % 8])), 1);
+}
+
+TEST(NavigationEncoding, EscapeModeStartsAfterAStallAndEndsCloser) {
+  const NavigationEncodingSettings s;  // stall 8 s, margin 0.25 m
+  EscapeMemory escape;
+  escape.reset(5.0, 0.0);
+  escape.update(4.0, 1.0, true, 3.0, 1.0, s);  // progress
+  EXPECT_FALSE(escape.escaping());
+  escape.update(4.0, 8.5, true, 3.0, 1.0, s);  // 7.5 s since progress
+  EXPECT_FALSE(escape.escaping());
+  escape.update(4.1, 9.5, true, 3.0, 1.0, s);  // 8.5 s: escape, left is freer
+  EXPECT_TRUE(escape.escaping());
+  EXPECT_FALSE(escape.keep_left());             // turn left, boundary on the right
+  escape.update(3.6, 12.0, true, 3.0, 1.0, s);  // closer, but the way is blocked
+  EXPECT_TRUE(escape.escaping());
+  escape.update(3.6, 12.5, false, 3.0, 1.0, s);  // closer and free: seek again
+  EXPECT_FALSE(escape.escaping());
+}
+
+TEST(NavigationEncoding, RewardsOfADecision) {
+  const NavigationEncodingSettings s;
+  const NavigationRewardSettings r;
+  EscapeMemory escape;
+  escape.reset(5.0, 0.0);
+  NavigationObservation before = open_field();
+  NavigationObservation now = before;
+  now.x = 0.25;  // full progress for reach 0.25
+  const EncodedSituation eb = encode_situation(before, escape, s);
+  EncodedSituation en = encode_situation(now, escape, s);
+  EXPECT_DOUBLE_EQ(decision_reward(eb, before, en, now, false, false, 0.25, s, r).reward, 600.0);
+  now.x = -0.125;  // half a reach away from the goal
+  en = encode_situation(now, escape, s);
+  EXPECT_DOUBLE_EQ(decision_reward(eb, before, en, now, false, false, 0.25, s, r).reward, 0.0);
+  now.range[3] = 0.2;  // unsafe: capped
+  now.x = 0.25;
+  en = encode_situation(now, escape, s);
+  EXPECT_DOUBLE_EQ(decision_reward(eb, before, en, now, false, false, 0.25, s, r).reward, 100.0);
+  now.contact = true;
+  DecisionOutcome out = decision_reward(eb, before, en, now, false, false, 0.25, s, r);
+  EXPECT_EQ(out.reward, 0.0);
+  EXPECT_TRUE(out.ends_trial);
+  now.at_goal = true;
+  out = decision_reward(eb, before, en, now, false, false, 0.25, s, r);
+  EXPECT_EQ(out.reward, 1000.0);
+  EXPECT_TRUE(out.ends_trial);
+}
+
+TEST(NavigationEncoding, MotionPrimitivesRespectTheLimits) {
+  for (std::size_t a = 0; a < kMotionPrimitives; ++a) {
+    const VelocityCommand c = command_for(static_cast<MotionPrimitive>(a), 0.5, 2.0);
+    EXPECT_LE(std::abs(c.v), 0.5);
+    EXPECT_LE(std::abs(c.omega), 2.0);
+  }
+  EXPECT_EQ(command_for(MotionPrimitive::kForward, 0.5, 2.0).v, 0.5);
+  EXPECT_GT(command_for(MotionPrimitive::kTurnLeft, 0.5, 2.0).omega, 0.0);
+  EXPECT_LT(command_for(MotionPrimitive::kBackOff, 0.5, 2.0).v, 0.0);
+}
+
+// One full decision step (encode, reward, learn with the GA, decide) after
+// warm-up: no heap operation.
+TEST(XcsNavigator, ADecisionStepAllocatesNothing) {
+  NavigatorSettings settings = default_navigator_settings();
+  settings.xcs.seed = 4;
+  ASSERT_EQ(XcsNavigator<4096>::validate(settings), std::nullopt);
+  auto navigator = std::make_unique<XcsNavigator<4096>>(settings);
+  NavigationObservation o = open_field();
+  navigator->start_episode(o);
+  const auto drive = [&](int decisions) {
+    for (int k = 0; k < decisions; ++k) {
+      o.time += 0.5;
+      const VelocityCommand c = navigator->decide(o, XcsMode::kExplore);
+      o.heading += c.omega * 0.5;
+      o.x += c.v * 0.5 * std::cos(o.heading);
+      o.y += c.v * 0.5 * std::sin(o.heading);
+      o.range[static_cast<std::size_t>(k) % 8] = 0.2 + 0.1 * static_cast<double>(k % 17);
+      o.contact = k % 23 == 0;
+    }
+  };
+  drive(3000);
+  const long before = swarm::testing::heap_operations();
+  drive(3000);
+  EXPECT_EQ(swarm::testing::heap_operations() - before, 0);
+  EXPECT_GT(navigator->learner().counters().ga_runs, 10U);
+}
+
+}  // namespace
+}  // namespace swarm::core
+
+namespace swarm::core {
+namespace {
+
+TEST(NavigationEncoding, TheShieldMasksPrimitivesDrivingIntoCloseSectors) {
+  NavigationObservation o = open_field();
+  const NavigationEncodingSettings s;  // shield distance 0.35
+  EscapeMemory escape;
+  escape.reset(5.0, 0.0);
+  const auto allowed = [&](MotionPrimitive p) {
+    return ((safe_actions(encode_situation(o, escape, s), s) >> static_cast<unsigned>(p)) & 1U) !=
+           0;
+  };
+  EXPECT_TRUE(allowed(MotionPrimitive::kForward));
+  o.range[1] = 0.3;  // front-left blocked
+  EXPECT_FALSE(allowed(MotionPrimitive::kForward));
+  EXPECT_FALSE(allowed(MotionPrimitive::kForwardLeft));
+  EXPECT_TRUE(allowed(MotionPrimitive::kForwardRight));
+  EXPECT_TRUE(allowed(MotionPrimitive::kTurnLeft));  // turning on the spot is always safe
+  o.range[0] = 0.1;                                  // ahead blocked
+  EXPECT_FALSE(allowed(MotionPrimitive::kSlowForward));
+  EXPECT_TRUE(allowed(MotionPrimitive::kBackOff));
+  o.range[4] = 0.1;  // behind blocked
+  EXPECT_FALSE(allowed(MotionPrimitive::kBackOff));
+  EXPECT_TRUE(allowed(MotionPrimitive::kTurnRight));
+}
+
+}  // namespace
+}  // namespace swarm::core
