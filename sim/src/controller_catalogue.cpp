@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 
+#include "swarm/core/population_codec.hpp"
 #include "swarm/sim/baselines.hpp"
 #include "swarm/sim/learning_controllers.hpp"
 
@@ -65,6 +66,7 @@ std::unique_ptr<RobotController> make_controller(std::string_view name, std::uin
     options.robot = static_cast<std::uint32_t>(robot);
     options.evaluation = context.evaluation;
     options.rule_board = context.rule_board;
+    options.initial_population = context.initial_population;
     return std::make_unique<XcsNavigationController>(options);
   }
   if (name == "apf" || name == "potential_field")
@@ -74,6 +76,21 @@ std::unique_ptr<RobotController> make_controller(std::string_view name, std::uin
   if (name == "wander")
     return std::make_unique<WanderController>();
   return nullptr;
+}
+
+std::string check_population_for(std::string_view controller, std::span<const std::uint8_t> bytes) {
+  if (controller != "xcsgd" && controller != "xcs")
+    return "controller '" + std::string(controller) + "' does not learn: nothing to load";
+  auto probe = std::make_unique<XcsNavigationController::Navigator::Learner>(
+      XcsNavigationController::Navigator::completed(core::default_navigator_settings()).xcs);
+  return core::load_population(*probe, bytes).error;
+}
+
+std::vector<std::uint8_t> population_of(RobotController& controller) {
+  auto* learning = dynamic_cast<XcsNavigationController*>(&controller);
+  if (learning == nullptr || learning->navigator() == nullptr)
+    return {};
+  return core::save_population(learning->navigator()->learner());
 }
 
 }  // namespace swarm::sim

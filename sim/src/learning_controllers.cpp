@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "swarm/core/population_codec.hpp"
 #include "swarm/sim/shared_rule_board.hpp"
 
 namespace swarm::sim {
@@ -38,6 +39,11 @@ void XcsNavigationController::start_episode(const Observation& first) {
     settings.xcs.gradient_descent = options_.gradient_descent;
     settings.xcs.seed = options_.seed;
     navigator_ = std::make_unique<Navigator>(settings);
+    if (!options_.initial_population.empty()) {
+      // Checked by the caller (check_population_for): a failure leaves the
+      // learner empty, and the run reports it through its results.
+      (void)core::load_population(navigator_->learner(), options_.initial_population);
+    }
   }
   contacts_seen_ = first.contacts;
   sharer_.restart_schedule();

@@ -32,6 +32,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -103,6 +104,9 @@ struct RunOptions {
   std::uint32_t trace_every = 1;
   double comm_range = 0.0;
   std::string share = "on";
+  std::string load;  // population file every robot starts from
+  bool evaluation = false;
+  bool save_populations = false;
   bool plot = false;
   bool progress = true;
 };
@@ -143,6 +147,9 @@ struct RunContext {
   std::vector<swarm::sim::MovingObstacle> moving;
   std::string controller;
   bool share_rules = true;
+  bool evaluation = false;
+  std::vector<std::uint8_t> initial_population;
+  std::string populations_dir;  // non-empty: save each robot's population at the end
   std::size_t robots = 0;
   std::size_t episodes = 0;
   EpisodeRunSettings runner_settings;
@@ -170,7 +177,10 @@ UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
   // controllers that learn (their episodes of a seed run in one unit).
   auto board = std::make_unique<swarm::sim::SharedRuleBoard>();
   swarm::sim::ControllerContext controller_context;
-  controller_context.rule_board = context.share_rules ? board.get() : nullptr;
+  controller_context.rule_board =
+      context.share_rules && !context.evaluation ? board.get() : nullptr;
+  controller_context.evaluation = context.evaluation;
+  controller_context.initial_population = context.initial_population;
   std::vector<std::unique_ptr<RobotController>> owned;
   std::vector<RobotController*> controllers;
   for (std::size_t i = 0; i < context.robots; ++i) {
@@ -249,6 +259,22 @@ UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
       csv += '\n';
     }
     episodes_done.fetch_add(1, std::memory_order_relaxed);
+  }
+  if (!context.populations_dir.empty()) {
+    for (std::size_t i = 0; i < owned.size(); ++i) {
+      const std::vector<std::uint8_t> bytes = swarm::sim::population_of(*owned[i]);
+      if (bytes.empty())
+        continue;
+      const std::string path = context.populations_dir + "/seed" + std::to_string(unit.seed) +
+                               "_robot" + std::to_string(i) + ".swxcs";
+      std::ofstream file(path, std::ios::binary);
+      file.write(reinterpret_cast<const char*>(bytes.data()),
+                 static_cast<std::streamsize>(bytes.size()));
+      if (!file) {
+        out.error = "cannot write " + path;
+        return out;
+      }
+    }
   }
   return out;
 }
@@ -345,6 +371,8 @@ nlohmann::ordered_json summarise(const RunOptions& o, const Scenario& s, std::si
       {"seeds", seeds},
       {"step_limit", step_limit},
       {"share", o.share},
+      {"evaluation", o.evaluation},
+      {"loaded_population", o.load},
       {"robot_episodes", rows.size()},
       {"success_rate", static_cast<double>(reached) / n},
       {"success_rate_last50",
@@ -438,6 +466,27 @@ int run_command(const RunOptions& o) {
     context.moving.push_back(m.obstacle);
   context.controller = o.controller;
   context.share_rules = o.share == "on";
+  context.evaluation = o.evaluation;
+  if (!o.load.empty()) {
+    std::ifstream file(o.load, std::ios::binary);
+    if (!file) {
+      std::fprintf(stderr, "swarm_sim: --load %s: cannot open the file\n", o.load.c_str());
+      return kExitBadInput;
+    }
+    context.initial_population.assign(std::istreambuf_iterator<char>(file),
+                                      std::istreambuf_iterator<char>());
+    const std::string problem =
+        swarm::sim::check_population_for(o.controller, context.initial_population);
+    if (!problem.empty()) {
+      std::fprintf(stderr, "swarm_sim: --load %s: %s\n", o.load.c_str(), problem.c_str());
+      return kExitBadInput;
+    }
+  }
+  if (o.evaluation && !kind->learns) {
+    std::fprintf(stderr, "swarm_sim: --eval needs a learning controller, not '%s'\n",
+                 o.controller.c_str());
+    return kExitBadInput;
+  }
   context.robots = o.robots.value_or(scenario->robots.size());
   context.episodes = o.episodes;
   context.trace = trace;
@@ -462,6 +511,15 @@ int run_command(const RunOptions& o) {
     std::fprintf(stderr, "swarm_sim: cannot create %s: %s\n", o.out.c_str(),
                  fs_error.message().c_str());
     return kExitFailure;
+  }
+  if (o.save_populations) {
+    context.populations_dir = (out_dir / "populations").string();
+    std::filesystem::create_directories(context.populations_dir, fs_error);
+    if (fs_error) {
+      std::fprintf(stderr, "swarm_sim: cannot create %s: %s\n", context.populations_dir.c_str(),
+                   fs_error.message().c_str());
+      return kExitFailure;
+    }
   }
   std::ofstream episodes_csv(out_dir / "episodes.csv", std::ios::binary);
   std::ofstream trajectories_csv(out_dir / "trajectories.csv", std::ios::binary);
@@ -686,6 +744,10 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--share", run.share, "learning controllers share rules (public rule set)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
+  run_cmd->add_option("--load", run.load, "population file every robot starts from");
+  run_cmd->add_flag("--eval", run.evaluation, "evaluation: exploit only, no learning");
+  run_cmd->add_flag("--save-populations", run.save_populations,
+                    "write each robot's population to DIR/populations/ at the end");
   run_cmd->add_flag("--plot", run.plot, "draw figures with sim/tools/plot_run.py");
   run_cmd->add_flag("!--no-progress", run.progress, "no progress bar");
 

@@ -94,8 +94,21 @@ expect_bad_input "--robots" run --scenario "$scenarios/u_trap.yaml" --controller
 expect_bad_input "--trace" run --scenario "$scenarios/u_trap.yaml" --controller bug2 --trace some --out "$tmp/x"
 expect_bad_input "no free start" run --scenario "$scenarios/u_trap.yaml" --controller bug2 --robots 250 --out "$tmp/x"
 expect_bad_input "--out" run --scenario "$scenarios/u_trap.yaml" --controller bug2
-[ -e "$tmp/x" ] && fail "a rejected run created its output folder"
 
+# A learning controller: save its populations, load one, evaluate.
+"$sim" run --scenario "$scenarios/static.yaml" --controller xcsgd --episodes 3 --step-limit 200 \
+  --save-populations --out "$tmp/learn" --no-progress > /dev/null 2> "$tmp/learn.err" ||
+  fail "xcsgd run exited $?: $(cat "$tmp/learn.err")"
+[ -s "$tmp/learn/populations/seed1_robot0.swxcs" ] || fail "--save-populations wrote no population"
+"$sim" run --scenario "$scenarios/static.yaml" --controller xcsgd --episodes 2 --step-limit 200 \
+  --load "$tmp/learn/populations/seed1_robot0.swxcs" --eval --out "$tmp/eval" --no-progress \
+  > "$tmp/eval.out" 2> "$tmp/eval.err" || fail "--load --eval exited $?: $(cat "$tmp/eval.err")"
+tail -n 1 "$tmp/eval.out" | grep -q '"evaluation":true' || fail "--eval not in the summary"
+expect_bad_input "not a population file" run --scenario "$scenarios/static.yaml" --controller xcsgd --load "$scenarios/static.yaml" --out "$tmp/x"
+expect_bad_input "does not learn" run --scenario "$scenarios/static.yaml" --controller bug2 --load "$tmp/learn/populations/seed1_robot0.swxcs" --out "$tmp/x"
+expect_bad_input "--eval needs a learning controller" run --scenario "$scenarios/static.yaml" --controller apf --eval --out "$tmp/x"
+
+[ -e "$tmp/x" ] && fail "a rejected run created its output folder"
 if [ "$failures" -ne 0 ]; then
   echo "$failures failure(s)"
   exit 1

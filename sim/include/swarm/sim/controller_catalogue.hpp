@@ -8,7 +8,9 @@
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <string>
 #include <string_view>
+#include <vector>
 
 #include "swarm/sim/controller.hpp"
 
@@ -28,7 +30,17 @@ struct ControllerContext {
   // set (swarm_sim --share on), not at all when null.
   SharedRuleBoard* rule_board = nullptr;
   bool evaluation = false;  // learning kinds: exploit only, no learning
+  // Learning kinds: a saved population (core/population_codec.hpp) every
+  // robot starts from; empty: start empty. Checked with
+  // check_population_for before use.
+  std::span<const std::uint8_t> initial_population;
 };
+
+// Empty when `bytes` is a population the learning controllers can load,
+// otherwise what is wrong with it.
+std::string check_population_for(std::string_view controller, std::span<const std::uint8_t> bytes);
+// The population of a learning controller (empty for the others).
+std::vector<std::uint8_t> population_of(RobotController& controller);
 
 std::span<const ControllerKind> controller_kinds() noexcept;
 const ControllerKind* find_controller_kind(std::string_view name) noexcept;

@@ -10,6 +10,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <span>
 
 #include "swarm/core/rule_sharing.hpp"
 #include "swarm/core/xcs_navigator.hpp"
@@ -23,8 +24,9 @@ struct LearningControllerOptions {
   bool gradient_descent = true;  // XCS-GD; false: plain XCS
   bool evaluation = false;       // exploit only, no learning
   std::uint64_t seed = 1;
-  std::uint32_t robot = 0;                // origin of the rules it publishes
-  SharedRuleBoard* rule_board = nullptr;  // the public rule set; null: no sharing
+  std::uint32_t robot = 0;                           // origin of the rules it publishes
+  SharedRuleBoard* rule_board = nullptr;             // the public rule set; null: no sharing
+  std::span<const std::uint8_t> initial_population;  // a saved population to start from
   core::RuleSharingSettings sharing;
 };
 
