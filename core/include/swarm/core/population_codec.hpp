@@ -89,7 +89,9 @@ constexpr std::size_t population_record_bytes() {
   constexpr std::size_t words = std::tuple_size_v<decltype(Learner::Condition::value)>;
   constexpr std::size_t policy =
       Learner::kPolicySize > 0 ? static_cast<std::size_t>(Learner::kPolicySize) : 0;
-  return words * 16 + 4 + 3 * 8 + 4 + 4 + 8 + 8 + policy * 8;
+  // value and care words, action, prediction, error, fitness, numerosity,
+  // experience, time stamp, action-set size, policy.
+  return words * 16 + 4 + 8 + 8 + 8 + 4 + 4 + 8 + 8 + policy * 8;
 }
 
 // Serializes every live macroclassifier of `learner`.
