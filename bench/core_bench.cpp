@@ -115,7 +115,7 @@ void BM_XcsNavigatorDecision(benchmark::State& state) {
   Random rng(5);
   auto one_decision = [&] {
     o.time += 0.5;
-    o.range[rng.below(8)] = rng.uniform(0.1, 2.0);
+    o.range[static_cast<std::size_t>(rng.below(8))] = rng.uniform(0.1, 2.0);
     o.x += rng.uniform(-0.1, 0.1);
     o.heading = rng.uniform(-3.1, 3.1);
     o.contact = rng.chance(0.02);

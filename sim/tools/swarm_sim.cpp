@@ -32,7 +32,6 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -427,6 +426,23 @@ int run_plot_script(const std::string& out_dir) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
+// A whole file's bytes (C stdio), nullopt when it cannot be read.
+std::optional<std::vector<std::uint8_t>> read_file_bytes(const std::string& path) {
+  std::FILE* file = std::fopen(path.c_str(), "rb");
+  if (file == nullptr)
+    return std::nullopt;
+  std::vector<std::uint8_t> bytes;
+  std::uint8_t chunk[65536];
+  std::size_t got = 0;
+  while ((got = std::fread(chunk, 1, sizeof chunk, file)) > 0)
+    bytes.insert(bytes.end(), chunk, chunk + got);
+  const bool failed = std::ferror(file) != 0;
+  std::fclose(file);
+  if (failed)
+    return std::nullopt;
+  return bytes;
+}
+
 std::optional<Scenario> load_or_report(const std::string& file) {
   auto loaded = swarm::sim::load_scenario_file(file);
   if (!loaded.scenario) {
@@ -468,13 +484,12 @@ int run_command(const RunOptions& o) {
   context.share_rules = o.share == "on";
   context.evaluation = o.evaluation;
   if (!o.load.empty()) {
-    std::ifstream file(o.load, std::ios::binary);
-    if (!file) {
-      std::fprintf(stderr, "swarm_sim: --load %s: cannot open the file\n", o.load.c_str());
+    std::optional<std::vector<std::uint8_t>> bytes = read_file_bytes(o.load);
+    if (!bytes) {
+      std::fprintf(stderr, "swarm_sim: --load %s: cannot read the file\n", o.load.c_str());
       return kExitBadInput;
     }
-    context.initial_population.assign(std::istreambuf_iterator<char>(file),
-                                      std::istreambuf_iterator<char>());
+    context.initial_population = std::move(*bytes);
     const std::string problem =
         swarm::sim::check_population_for(o.controller, context.initial_population);
     if (!problem.empty()) {
