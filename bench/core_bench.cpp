@@ -77,7 +77,7 @@ void BM_XcsRobotLikeStep(benchmark::State& state) {
   };
   std::size_t step = 0;
   auto one_step = [&] {
-    const auto& s = states[static_cast<std::size_t>(rng.below(states.size()))];
+    const auto& s = states[rng.index(states.size())];
     const int action = learner->decide(s, swarm::core::XcsMode::kExplore);
     const double r = reward_of(s, action);
     learner->reinforce(r, r > 0.0 || ++step % 20 == 0);
@@ -115,7 +115,7 @@ void BM_XcsNavigatorDecision(benchmark::State& state) {
   Random rng(5);
   auto one_decision = [&] {
     o.time += 0.5;
-    o.range[static_cast<std::size_t>(rng.below(8))] = rng.uniform(0.1, 2.0);
+    o.range[rng.index(8)] = rng.uniform(0.1, 2.0);
     o.x += rng.uniform(-0.1, 0.1);
     o.heading = rng.uniform(-3.1, 3.1);
     o.contact = rng.chance(0.02);

@@ -4,6 +4,7 @@
 #include <array>
 
 #include "swarm/core/population_codec.hpp"
+#include "swarm/core/random.hpp"
 #include "swarm/sim/baselines.hpp"
 #include "swarm/sim/learning_controllers.hpp"
 
@@ -34,14 +35,6 @@ constexpr std::array kKinds{
     ControllerKind{"xcs", "the same navigator without the gradient (plain XCS)", true},
 };
 
-// splitmix64 finaliser, for each robot's learner seed.
-std::uint64_t mix(std::uint64_t z) {
-  z += 0x9E3779B97F4A7C15ULL;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
-
 }  // namespace
 
 std::span<const ControllerKind> controller_kinds() noexcept {
@@ -62,7 +55,7 @@ std::unique_ptr<RobotController> make_controller(std::string_view name, std::uin
   if (name == "xcsgd" || name == "xcs") {
     LearningControllerOptions options;
     options.gradient_descent = name == "xcsgd";
-    options.seed = mix(mix(seed) ^ robot);
+    options.seed = core::splitmix64_mix(core::splitmix64_mix(seed) ^ robot);
     options.robot = static_cast<std::uint32_t>(robot);
     options.evaluation = context.evaluation;
     options.rule_board = context.rule_board;

@@ -170,7 +170,7 @@ MazeEnvironment::MazeEnvironment(const Maze& maze, int bits_per_sensor, std::uin
 
 void MazeEnvironment::start_trial() noexcept {
   const auto& free = maze_.free_cells();
-  position_ = free[static_cast<std::size_t>(rng_.below(free.size()))];
+  position_ = free[rng_.index(free.size())];
 }
 
 std::uint64_t MazeEnvironment::code(MazeCell c) const noexcept {

@@ -41,6 +41,7 @@
 #include <vector>
 
 #include "progress_bar.hpp"
+#include "swarm/core/random.hpp"
 #include "swarm/sim/controller_catalogue.hpp"
 #include "swarm/sim/episode_runner.hpp"
 #include "swarm/sim/scenario.hpp"
@@ -62,16 +63,10 @@ using swarm::sim::World;
 constexpr int kExitFailure = 1;
 constexpr int kExitBadInput = 2;
 
-// splitmix64 finaliser: decorrelates seeds derived from (seed, episode, stream).
-std::uint64_t mix(std::uint64_t z) {
-  z += 0x9E3779B97F4A7C15ULL;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
-
+// Decorrelated seeds from (seed, episode, stream).
 std::uint64_t derive_seed(std::uint64_t seed, std::uint64_t episode, std::uint64_t stream) {
-  return mix(mix(mix(seed) ^ episode) ^ stream);
+  using swarm::core::splitmix64_mix;
+  return splitmix64_mix(splitmix64_mix(splitmix64_mix(seed) ^ episode) ^ stream);
 }
 
 void append_number(std::string& out, double value, int precision) {

@@ -5,10 +5,21 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 
 namespace swarm::core {
+
+// SplitMix64 (Steele, Lea and Flood 2014) as a pure function: one step from
+// `x`. Random seeds its state with it; callers use it to derive
+// decorrelated seeds (per robot, per episode) from one run seed.
+constexpr std::uint64_t splitmix64_mix(std::uint64_t x) noexcept {
+  std::uint64_t z = x + 0x9e3779b97f4a7c15ULL;
+  z = (z ^ (z >> 30U)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27U)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31U);
+}
 
 class Random {
  public:
@@ -62,6 +73,12 @@ class Random {
     return product.high;
   }
 
+  // below() for indexing a container of `size` elements: a std::size_t on
+  // every target (32-bit on armhf).
+  constexpr std::size_t index(std::size_t size) noexcept {
+    return static_cast<std::size_t>(below(static_cast<std::uint64_t>(size)));
+  }
+
   // True with probability p (p <= 0 never, p >= 1 always).
   constexpr bool chance(double p) noexcept { return uniform01() < p; }
 
@@ -101,10 +118,9 @@ class Random {
     return {hi_hi + (hi_lo >> 32U) + (cross >> 32U), (cross << 32U) | (lo_lo & 0xffffffffU)};
   }
   static constexpr std::uint64_t splitmix64(std::uint64_t& x) noexcept {
-    std::uint64_t z = (x += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30U)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27U)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31U);
+    const std::uint64_t result = splitmix64_mix(x);
+    x += 0x9e3779b97f4a7c15ULL;
+    return result;
   }
 
   std::array<std::uint64_t, 4> state_{};

@@ -209,7 +209,7 @@ class StrengthLcs {
 
   std::uint32_t roulette(double total_bid) noexcept {
     if (!(total_bid > 0.0))
-      return match_set_[static_cast<std::size_t>(rng_.below(match_size_))];
+      return match_set_[rng_.index(match_size_)];
     double pick = rng_.uniform01() * total_bid;
     for (std::uint32_t k = 0; k < match_size_; ++k) {
       pick -= bids_[k];
@@ -267,7 +267,7 @@ class StrengthLcs {
     std::uint32_t action_a = action_[parent_a];
     std::uint32_t action_b = action_[parent_b];
     if (rng_.chance(params_.chi)) {
-      const std::size_t cut = static_cast<std::size_t>(rng_.below(params_.condition_length));
+      const std::size_t cut = rng_.index(params_.condition_length);
       for (std::size_t bit = cut; bit < params_.condition_length; ++bit) {
         const TernarySymbol a = child_a.at(bit);
         child_a.set(bit, child_b.at(bit));
@@ -286,7 +286,7 @@ class StrengthLcs {
 
   std::uint32_t select_by_strength(double total) noexcept {
     if (!(total > 0.0))
-      return match_set_[static_cast<std::size_t>(rng_.below(match_size_))];
+      return match_set_[rng_.index(match_size_)];
     double pick = rng_.uniform01() * total;
     for (std::uint32_t k = 0; k < match_size_; ++k) {
       pick -= std::max(strength_[match_set_[k]], 0.0);

@@ -240,16 +240,15 @@ class TernaryConditionStore {
           mask[w] = rng() & inside[w];
         break;
       case CrossoverKind::kOnePoint: {
-        const std::size_t x =
-            length < 2 ? length : 1 + static_cast<std::size_t>(rng.below(length - 1));
+        const std::size_t x = length < 2 ? length : 1 + rng.index(length - 1);
         const auto below_x = low_bits_mask<Words>(x);
         for (std::size_t w = 0; w < Words; ++w)
           mask[w] = inside[w] & ~below_x[w];
         break;
       }
       case CrossoverKind::kTwoPoint: {
-        auto x = static_cast<std::size_t>(rng.below(length + 1));
-        auto y = static_cast<std::size_t>(rng.below(length + 1));
+        auto x = rng.index(length + 1);
+        auto y = rng.index(length + 1);
         if (x > y) {
           const std::size_t t = x;
           x = y;
