@@ -55,10 +55,11 @@ void XcsNavigationController::start_episode(const Observation& first) {
 MotionCommand XcsNavigationController::decide(const Observation& o) {
   // A decision is due every decision_period, and at once when the shield
   // (checked at every control step) no longer allows the held primitive.
-  if (o.time + 1e-9 >= next_decision_ || !navigator_->holds_safe_action(convert(o))) {
+  const core::NavigationObservation now = convert(o);
+  if (o.time + 1e-9 >= next_decision_ || !navigator_->holds_safe_action(now)) {
     const core::XcsMode mode =
         options_.evaluation ? core::XcsMode::kExploit : core::XcsMode::kExplore;
-    const core::VelocityCommand c = navigator_->decide(convert(o), mode);
+    const core::VelocityCommand c = navigator_->decide(now, mode);
     contacts_seen_ = o.contacts;
     command_ = {c.v, c.omega};
     share_rules(o);

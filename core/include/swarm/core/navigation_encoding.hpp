@@ -226,6 +226,12 @@ struct EncodedSituation {
 
 inline constexpr std::array<std::uint8_t, kNavigationSectors> kGrayCode{0, 1, 3, 2, 6, 7, 5, 4};
 
+// Bits 20 and 21: the escape memory's mode and side.
+inline void set_escape_bits(EncodedSituation& e, const EscapeMemory& escape) noexcept {
+  e.input.set_bit(20, escape.escaping());
+  e.input.set_bit(21, escape.keep_left());
+}
+
 // The 22-bit input of a decision (layout above).
 inline EncodedSituation encode_situation(const NavigationObservation& o, const EscapeMemory& escape,
                                          const NavigationEncodingSettings& s) noexcept {
@@ -246,8 +252,7 @@ inline EncodedSituation encode_situation(const NavigationObservation& o, const E
   for (std::size_t b = 0; b < 3; ++b)
     e.input.set_bit(16 + b, ((gray >> b) & 1U) != 0);
   e.input.set_bit(19, e.distance_to_goal < s.goal_near_distance);
-  e.input.set_bit(20, escape.escaping());
-  e.input.set_bit(21, escape.keep_left());
+  set_escape_bits(e, escape);
   return e;
 }
 
@@ -256,9 +261,8 @@ inline EncodedSituation encode_situation(const NavigationObservation& o, const E
 // an arc and full speed, on the side it turns to (sectors 1, 7); slow
 // forward and back off need half of it ahead (sector 0) or behind (3-5).
 // The turns on the spot cannot make a contact and are always allowed.
-inline std::uint64_t safe_actions(const EncodedSituation& e,
+inline std::uint64_t safe_actions(const std::array<double, kNavigationSectors>& r,
                                   const NavigationEncodingSettings& s) noexcept {
-  const auto& r = e.sector_range;
   const double d = s.shield_distance;
   const bool ahead = r[0] >= d;
   const bool left = r[1] >= d;
@@ -273,6 +277,11 @@ inline std::uint64_t safe_actions(const EncodedSituation& e,
          bit(MotionPrimitive::kTurnLeft, true) | bit(MotionPrimitive::kTurnRight, true) |
          bit(MotionPrimitive::kSlowForward, r[0] >= 0.5 * d) |
          bit(MotionPrimitive::kBackOff, behind);
+}
+
+inline std::uint64_t safe_actions(const EncodedSituation& e,
+                                  const NavigationEncodingSettings& s) noexcept {
+  return safe_actions(e.sector_range, s);
 }
 
 struct NavigationRewardSettings {

@@ -92,14 +92,14 @@ class XcsNavigator {
   // fit3 = `feasibility`); in exploit mode it only acts.
   VelocityCommand decide(const NavigationObservation& now, XcsMode mode,
                          double feasibility = 1.0) noexcept {
-    const EncodedSituation situation_before_update =
-        encode_situation(now, escape_, settings_.encoding);
+    // Encoded once: the reward reads the ranges and the goal, the decision
+    // the input with the escape bits after this decision's update.
+    EncodedSituation situation = encode_situation(now, escape_, settings_.encoding);
     if (pending_) {
-      last_outcome_ = decision_reward(previous_, previous_pose_, situation_before_update, now,
-                                      previous_escaping_, previous_keep_left_, reach(),
-                                      settings_.encoding, settings_.reward);
-      const double fit1 =
-          safety_fitness(situation_before_update.nearest_range, settings_.encoding.safety_radius);
+      last_outcome_ =
+          decision_reward(previous_, previous_pose_, situation, now, previous_escaping_,
+                          previous_keep_left_, reach(), settings_.encoding, settings_.reward);
+      const double fit1 = safety_fitness(situation.nearest_range, settings_.encoding.safety_radius);
       learner_.set_ga_gate(settings_.swarm_fitness ? (1.0 + fit1) * feasibility : 1.0);
       learner_.reinforce(last_outcome_.reward, last_outcome_.ends_trial);
       pending_ = false;
@@ -107,12 +107,11 @@ class XcsNavigator {
     if (now.at_goal)
       return {};
     // Escape memory: left and right space from the side sectors.
-    const auto& r = situation_before_update.sector_range;
-    const bool goal_way_blocked =
-        r[situation_before_update.goal_sector] < settings_.encoding.caution_distance;
-    escape_.update(situation_before_update.distance_to_goal, now.time, goal_way_blocked,
-                   r[1] + r[2], r[6] + r[7], settings_.encoding);
-    const EncodedSituation situation = encode_situation(now, escape_, settings_.encoding);
+    const auto& r = situation.sector_range;
+    const bool goal_way_blocked = r[situation.goal_sector] < settings_.encoding.caution_distance;
+    escape_.update(situation.distance_to_goal, now.time, goal_way_blocked, r[1] + r[2], r[6] + r[7],
+                   settings_.encoding);
+    set_escape_bits(situation, escape_);
     learner_.set_action_mask(settings_.shield ? safe_actions(situation, settings_.encoding)
                                               : ~std::uint64_t{0});
     const int action = learner_.decide(situation.input, mode);
@@ -140,8 +139,8 @@ class XcsNavigator {
   bool holds_safe_action(const NavigationObservation& now) const noexcept {
     if (!settings_.shield)
       return true;
-    const EncodedSituation e = encode_situation(now, escape_, settings_.encoding);
-    return ((safe_actions(e, settings_.encoding) >> static_cast<unsigned>(last_action_)) & 1U) != 0;
+    const std::uint64_t safe = safe_actions(sector_ranges(now), settings_.encoding);
+    return ((safe >> static_cast<unsigned>(last_action_)) & 1U) != 0;
   }
 
   double explore_probability() const noexcept {
