@@ -92,7 +92,7 @@ BENCHMARK(BM_XcsRobotLikeStep);
 
 }  // namespace
 
-#include "swarm/core/xcs_navigator.hpp"
+#include "swarm/core/learning_navigator.hpp"
 
 namespace {
 

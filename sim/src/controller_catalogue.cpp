@@ -31,8 +31,17 @@ constexpr std::array kKinds{
                    false},
     ControllerKind{"bug2", "Bug2 goal seeker with wall following (deterministic)", false},
     ControllerKind{"wander", "full speed ahead, turn left while blocked (benchmark load)", false},
-    ControllerKind{"xcsgd", "XCS-GD navigator (core/xcs_navigator.hpp), learns online", true},
-    ControllerKind{"xcs", "the same navigator without the gradient (plain XCS)", true},
+    ControllerKind{"xcsgd", "XCS-GD navigator (core/learning_navigator.hpp), learns online", true,
+                   true, true},
+    ControllerKind{"xcs", "the same navigator without the gradient (plain XCS)", true, true, true},
+    ControllerKind{"lcs",
+                   "the paper's strength-based LCS with GA (bids, taxes, bucket brigade) on the "
+                   "same encoding, actions, reward and shield",
+                   true},
+    ControllerKind{"qlearn",
+                   "tabular Q-learning on the same encoding, actions, reward and shield (the "
+                   "paper's traditional reinforcement learning)",
+                   true},
 };
 
 }  // namespace
@@ -52,16 +61,21 @@ const ControllerKind* find_controller_kind(std::string_view name) noexcept {
 std::unique_ptr<RobotController> make_controller(std::string_view name, std::uint64_t seed,
                                                  std::size_t robot,
                                                  const ControllerContext& context) {
+  LearningControllerOptions options;
+  options.seed = core::splitmix64_mix(core::splitmix64_mix(seed) ^ robot);
+  options.robot = static_cast<std::uint32_t>(robot);
+  options.evaluation = context.evaluation;
+  options.board = context.board;
+  options.share_rules = context.share_rules;
   if (name == "xcsgd" || name == "xcs") {
-    LearningControllerOptions options;
     options.gradient_descent = name == "xcsgd";
-    options.seed = core::splitmix64_mix(core::splitmix64_mix(seed) ^ robot);
-    options.robot = static_cast<std::uint32_t>(robot);
-    options.evaluation = context.evaluation;
-    options.rule_board = context.rule_board;
     options.initial_population = context.initial_population;
     return std::make_unique<XcsNavigationController>(options);
   }
+  if (name == "lcs")
+    return std::make_unique<StrengthLcsNavigationController>(options);
+  if (name == "qlearn")
+    return std::make_unique<QLearningNavigationController>(options);
   if (name == "apf" || name == "potential_field")
     return std::make_unique<PotentialFieldController>();
   if (name == "bug2")
@@ -72,8 +86,12 @@ std::unique_ptr<RobotController> make_controller(std::string_view name, std::uin
 }
 
 std::string check_population_for(std::string_view controller, std::span<const std::uint8_t> bytes) {
-  if (controller != "xcsgd" && controller != "xcs")
+  const ControllerKind* kind = find_controller_kind(controller);
+  if (kind == nullptr || !kind->learns)
     return "controller '" + std::string(controller) + "' does not learn: nothing to load";
+  if (!kind->saves_population)
+    return "controller '" + std::string(controller) +
+           "' has no population file format (only xcsgd and xcs save and load)";
   auto probe = std::make_unique<XcsNavigationController::Navigator::Learner>(
       XcsNavigationController::Navigator::completed(core::default_navigator_settings()).xcs);
   return core::load_population(*probe, bytes).error;

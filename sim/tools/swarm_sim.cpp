@@ -167,12 +167,13 @@ bool traced(TraceChoice choice, std::size_t episode, std::size_t episodes) {
 UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
                     std::atomic<std::size_t>& episodes_done) {
   UnitOutput out;
-  // The swarm's public rule set: one per unit, i.e. per seed for the
-  // controllers that learn (their episodes of a seed run in one unit).
+  // The swarm's board (public rule set, arrival estimates): one per unit,
+  // i.e. per seed for the controllers that learn (their episodes of a seed
+  // run in one unit).
   auto board = std::make_unique<swarm::sim::SharedRuleBoard>();
   swarm::sim::ControllerContext controller_context;
-  controller_context.rule_board =
-      context.share_rules && !context.evaluation ? board.get() : nullptr;
+  controller_context.board = board.get();
+  controller_context.share_rules = context.share_rules && !context.evaluation;
   controller_context.evaluation = context.evaluation;
   controller_context.initial_population = context.initial_population;
   std::vector<std::unique_ptr<RobotController>> owned;
@@ -206,6 +207,7 @@ UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
       out.error += built.error;
       return out;
     }
+    board->clear_estimates();
     const bool trace = traced(context.trace, e, context.episodes);
     EpisodeRunner* runner = nullptr;
     if (trace) {

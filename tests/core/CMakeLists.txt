@@ -33,3 +33,7 @@ swarm_add_test(core_rule_sharing_test
   SOURCES rule_sharing_test.cpp
   LINKS swarm::core
   LABELS core)
+swarm_add_test(core_tabular_q_test
+  SOURCES tabular_q_test.cpp
+  LINKS swarm::core swarm::test_allocation_counter
+  LABELS core)

@@ -8,9 +8,10 @@
 #include <cmath>
 #include <memory>
 #include <numbers>
+#include <type_traits>
 
 #include "allocation_counter.hpp"
-#include "swarm/core/xcs_navigator.hpp"
+#include "swarm/core/learning_navigator.hpp"
 
 namespace swarm::core {
 namespace {
@@ -128,13 +129,19 @@ TEST(NavigationEncoding, MotionPrimitivesRespectTheLimits) {
   EXPECT_LT(command_for(MotionPrimitive::kBackOff, 0.5, 2.0).v, 0.0);
 }
 
-// One full decision step (encode, reward, learn with the GA, decide) after
-// warm-up: no heap operation.
-TEST(XcsNavigator, ADecisionStepAllocatesNothing) {
+// One full decision step (encode, reward, learn, decide) after warm-up: no
+// heap operation, for every learner the navigator runs.
+template <class Navigator>
+class LearningNavigatorTest : public ::testing::Test {};
+using Navigators =
+    ::testing::Types<XcsNavigator<4096>, StrengthLcsNavigator<4096>, QLearningNavigator<16384>>;
+TYPED_TEST_SUITE(LearningNavigatorTest, Navigators);
+
+TYPED_TEST(LearningNavigatorTest, ADecisionStepAllocatesNothing) {
   NavigatorSettings settings = default_navigator_settings();
-  settings.xcs.seed = 4;
-  ASSERT_EQ(XcsNavigator<4096>::validate(settings), std::nullopt);
-  auto navigator = std::make_unique<XcsNavigator<4096>>(settings);
+  learner_parameters<typename TypeParam::LearnerParameters>(settings).seed = 4;
+  ASSERT_EQ(TypeParam::validate(settings), std::nullopt);
+  auto navigator = std::make_unique<TypeParam>(settings);
   NavigationObservation o = open_field();
   navigator->start_episode(o);
   const auto drive = [&](int decisions) {
@@ -152,7 +159,29 @@ TEST(XcsNavigator, ADecisionStepAllocatesNothing) {
   const long before = swarm::testing::heap_operations();
   drive(3000);
   EXPECT_EQ(swarm::testing::heap_operations() - before, 0);
-  EXPECT_GT(navigator->learner().counters().ga_runs, 10U);
+  EXPECT_GT(navigator->learner().counters().steps, 5000U);
+  if constexpr (!std::is_same_v<typename TypeParam::LearnerParameters, TabularQParameters>) {
+    EXPECT_GT(navigator->learner().counters().ga_runs, 10U);
+  }
+}
+
+// The shield's mask reaches every learner: with only the turns allowed
+// (everything around closer than the shield distance) no learner drives.
+TYPED_TEST(LearningNavigatorTest, EveryLearnerKeepsToTheShield) {
+  NavigatorSettings settings = default_navigator_settings();
+  learner_parameters<typename TypeParam::LearnerParameters>(settings).seed = 5;
+  auto navigator = std::make_unique<TypeParam>(settings);
+  NavigationObservation o = open_field();
+  for (std::size_t k = 0; k < o.rays; ++k)
+    o.range[k] = 0.15;  // below half the shield distance all round: only the turns
+  navigator->start_episode(o);
+  for (int k = 0; k < 500; ++k) {
+    o.time += 0.5;
+    const VelocityCommand c =
+        navigator->decide(o, k % 2 == 0 ? XcsMode::kExplore : XcsMode::kExploit);
+    EXPECT_EQ(c.v, 0.0) << "decision " << k;
+    o.heading += c.omega * 0.5;
+  }
 }
 
 }  // namespace

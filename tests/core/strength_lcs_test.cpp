@@ -115,6 +115,60 @@ TEST(StrengthLcs, CoveringOverwritesTheWeakestRuleWithTheInput) {
   EXPECT_EQ(exact, 1);
 }
 
+TEST(StrengthLcs, OnlyAllowedActionsAreChosenAndCovered) {
+  auto p = mux6_parameters(4);
+  p.number_of_actions = 4;
+  p.epsilon_greedy = true;
+  p.p_explr = 0.5;
+  auto lcs = std::make_unique<Lcs>(p);
+  lcs->set_action_mask(0b1000);
+  const std::uint64_t coverings_before = lcs->counters().coverings;
+  for (std::uint64_t x = 0; x < 400; ++x) {
+    BitString<1> input;
+    input.words[0] = x % 64;
+    EXPECT_EQ(lcs->decide(input, x % 3 == 0 ? XcsMode::kExploit : XcsMode::kExplore), 3);
+    lcs->reinforce(10.0, x % 9 == 0);
+  }
+  // About a quarter of the random rules advocate action 3; inputs no such
+  // rule matches were covered with action 3.
+  EXPECT_GE(lcs->counters().coverings, coverings_before);
+}
+
+// Two explore steps won by the same fully specific rule: it pays its bid
+// each time and the second time receives brigade_share of that bid as the
+// previous winner.
+TEST(StrengthLcs, TheBrigadePassesItsShareOfTheBid) {
+  auto p = mux6_parameters(6);
+  p.p_hash = 0.0;  // fully specific random rules
+  p.population_size = 6;
+  p.ga_period = 1000000;
+  p.brigade_share = 0.5;
+  p.epsilon_greedy = true;
+  p.p_explr = 0.0;  // the highest bid wins
+  StrengthLcs<1, 8> lcs(p);
+  BitString<1> x;
+  std::size_t rule = 0;
+  for (; rule < lcs.size(); ++rule) {
+    x = BitString<1>{};
+    for (std::size_t b = 0; b < 6; ++b)
+      x.set_bit(b, lcs.condition(rule).at(b) == TernarySymbol::kOne);
+    bool unique = true;
+    for (std::size_t other = 0; other < lcs.size(); ++other)
+      unique = unique && (other == rule || !lcs.condition(other).matches(x));
+    if (unique)
+      break;
+  }
+  ASSERT_LT(rule, lcs.size());
+  const double rho = p.bid_coefficient;
+  const double s0 = lcs.strength(rule);
+  lcs.decide(x, XcsMode::kExplore);
+  lcs.reinforce(0.0, false);
+  const double s1 = s0 - rho * s0;
+  EXPECT_NEAR(lcs.strength(rule), s1, 1e-9);
+  lcs.decide(x, XcsMode::kExplore);
+  EXPECT_NEAR(lcs.strength(rule), s1 - rho * s1 + 0.5 * rho * s1, 1e-9);
+}
+
 TEST(StrengthLcs, SameSeedSameRules) {
   Lcs a(mux6_parameters(11));
   Lcs b(mux6_parameters(11));

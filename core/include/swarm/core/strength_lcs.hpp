@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -30,6 +31,16 @@ struct StrengthLcsParameters {
   double mu = 0.04;                   // mutation probability per position and for the action
   std::size_t condition_length = 16;  // L in eq. (2)
   std::size_t number_of_actions = 2;
+  // Explore: a roulette over the bids (the paper), or epsilon-greedy (the
+  // highest bid, a random rule of [M] with probability p_explr), which lets
+  // a robot that learns while it drives mostly exploit what it knows.
+  bool epsilon_greedy = false;
+  double p_explr = 0.3;
+  // Share of the winner's bid the bucket brigade passes to the previous
+  // winner (1: the classical brigade). Below 1 the chain's strengths track
+  // a discounted return, like XCS's gamma; with 1 and a positive reward per
+  // step a long wandering trial pays more than a short one to the goal.
+  double brigade_share = 1.0;
   std::uint64_t seed = 1;
 
   // nullopt when valid; otherwise a message naming the first bad field.
@@ -52,6 +63,10 @@ struct StrengthLcsParameters {
       return std::string("chi must be in [0, 1]");
     if (!(mu >= 0.0 && mu <= 1.0))
       return std::string("mu must be in [0, 1]");
+    if (!(p_explr >= 0.0 && p_explr <= 1.0))
+      return std::string("p_explr must be in [0, 1]");
+    if (!(brigade_share >= 0.0 && brigade_share <= 1.0))
+      return std::string("brigade_share must be in [0, 1]");
     if (condition_length == 0 || condition_length > condition_bits) {
       return "condition_length must be in [1, " + std::to_string(condition_bits) + "]";
     }
@@ -77,6 +92,7 @@ class StrengthLcs {
  public:
   using Condition = TernaryCondition<Words>;
   using Input = BitString<Words>;
+  using Parameters = StrengthLcsParameters;
   static constexpr std::size_t kCapacity = Capacity;
 
   static std::optional<std::string> validate(const StrengthLcsParameters& parameters) {
@@ -112,15 +128,17 @@ class StrengthLcs {
     ++counters_.steps;
     mode_ = mode;
     match_size_ = 0;
+    // [M] holds the matching rules whose action the action mask allows.
+    const std::uint64_t allowed = allowed_actions();
     for (std::uint32_t i = 0; i < size_; ++i) {
-      if (condition_[i].matches(input))
+      if (((allowed >> action_[i]) & 1U) != 0 && condition_[i].matches(input))
         match_set_[match_size_++] = i;
     }
     if (match_size_ == 0 && mode == XcsMode::kExplore) {
-      match_set_[match_size_++] = cover(input);
+      match_set_[match_size_++] = cover(input, allowed);
     } else if (match_size_ == 0) {
       winner_ = kNone;
-      return static_cast<int>(rng_.below(params_.number_of_actions));
+      return static_cast<int>(random_action(allowed));
     }
     double total_bid = 0.0;
     double best_bid = -1.0;
@@ -139,13 +157,18 @@ class StrengthLcs {
       winner_ = best;
       return static_cast<int>(action_[best]);
     }
-    winner_ = roulette(total_bid);
+    if (!params_.epsilon_greedy)
+      winner_ = roulette(total_bid);
+    else if (rng_.chance(params_.p_explr))
+      winner_ = match_set_[rng_.index(match_size_)];
+    else
+      winner_ = best;
     const double winning_bid = bid(winner_);
     // eq. (3): the winner pays its bid (Tax_bid = 1, Tax_life = 0); matching
     // rules that lose keep their strength; non-matching rules pay Tax_life.
     strength_[winner_] -= winning_bid;
     if (previous_winner_ != kNone)
-      strength_[previous_winner_] += winning_bid;
+      strength_[previous_winner_] += params_.brigade_share * winning_bid;
     if (params_.life_tax > 0.0) {
       std::uint32_t next_match = 0;
       for (std::uint32_t i = 0; i < size_; ++i) {
@@ -184,6 +207,14 @@ class StrengthLcs {
   void end_trial() noexcept {
     previous_winner_ = kNone;
     winner_ = kNone;
+  }
+
+  // Decisions use only the rules whose action this mask allows (all rules
+  // when it allows none of the actions); covering picks an allowed action.
+  void set_action_mask(std::uint64_t allowed) noexcept { allowed_actions_ = allowed; }
+  // p_explr of the epsilon-greedy explore (no effect on the roulette).
+  void set_explore_probability(double p) noexcept {
+    params_.p_explr = p < 0.0 ? 0.0 : (p > 1.0 ? 1.0 : p);
   }
 
   StrengthLcsCounters counters() const noexcept {
@@ -238,12 +269,28 @@ class StrengthLcs {
     return sum / static_cast<double>(size_);
   }
 
+  std::uint64_t allowed_actions() const noexcept {
+    const std::uint64_t all = params_.number_of_actions >= 64
+                                  ? ~std::uint64_t{0}
+                                  : (std::uint64_t{1} << params_.number_of_actions) - 1;
+    const std::uint64_t allowed = allowed_actions_ & all;
+    return allowed != 0 ? allowed : all;
+  }
+
+  std::uint32_t random_action(std::uint64_t allowed) noexcept {
+    std::uint64_t pick = rng_.below(static_cast<std::uint64_t>(std::popcount(allowed)));
+    std::uint64_t m = allowed;
+    while (pick-- > 0)
+      m &= m - 1;
+    return static_cast<std::uint32_t>(std::countr_zero(m));
+  }
+
   // Covering (section 2.1.3): the weakest rule takes the input as its
-  // condition, a random action and the population's mean strength.
-  std::uint32_t cover(const Input& input) noexcept {
+  // condition, a random (allowed) action and the population's mean strength.
+  std::uint32_t cover(const Input& input, std::uint64_t allowed) noexcept {
     const std::uint32_t slot = weakest({kNone, kNone, kNone, kNone});
     condition_[slot] = Condition::exactly(input, params_.condition_length);
-    action_[slot] = static_cast<std::uint32_t>(rng_.below(params_.number_of_actions));
+    action_[slot] = random_action(allowed);
     strength_[slot] = mean_strength();
     ++counters_.coverings;
     ++counters_.deletions;
@@ -341,6 +388,7 @@ class StrengthLcs {
   std::uint32_t winner_ = kNone;
   std::uint32_t previous_winner_ = kNone;
   std::uint64_t explore_steps_ = 0;
+  std::uint64_t allowed_actions_ = ~std::uint64_t{0};
   XcsMode mode_ = XcsMode::kExplore;
   StrengthLcsCounters counters_;
 };

@@ -92,6 +92,7 @@ class Xcs {
   using PolicyVector = Eigen::Matrix<double, PolicySize, 1>;
   using View = ClassifierView<Condition, PolicySize>;
   using Init = ClassifierInit<Condition, PolicySize>;
+  using Parameters = XcsParameters;
   static constexpr std::size_t kCapacity = Store::kCapacity;
   static constexpr std::uint32_t kNoAction = ~std::uint32_t{0};
   static constexpr std::uint32_t kNoSlot = ~std::uint32_t{0};

@@ -20,15 +20,19 @@ struct ControllerKind {
   std::string_view name;
   std::string_view description;
   bool learns = false;
+  bool shares_rules = false;      // takes part in the public rule set (--share)
+  bool saves_population = false;  // --save-populations / --load
 };
 
 class SharedRuleBoard;
 
 // What a run gives the controllers it makes.
 struct ControllerContext {
-  // The swarm's public rule set; learning kinds share rules through it when
-  // set (swarm_sim --share on), not at all when null.
-  SharedRuleBoard* rule_board = nullptr;
+  // The swarm's board: learning kinds publish and hear arrival estimates
+  // (the leader estimate) on it, and, with share_rules, the XCS kinds share
+  // rules through it (swarm_sim --share on). Null: every robot is alone.
+  SharedRuleBoard* board = nullptr;
+  bool share_rules = true;
   bool evaluation = false;  // learning kinds: exploit only, no learning
   // Learning kinds: a saved population (core/population_codec.hpp) every
   // robot starts from; empty: start empty. Checked with
@@ -36,10 +40,10 @@ struct ControllerContext {
   std::span<const std::uint8_t> initial_population;
 };
 
-// Empty when `bytes` is a population the learning controllers can load,
-// otherwise what is wrong with it.
+// Empty when `bytes` is a population the controller can load (the XCS
+// kinds), otherwise what is wrong with it.
 std::string check_population_for(std::string_view controller, std::span<const std::uint8_t> bytes);
-// The population of a learning controller (empty for the others).
+// The saved population of an XCS controller (empty for the others).
 std::vector<std::uint8_t> population_of(RobotController& controller);
 
 std::span<const ControllerKind> controller_kinds() noexcept;

@@ -1,23 +1,36 @@
-// The robot's learning navigator: XCS-GD (or plain XCS) over the encoding
-// of navigation_encoding.hpp, learning online and multistep while the robot
+// The robot's learning navigator: a learner over the encoding of
+// navigation_encoding.hpp, learning online and multistep while the robot
 // drives. One decision: reward the previous decision from what the robot
 // sees now, then encode, decide and return the motion command. Fixed memory,
 // allocation-free after construction.
+//
+// The learner is a template parameter so that the paper's comparison runs
+// every method on the same encoding, actions, reward and safety shield:
+//   XcsNavigator            XCS-GD, or plain XCS (xcs.gradient_descent off)
+//   StrengthLcsNavigator    the paper's strength-based LCS with GA
+//   QLearningNavigator      tabular Q-learning ("traditional RL")
+// The paper's eq. (16) GA gate applies to the learners with a GA gate (XCS).
 #pragma once
 
 #include <cstddef>
 #include <optional>
 #include <string>
+#include <type_traits>
 
 #include "swarm/core/navigation_encoding.hpp"
+#include "swarm/core/strength_lcs.hpp"
 #include "swarm/core/swarm_fitness.hpp"
+#include "swarm/core/tabular_q.hpp"
 #include "swarm/core/xcs.hpp"
 
 namespace swarm::core {
 
 struct NavigatorSettings {
+  // The learner's parameters (the one of the navigator's learner is used);
   // condition_length and number_of_actions are set by the navigator.
   XcsParameters xcs;
+  StrengthLcsParameters lcs;
+  TabularQParameters q;
   NavigationEncodingSettings encoding;
   NavigationRewardSettings reward;
   double max_speed = 0.5;        // m/s of the robot
@@ -54,30 +67,64 @@ inline NavigatorSettings default_navigator_settings() {
   s.swarm_fitness = false;  // the eq. (16) gate keeps the GA out of the niches near obstacles
   s.xcs.do_action_set_subsumption = false;
   s.xcs.integrated_fitness_selection = true;
+  // The strength-based LCS: as many rules as XCS's N, the same generality
+  // of the initial rules, a GA as often as XCS's theta_ga, epsilon-greedy,
+  // a brigade discounted by XCS's gamma.
+  s.lcs.population_size = 4000;
+  s.lcs.initial_strength =
+      10000.0;  // about the brigade equilibrium: untried rules stay in the running
+  s.lcs.bid_coefficient = 0.1;
+  s.lcs.p_hash = 0.6;
+  s.lcs.ga_period = 25;
+  s.lcs.mu = 0.04;
+  s.lcs.epsilon_greedy = true;
+  s.lcs.p_explr = s.explore_start;
+  s.lcs.brigade_share = s.xcs.gamma;  // the same discounted return as XCS
+  // Q-learning: XCS's discount and initial value.
+  s.q.alpha = 0.2;
+  s.q.gamma = s.xcs.gamma;
+  s.q.initial_q = s.xcs.p_initial;
+  s.q.p_explr = s.explore_start;
   return s;
 }
 
-template <std::size_t Capacity = 4096>
-class XcsNavigator {
+// The parameters in `s` of a learner type.
+template <class Parameters>
+Parameters& learner_parameters(NavigatorSettings& s) noexcept {
+  if constexpr (std::is_same_v<Parameters, XcsParameters>) {
+    return s.xcs;
+  } else if constexpr (std::is_same_v<Parameters, StrengthLcsParameters>) {
+    return s.lcs;
+  } else {
+    static_assert(std::is_same_v<Parameters, TabularQParameters>, "no navigation parameters");
+    return s.q;
+  }
+}
+
+template <class LearnerType>
+class LearningNavigator {
  public:
-  using Learner = TernaryXcs<1, Capacity>;
+  using Learner = LearnerType;
+  using LearnerParameters = typename Learner::Parameters;
 
   static NavigatorSettings completed(NavigatorSettings s) {
-    s.xcs.condition_length = kNavigationConditionBits;
-    s.xcs.number_of_actions = kMotionPrimitives;
+    LearnerParameters& p = learner_parameters<LearnerParameters>(s);
+    p.condition_length = kNavigationConditionBits;
+    p.number_of_actions = kMotionPrimitives;
     return s;
   }
   // nullopt when the settings are usable; otherwise what is wrong.
   static std::optional<std::string> validate(const NavigatorSettings& settings) {
-    const NavigatorSettings s = completed(settings);
+    NavigatorSettings s = completed(settings);
     if (!(s.max_speed > 0.0) || !(s.max_turn_rate > 0.0) || !(s.decision_period > 0.0))
       return std::string("max_speed, max_turn_rate and decision_period must be > 0");
-    return Learner::validate(s.xcs);
+    return Learner::validate(learner_parameters<LearnerParameters>(s));
   }
 
   // Precondition: validate(settings) is nullopt. Large: use make_unique.
-  explicit XcsNavigator(const NavigatorSettings& settings) noexcept
-      : settings_(completed(settings)), learner_(settings_.xcs) {}
+  explicit LearningNavigator(const NavigatorSettings& settings) noexcept
+      : settings_(completed(settings)),
+        learner_(learner_parameters<LearnerParameters>(settings_)) {}
 
   // A new episode: forget the pending decision (the population stays).
   void start_episode(const NavigationObservation& first) noexcept {
@@ -100,7 +147,8 @@ class XcsNavigator {
           decision_reward(previous_, previous_pose_, situation, now, previous_escaping_,
                           previous_keep_left_, reach(), settings_.encoding, settings_.reward);
       const double fit1 = safety_fitness(situation.nearest_range, settings_.encoding.safety_radius);
-      learner_.set_ga_gate(settings_.swarm_fitness ? (1.0 + fit1) * feasibility : 1.0);
+      if constexpr (requires { learner_.set_ga_gate(1.0); })
+        learner_.set_ga_gate(settings_.swarm_fitness ? (1.0 + fit1) * feasibility : 1.0);
       learner_.reinforce(last_outcome_.reward, last_outcome_.ends_trial);
       pending_ = false;
     }
@@ -119,7 +167,7 @@ class XcsNavigator {
     previous_pose_ = now;
     previous_escaping_ = escape_.escaping();
     previous_keep_left_ = escape_.keep_left();
-    pending_ = mode == XcsMode::kExplore || settings_.xcs.learn_in_exploit;
+    pending_ = mode == XcsMode::kExplore || learns_in_exploit();
     last_action_ = static_cast<MotionPrimitive>(action);
     return command_for(last_action_, settings_.max_speed, settings_.max_turn_rate);
   }
@@ -158,6 +206,11 @@ class XcsNavigator {
 
  private:
   double reach() const noexcept { return settings_.max_speed * settings_.decision_period; }
+  bool learns_in_exploit() const noexcept {
+    if constexpr (std::is_same_v<LearnerParameters, XcsParameters>)
+      return settings_.xcs.learn_in_exploit;
+    return false;
+  }
 
   NavigatorSettings settings_;
   Learner learner_;
@@ -171,5 +224,12 @@ class XcsNavigator {
   DecisionOutcome last_outcome_{};
   std::size_t episodes_ = 0;
 };
+
+template <std::size_t Capacity = 4096>
+using XcsNavigator = LearningNavigator<TernaryXcs<1, Capacity>>;
+template <std::size_t Capacity = 4096>
+using StrengthLcsNavigator = LearningNavigator<StrengthLcs<1, Capacity>>;
+template <std::size_t TableCapacity = 16384>
+using QLearningNavigator = LearningNavigator<TabularQLearner<TableCapacity>>;
 
 }  // namespace swarm::core
