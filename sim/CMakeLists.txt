@@ -12,6 +12,7 @@ swarm_folder_library(sim
     src/episode_runner.cpp
     src/controller_catalogue.cpp
     src/learning_controllers.cpp
+    src/path_planner.cpp
     src/maze.cpp
     src/multiplexer.cpp
   PUBLIC_LINKS swarm::core swarm::drivers

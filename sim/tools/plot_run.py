@@ -4,6 +4,7 @@
 Reads one or more run folders written by `swarm_sim run ... --out DIR`:
   DIR/summary.json       scenario, controller, seeds, step_limit, ... (one object)
   DIR/episodes.csv       episode,robot,steps,reached,collisions,path_length,seed
+                         (and shortest_path, not used here)
                          (one row per robot per episode; reached is 0/1)
   DIR/trajectories.csv   episode,t,robot,x,y,theta,seed (optional; may hold only
                          some episodes)

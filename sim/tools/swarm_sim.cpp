@@ -3,12 +3,18 @@
 //                 [--seeds K] [--robots N] [--step-limit L] [--jobs J]
 //                 [--trace all|first-last|last|none] [--trace-every N]
 //                 [--comm-range M] [--plot] [--no-progress]
+//   swarm_sim experiment --scenario FILE --controllers LIST --seeds K --episodes E
+//                 --out DIR [--jobs J] [--share on|off] [--robots N] [--step-limit L]
+//                 [--seed S] [--trace ...] [--trace-every N] [--no-plot] [--no-progress]
 //   swarm_sim bench --scenario FILE [--robots N] [--seconds T] [--controller NAME]
 //   swarm_sim controllers
 // `run` writes DIR/episodes.csv, DIR/trajectories.csv, DIR/scenario.json and
 // DIR/summary.json; the last stdout line is the summary as one JSON object.
-// `bench` prints one JSON line. Bad flags or scenario files: a message and
-// exit code 2; a failure while running or writing: exit code 1.
+// `experiment` runs each controller (as `run`, into DIR/<controller>/) on
+// the same seeds, writes DIR/comparison.md and DIR/comparison.json and the
+// figures (convergence, a trajectory per controller) into DIR, and ends with
+// one JSON line per controller. `bench` prints one JSON line. Bad flags or scenario files: a
+// message and exit code 2; a failure while running or writing: exit code 1.
 //
 // Seeds: episode e of seed s draws its start jitter and spawned robots from
 // a generator seeded from (s, e, 1) and its sensor noise from (s, e, 2), so
@@ -22,16 +28,19 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cerrno>
 #include <charconv>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -44,6 +53,7 @@
 #include "swarm/core/random.hpp"
 #include "swarm/sim/controller_catalogue.hpp"
 #include "swarm/sim/episode_runner.hpp"
+#include "swarm/sim/path_planner.hpp"
 #include "swarm/sim/scenario.hpp"
 #include "swarm/sim/shared_rule_board.hpp"
 
@@ -125,6 +135,49 @@ struct EpisodeRow {
   std::size_t episode;
   std::size_t robot;
   RobotEpisodeResult result;
+  double shortest_path = 0.0;  // planner's length from the start (m); NaN when none
+};
+
+// The shortest-path fields of the goals a unit has met (one per goal,
+// robot radius and goal radius; built on first use).
+class ShortestPathCache {
+ public:
+  ShortestPathCache(const swarm::sim::StaticScene& scene, double width, double height)
+      : scene_(scene), width_(width), height_(height) {}
+
+  double length(const RobotSetup& robot) {
+    for (const Entry& e : entries_) {
+      if (e.goal.x == robot.goal.x && e.goal.y == robot.goal.y && e.radius == robot.radius &&
+          e.goal_radius == robot.goal_radius)
+        return lookup(e, robot);
+    }
+    swarm::sim::PathFieldRequest request;
+    request.arena_width = width_;
+    request.arena_height = height_;
+    request.robot_radius = robot.radius;
+    request.goal = robot.goal;
+    request.goal_radius = robot.goal_radius;
+    auto built = swarm::sim::ShortestPathField::build(scene_, request);
+    entries_.push_back({robot.goal, robot.radius, robot.goal_radius, std::move(built.field)});
+    return lookup(entries_.back(), robot);
+  }
+
+ private:
+  struct Entry {
+    swarm::sim::Vec2 goal;
+    double radius;
+    double goal_radius;
+    std::optional<swarm::sim::ShortestPathField> field;
+  };
+  static double lookup(const Entry& e, const RobotSetup& robot) {
+    if (!e.field)
+      return std::nan("");
+    return e.field->length_from({robot.start.x, robot.start.y}).value_or(std::nan(""));
+  }
+  const swarm::sim::StaticScene& scene_;
+  double width_;
+  double height_;
+  std::vector<Entry> entries_;
 };
 
 struct UnitOutput {
@@ -190,6 +243,8 @@ UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
   std::optional<EpisodeRunner> traced_runner;
   std::optional<EpisodeRunner> untraced_runner;
   const double dt = context.scenario->world.time_step;
+  ShortestPathCache shortest(context.scene, context.scenario->world.width,
+                             context.scenario->world.height);
 
   for (std::size_t e = unit.first_episode; e < unit.first_episode + unit.episode_count; ++e) {
     swarm::core::Random placement(derive_seed(unit.seed, e, 1));
@@ -222,7 +277,8 @@ UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
     const EpisodeOutcome outcome = runner->run(*built.world, controllers);
     for (std::size_t r = 0; r < outcome.robots.size(); ++r) {
       const RobotEpisodeResult& result = outcome.robots[r];
-      out.rows.push_back({unit.seed, e, r, result});
+      const double shortest_path = shortest.length(placed.robots[r]);
+      out.rows.push_back({unit.seed, e, r, result, shortest_path});
       std::string& csv = out.episodes_csv;
       append_number(csv, e);
       csv += ',';
@@ -235,6 +291,9 @@ UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
       append_number(csv, result.path_length, 4);
       csv += ',';
       append_number(csv, unit.seed);
+      csv += ',';
+      if (std::isfinite(shortest_path))
+        append_number(csv, shortest_path, 4);
       csv += '\n';
     }
     for (const swarm::sim::TracePoint& p : outcome.trace) {
@@ -340,6 +399,10 @@ nlohmann::ordered_json summarise(const RunOptions& o, const Scenario& s, std::si
   std::uint64_t steps = 0;
   std::uint64_t collisions = 0;
   double path = 0.0;
+  double ratio_sum = 0.0;  // path / shortest over the robot-episodes that reached the goal
+  std::size_t ratio_count = 0;
+  double ratio_sum_last = 0.0;
+  std::size_t ratio_count_last = 0;
   const std::size_t last_from = o.episodes > 50 ? o.episodes - 50 : 0;
   for (const EpisodeRow& row : rows) {
     reached += row.result.reached_goal ? 1 : 0;
@@ -348,7 +411,14 @@ nlohmann::ordered_json summarise(const RunOptions& o, const Scenario& s, std::si
     steps += row.result.steps;
     collisions += row.result.collisions;
     path += row.result.path_length;
+    const bool has_ratio =
+        row.result.reached_goal && std::isfinite(row.shortest_path) && row.shortest_path > 0.0;
+    const double ratio = has_ratio ? row.result.path_length / row.shortest_path : 0.0;
+    ratio_sum += ratio;
+    ratio_count += has_ratio ? 1 : 0;
     if (row.episode >= last_from) {
+      ratio_sum_last += ratio;
+      ratio_count_last += has_ratio ? 1 : 0;
       ++count_last;
       reached_last += row.result.reached_goal ? 1 : 0;
       clean_last += clean_run ? 1 : 0;
@@ -380,6 +450,13 @@ nlohmann::ordered_json summarise(const RunOptions& o, const Scenario& s, std::si
       {"collisions", collisions},
       {"collisions_per_robot_episode", static_cast<double>(collisions) / n},
       {"mean_path_length", path / n},
+      {"mean_path_ratio",
+       ratio_count == 0 ? nlohmann::ordered_json()
+                        : nlohmann::ordered_json(ratio_sum / static_cast<double>(ratio_count))},
+      {"mean_path_ratio_last50",
+       ratio_count_last == 0
+           ? nlohmann::ordered_json()
+           : nlohmann::ordered_json(ratio_sum_last / static_cast<double>(ratio_count_last))},
       {"jobs", o.jobs},
       {"wall_time_s", wall_s}};
 }
@@ -397,18 +474,21 @@ bool write_file(const std::filesystem::path& path, const std::string& text, std:
 
 // Runs the plot script on the run folder; its output goes to stderr so that
 // the summary stays the last line of stdout.
-int run_plot_script(const std::string& out_dir) {
+int run_plot_script(std::vector<std::string> arguments) {
   const char* python = std::getenv("SWARM_PYTHON");
   const char* script = std::getenv("SWARM_PLOT_SCRIPT");
   std::string python_path = python != nullptr ? python : "/usr/bin/python3";
   std::string script_path = script != nullptr ? script : SWARM_PLOT_SCRIPT;
-  std::string out = out_dir;
-  char* argv[] = {python_path.data(), script_path.data(), out.data(), nullptr};
+  std::vector<char*> argv{python_path.data(), script_path.data()};
+  for (std::string& a : arguments)
+    argv.push_back(a.data());
+  argv.push_back(nullptr);
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_adddup2(&actions, STDERR_FILENO, STDOUT_FILENO);
   pid_t pid = 0;
-  const int spawned = posix_spawn(&pid, python_path.c_str(), &actions, nullptr, argv, environ);
+  const int spawned =
+      posix_spawn(&pid, python_path.c_str(), &actions, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
   if (spawned != 0) {
     std::fprintf(stderr, "swarm_sim: cannot start %s: %s\n", python_path.c_str(),
@@ -449,7 +529,15 @@ std::optional<Scenario> load_or_report(const std::string& file) {
   return std::move(loaded.scenario);
 }
 
-int run_command(const RunOptions& o) {
+// What a run leaves for the caller besides its files.
+struct RunReport {
+  std::vector<EpisodeRow> rows;
+  nlohmann::ordered_json summary;
+};
+
+// A run without the plot and the summary line: writes DIR's files and fills
+// `report`; returns the exit code.
+int execute_run(const RunOptions& o, RunReport& report) {
   const auto scenario = load_or_report(o.scenario_file);
   if (!scenario)
     return kExitBadInput;
@@ -539,7 +627,7 @@ int run_command(const RunOptions& o) {
     std::fprintf(stderr, "swarm_sim: cannot write into %s\n", o.out.c_str());
     return kExitFailure;
   }
-  episodes_csv << "episode,robot,steps,reached,collisions,path_length,seed\n";
+  episodes_csv << "episode,robot,steps,reached,collisions,path_length,seed,shortest_path\n";
   trajectories_csv << "episode,t,robot,x,y,theta,seed\n";
 
   std::vector<WorkUnit> units;
@@ -618,15 +706,337 @@ int run_command(const RunOptions& o) {
     std::fprintf(stderr, "swarm_sim: %s\n", write_error.c_str());
     return kExitFailure;
   }
+  report.rows = std::move(rows);
+  report.summary = summary;
+  return 0;
+}
+
+int run_command(const RunOptions& o) {
+  RunReport report;
+  const int code = execute_run(o, report);
+  if (code != 0)
+    return code;
   int exit_code = 0;
   if (o.plot) {
-    const int plot_status = run_plot_script(o.out);
+    const int plot_status = run_plot_script({o.out});
     if (plot_status != 0) {
       std::fprintf(stderr, "swarm_sim: the plot script failed (status %d)\n", plot_status);
       exit_code = kExitFailure;
     }
   }
-  std::printf("%s\n", summary.dump().c_str());
+  std::printf("%s\n", report.summary.dump().c_str());
+  return exit_code;
+}
+
+// ---- experiment: every controller on every seed, one comparison table ----
+
+struct ExperimentOptions {
+  std::string scenario_file;
+  std::string controllers = "xcsgd,xcs,lcs,qlearn";
+  std::size_t seeds = 10;
+  std::uint64_t seed = 1;
+  std::size_t episodes = 300;
+  std::string out;
+  std::size_t jobs = 1;
+  std::string share = "on";
+  std::optional<std::size_t> robots;
+  std::optional<std::uint32_t> step_limit;
+  std::string trace = "first-last";
+  std::uint32_t trace_every = 2;
+  bool plot = true;
+  bool progress = true;
+};
+
+// The window of the "last episodes" figures and of the convergence test.
+constexpr std::size_t kConvergenceWindow = 50;
+// Window of the moving average whose spread says whether steps settled.
+constexpr std::size_t kStepsAverageWindow = 10;
+constexpr std::array<double, 3> kSuccessTargets{0.5, 0.8, 0.95};
+
+struct SeedMetrics {
+  // Episodes (counted from 1) after which the success rate over the last
+  // kConvergenceWindow episodes first reached each target; nullopt: never.
+  std::array<std::optional<std::size_t>, kSuccessTargets.size()> episodes_to{};
+  double success_last = 0.0;  // success without contact, last window
+  double steps_last = 0.0;    // mean steps per robot-episode, last window
+  double steps_spread = 0.0;  // (max - min) / mean of the steps' moving average, last window
+};
+
+double median_of(std::vector<double> v) {
+  if (v.empty())
+    return std::nan("");
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::vector<SeedMetrics> seed_metrics(const std::vector<EpisodeRow>& rows, std::size_t episodes) {
+  std::vector<std::uint64_t> seeds;
+  for (const EpisodeRow& r : rows) {
+    if (std::find(seeds.begin(), seeds.end(), r.seed) == seeds.end())
+      seeds.push_back(r.seed);
+  }
+  std::vector<SeedMetrics> out;
+  const std::size_t window = std::min(kConvergenceWindow, episodes);
+  for (const std::uint64_t seed : seeds) {
+    std::vector<double> clean(episodes, 0.0);
+    std::vector<double> steps(episodes, 0.0);
+    std::vector<double> robots(episodes, 0.0);
+    for (const EpisodeRow& r : rows) {
+      if (r.seed != seed || r.episode >= episodes)
+        continue;
+      clean[r.episode] += r.result.reached_goal && r.result.collisions == 0 ? 1.0 : 0.0;
+      steps[r.episode] += static_cast<double>(r.result.steps);
+      robots[r.episode] += 1.0;
+    }
+    for (std::size_t e = 0; e < episodes; ++e) {
+      if (robots[e] > 0.0) {
+        clean[e] /= robots[e];
+        steps[e] /= robots[e];
+      }
+    }
+    SeedMetrics m;
+    double sum = 0.0;
+    for (std::size_t e = 0; e < episodes; ++e) {
+      sum += clean[e];
+      if (e >= window)
+        sum -= clean[e - window];
+      if (e + 1 < window)
+        continue;
+      const double rate = sum / static_cast<double>(window);
+      for (std::size_t t = 0; t < kSuccessTargets.size(); ++t) {
+        if (!m.episodes_to[t] && rate >= kSuccessTargets[t] - 1e-12)
+          m.episodes_to[t] = e + 1;
+      }
+    }
+    double steps_sum = 0.0;
+    for (std::size_t e = episodes - window; e < episodes; ++e) {
+      m.success_last += clean[e] / static_cast<double>(window);
+      steps_sum += steps[e];
+    }
+    m.steps_last = steps_sum / static_cast<double>(window);
+    // Moving average of the steps over kStepsAverageWindow episodes, at
+    // each of the last `window` episodes.
+    double lo = 1e300;
+    double hi = -1e300;
+    double total = 0.0;
+    std::size_t count = 0;
+    for (std::size_t e = episodes - window; e < episodes; ++e) {
+      if (e + 1 < kStepsAverageWindow)
+        continue;
+      double avg = 0.0;
+      for (std::size_t k = e + 1 - kStepsAverageWindow; k <= e; ++k)
+        avg += steps[k] / static_cast<double>(kStepsAverageWindow);
+      lo = std::min(lo, avg);
+      hi = std::max(hi, avg);
+      total += avg;
+      ++count;
+    }
+    m.steps_spread =
+        count > 0 && total > 0.0 ? (hi - lo) / (total / static_cast<double>(count)) : 0.0;
+    out.push_back(m);
+  }
+  return out;
+}
+
+std::string percent_label(double target) {
+  return std::to_string(static_cast<int>(std::lround(target * 100.0)));
+}
+
+nlohmann::ordered_json json_number_or_null(double v) {
+  return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json();
+}
+
+// One controller's line of the comparison.
+nlohmann::ordered_json comparison_entry(const std::string& controller, const std::string& share,
+                                        const RunReport& report, std::size_t episodes,
+                                        const std::string& run_dir) {
+  const std::vector<SeedMetrics> per_seed = seed_metrics(report.rows, episodes);
+  nlohmann::ordered_json j;
+  j["controller"] = controller;
+  j["share"] = share;
+  j["seeds"] = per_seed.size();
+  j["episodes"] = episodes;
+  j["robots"] = report.summary["robots"];
+  for (std::size_t t = 0; t < kSuccessTargets.size(); ++t) {
+    std::vector<double> values;
+    std::size_t reached = 0;
+    for (const SeedMetrics& m : per_seed) {
+      values.push_back(m.episodes_to[t] ? static_cast<double>(*m.episodes_to[t])
+                                        : std::numeric_limits<double>::infinity());
+      reached += m.episodes_to[t] ? 1U : 0U;
+    }
+    const std::string p = percent_label(kSuccessTargets[t]);
+    j["episodes_to_" + p + "pct_median"] = json_number_or_null(median_of(values));
+    j["seeds_reaching_" + p + "pct"] = reached;
+  }
+  std::vector<double> success;
+  std::vector<double> steps;
+  std::vector<double> spread;
+  for (const SeedMetrics& m : per_seed) {
+    success.push_back(m.success_last);
+    steps.push_back(m.steps_last);
+    spread.push_back(m.steps_spread);
+  }
+  j["success_last50_median"] = json_number_or_null(median_of(success));
+  j["success_last50_min"] =
+      success.empty() ? nlohmann::ordered_json()
+                      : nlohmann::ordered_json(*std::min_element(success.begin(), success.end()));
+  j["success_last50_max"] =
+      success.empty() ? nlohmann::ordered_json()
+                      : nlohmann::ordered_json(*std::max_element(success.begin(), success.end()));
+  j["mean_steps_last50_median"] = json_number_or_null(median_of(steps));
+  j["steps_spread_last50_median"] = json_number_or_null(median_of(spread));
+  j["path_ratio_last50"] = report.summary["mean_path_ratio_last50"];
+  j["collisions_per_robot_episode"] = report.summary["collisions_per_robot_episode"];
+  j["wall_time_s"] = report.summary["wall_time_s"];
+  j["run_dir"] = run_dir;
+  return j;
+}
+
+std::string fixed(const nlohmann::ordered_json& v, int precision, double scale = 1.0) {
+  if (!v.is_number())
+    return "-";
+  std::string out;
+  append_number(out, v.get<double>() * scale, precision);
+  return out;
+}
+
+std::string comparison_markdown(const nlohmann::ordered_json& table) {
+  std::string md = "# " + table["scenario"].get<std::string>() + ": " +
+                   std::to_string(table["seeds"].get<std::size_t>()) + " seeds x " +
+                   std::to_string(table["episodes"].get<std::size_t>()) + " episodes, " +
+                   std::to_string(table["robots"].get<std::size_t>()) + " robots\n\n";
+  md +=
+      "Success: the robot reached its goal without any contact. Episodes to X%: the "
+      "first episode after which the success rate over the last 50 episodes is >= X% "
+      "(median over seeds; '-' when fewer than half the seeds got there; in brackets "
+      "how many seeds did). Steps spread: (max - min) / mean of the 10-episode moving "
+      "average of the steps over the last 50 episodes. Path ratio: path length over "
+      "the planner's shortest collision-free path, robot-episodes at the goal in the "
+      "last 50 episodes.\n\n";
+  md +=
+      "| controller | share | episodes to 50% | episodes to 80% | episodes to 95% | success "
+      "last 50 (median, min-max) | mean steps last 50 | steps spread | path ratio | "
+      "contacts per robot-episode |\n";
+  md += "|---|---|---|---|---|---|---|---|---|---|\n";
+  const std::size_t seeds = table["seeds"].get<std::size_t>();
+  for (const auto& c : table["controllers"]) {
+    md += "| " + c["controller"].get<std::string>() + " | " + c["share"].get<std::string>() + " | ";
+    for (const double target : kSuccessTargets) {
+      const std::string p = percent_label(target);
+      md += fixed(c["episodes_to_" + p + "pct_median"], 0) + " (" +
+            std::to_string(c["seeds_reaching_" + p + "pct"].get<std::size_t>()) + "/" +
+            std::to_string(seeds) + ") | ";
+    }
+    md += fixed(c["success_last50_median"], 1, 100.0) + "% (" +
+          fixed(c["success_last50_min"], 1, 100.0) + "-" +
+          fixed(c["success_last50_max"], 1, 100.0) + ") | ";
+    md += fixed(c["mean_steps_last50_median"], 0) + " | " +
+          fixed(c["steps_spread_last50_median"], 1, 100.0) + "% | " +
+          fixed(c["path_ratio_last50"], 2) + " | " + fixed(c["collisions_per_robot_episode"], 3) +
+          " |\n";
+  }
+  md += "\nCommand: `" + table["command"].get<std::string>() + "`\n";
+  return md;
+}
+
+int experiment_command(const ExperimentOptions& o, const std::string& command_line) {
+  std::vector<std::string> names;
+  {
+    std::string rest = o.controllers;
+    std::size_t start = 0;
+    while (start <= rest.size()) {
+      const std::size_t comma = rest.find(',', start);
+      const std::string name =
+          rest.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+      if (name.empty()) {
+        std::fprintf(stderr, "swarm_sim: --controllers '%s': empty name in the list\n",
+                     o.controllers.c_str());
+        return kExitBadInput;
+      }
+      const auto* kind = swarm::sim::find_controller_kind(name);
+      if (kind == nullptr) {
+        std::fprintf(stderr, "swarm_sim: --controllers: unknown controller '%s'\n", name.c_str());
+        return kExitBadInput;
+      }
+      const std::string canonical(kind->name);
+      if (std::find(names.begin(), names.end(), canonical) != names.end()) {
+        std::fprintf(stderr, "swarm_sim: --controllers: '%s' is listed twice\n", name.c_str());
+        return kExitBadInput;
+      }
+      names.push_back(canonical);
+      if (comma == std::string::npos)
+        break;
+      start = comma + 1;
+    }
+  }
+  const auto scenario = load_or_report(o.scenario_file);
+  if (!scenario)
+    return kExitBadInput;
+  std::error_code fs_error;
+  const std::filesystem::path out_dir(o.out);
+  std::filesystem::create_directories(out_dir, fs_error);
+  if (fs_error) {
+    std::fprintf(stderr, "swarm_sim: cannot create %s: %s\n", o.out.c_str(),
+                 fs_error.message().c_str());
+    return kExitFailure;
+  }
+
+  nlohmann::ordered_json table;
+  table["scenario"] = scenario->name;
+  table["scenario_file"] = o.scenario_file;
+  table["seeds"] = o.seeds;
+  table["first_seed"] = o.seed;
+  table["episodes"] = o.episodes;
+  table["robots"] = o.robots.value_or(scenario->robots.size());
+  table["command"] = command_line;
+  table["controllers"] = nlohmann::ordered_json::array();
+  std::vector<std::string> run_dirs;
+  for (const std::string& name : names) {
+    const auto* kind = swarm::sim::find_controller_kind(name);
+    RunOptions run;
+    run.scenario_file = o.scenario_file;
+    run.controller = name;
+    run.episodes = o.episodes;
+    run.seed = o.seed;
+    run.seeds = o.seeds;
+    run.out = (out_dir / name).string();
+    run.robots = o.robots;
+    run.step_limit = o.step_limit;
+    run.jobs = o.jobs;
+    run.trace = o.trace;
+    run.trace_every = o.trace_every;
+    run.share = kind->shares_rules ? o.share : "off";
+    run.progress = o.progress;
+    std::fprintf(stderr, "swarm_sim experiment: %s\n", name.c_str());
+    RunReport report;
+    const int code = execute_run(run, report);
+    if (code != 0)
+      return code;
+    const std::string share = kind->shares_rules ? o.share : "n/a";
+    table["controllers"].push_back(comparison_entry(name, share, report, o.episodes, run.out));
+    run_dirs.push_back(run.out);
+  }
+  std::string write_error;
+  if (!write_file(out_dir / "comparison.json", table.dump(2) + "\n", write_error) ||
+      !write_file(out_dir / "comparison.md", comparison_markdown(table), write_error)) {
+    std::fprintf(stderr, "swarm_sim: %s\n", write_error.c_str());
+    return kExitFailure;
+  }
+  int exit_code = 0;
+  if (o.plot) {
+    std::vector<std::string> arguments = run_dirs;
+    arguments.push_back("--out");
+    arguments.push_back(o.out);
+    const int plot_status = run_plot_script(arguments);
+    if (plot_status != 0) {
+      std::fprintf(stderr, "swarm_sim: the plot script failed (status %d)\n", plot_status);
+      exit_code = kExitFailure;
+    }
+  }
+  for (const auto& c : table["controllers"])
+    std::printf("%s\n", c.dump().c_str());
   return exit_code;
 }
 
@@ -774,6 +1184,44 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("--controller", bench.controller, "controller")->capture_default_str();
   bench_cmd->add_option("--seed", bench.seed, "seed")->capture_default_str();
 
+  ExperimentOptions experiment;
+  auto* experiment_cmd = app.add_subcommand(
+      "experiment", "run several controllers on the same seeds and compare them");
+  experiment_cmd->add_option("--scenario", experiment.scenario_file, "scenario YAML file")
+      ->required();
+  experiment_cmd
+      ->add_option("--controllers", experiment.controllers, "comma-separated controller names")
+      ->capture_default_str();
+  experiment_cmd->add_option("--seeds", experiment.seeds, "number of seeds (seed, seed+1, ...)")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{100000}))
+      ->capture_default_str();
+  experiment_cmd->add_option("--seed", experiment.seed, "first seed")->capture_default_str();
+  experiment_cmd->add_option("--episodes", experiment.episodes, "episodes per seed")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{100000000}))
+      ->capture_default_str();
+  experiment_cmd->add_option("--out", experiment.out, "output folder")->required();
+  experiment_cmd->add_option("--jobs", experiment.jobs, "parallel threads")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{256}))
+      ->capture_default_str();
+  experiment_cmd
+      ->add_option("--share", experiment.share,
+                   "the rule-sharing controllers share rules (the others never do)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  experiment_cmd->add_option("--robots", experiment.robots, "robot count (default: the scenario's)")
+      ->check(CLI::Range(std::size_t{1}, swarm::sim::kMaxRobots));
+  experiment_cmd
+      ->add_option("--step-limit", experiment.step_limit, "steps per episode (default: scenario's)")
+      ->check(CLI::Range(std::uint32_t{1}, std::uint32_t{100000000}));
+  experiment_cmd->add_option("--trace", experiment.trace, "episodes written to trajectories.csv")
+      ->check(CLI::IsMember({"all", "first-last", "last", "none"}))
+      ->capture_default_str();
+  experiment_cmd->add_option("--trace-every", experiment.trace_every, "write every n-th step")
+      ->check(CLI::Range(std::uint32_t{1}, std::uint32_t{1000000}))
+      ->capture_default_str();
+  experiment_cmd->add_flag("!--no-plot", experiment.plot, "no figures");
+  experiment_cmd->add_flag("!--no-progress", experiment.progress, "no progress bar");
+
   auto* list_cmd = app.add_subcommand("controllers", "list the controllers");
 
   try {
@@ -795,5 +1243,13 @@ int main(int argc, char** argv) {
   }
   if (*bench_cmd)
     return bench_command(bench);
+  if (*experiment_cmd) {
+    std::string command_line = "swarm_sim";
+    for (int i = 1; i < argc; ++i) {
+      command_line += ' ';
+      command_line += argv[i];
+    }
+    return experiment_command(experiment, command_line);
+  }
   return run_command(run);
 }

@@ -1,6 +1,6 @@
 swarm_add_test(sim_test
   SOURCES geometry_test.cpp scene_index_test.cpp kinematics_test.cpp waypoint_path_test.cpp world_test.cpp
-          baselines_test.cpp
+          baselines_test.cpp path_planner_test.cpp
           maze_test.cpp multiplexer_test.cpp
           scenario_test.cpp determinism_test.cpp
   LINKS swarm::sim

@@ -30,7 +30,7 @@ run d 6 || fail "run d exited $?"
 for f in episodes.csv trajectories.csv summary.json scenario.json; do
   [ -s "$tmp/a/$f" ] || fail "run a wrote no $f"
 done
-head -n 1 "$tmp/a/episodes.csv" | grep -qx 'episode,robot,steps,reached,collisions,path_length,seed' ||
+head -n 1 "$tmp/a/episodes.csv" | grep -qx 'episode,robot,steps,reached,collisions,path_length,seed,shortest_path' ||
   fail "episodes.csv header: $(head -n 1 "$tmp/a/episodes.csv")"
 head -n 1 "$tmp/a/trajectories.csv" | grep -qx 'episode,t,robot,x,y,theta,seed' ||
   fail "trajectories.csv header: $(head -n 1 "$tmp/a/trajectories.csv")"
@@ -107,6 +107,44 @@ tail -n 1 "$tmp/eval.out" | grep -q '"evaluation":true' || fail "--eval not in t
 expect_bad_input "not a population file" run --scenario "$scenarios/static.yaml" --controller xcsgd --load "$scenarios/static.yaml" --out "$tmp/x"
 expect_bad_input "does not learn" run --scenario "$scenarios/static.yaml" --controller bug2 --load "$tmp/learn/populations/seed1_robot0.swxcs" --out "$tmp/x"
 expect_bad_input "--eval needs a learning controller" run --scenario "$scenarios/static.yaml" --controller apf --eval --out "$tmp/x"
+
+expect_bad_input "has no population file format" run --scenario "$scenarios/static.yaml" --controller qlearn --load "$tmp/learn/populations/seed1_robot0.swxcs" --out "$tmp/x"
+
+# experiment: two learners and a baseline on the same two seeds; the table,
+# its JSON, one JSON line per controller, and the planner's shortest path in
+# episodes.csv.
+"$sim" experiment --scenario "$scenarios/static.yaml" --controllers xcsgd,qlearn,lcs,bug2 \
+  --seeds 2 --episodes 3 --step-limit 150 --jobs 2 --no-progress --out "$tmp/exp" \
+  > "$tmp/exp.out" 2> "$tmp/exp.err" || fail "experiment exited $?: $(tail -n 3 "$tmp/exp.err")"
+/usr/bin/python3 - "$tmp/exp" "$tmp/exp.out" <<'PY' || fail "experiment output"
+import csv, json, math, os, sys
+folder, stdout = sys.argv[1], sys.argv[2]
+lines = [json.loads(l) for l in open(stdout).read().splitlines()]
+assert [l["controller"] for l in lines] == ["xcsgd", "qlearn", "lcs", "bug2"], lines
+assert lines[0]["share"] == "on" and lines[1]["share"] == "n/a", lines
+table = json.load(open(os.path.join(folder, "comparison.json")))
+assert table["seeds"] == 2 and table["episodes"] == 3, table
+assert [c["controller"] for c in table["controllers"]] == ["xcsgd", "qlearn", "lcs", "bug2"]
+for c in table["controllers"]:
+    for key in ("episodes_to_95pct_median", "success_last50_median", "mean_steps_last50_median",
+                "steps_spread_last50_median", "path_ratio_last50"):
+        assert key in c, (key, c)
+md = open(os.path.join(folder, "comparison.md")).read()
+assert "| xcsgd | on |" in md and "| bug2 | n/a |" in md, md
+for name in ("convergence.png", "trajectories_static_xcsgd.png", "trajectories_static_bug2.png"):
+    assert os.path.getsize(os.path.join(folder, name)) > 0, name
+rows = list(csv.DictReader(open(os.path.join(folder, "bug2", "episodes.csv"))))
+assert len(rows) == 2 * 3 * 3, len(rows)
+for r in rows:
+    shortest = float(r["shortest_path"])
+    assert 5.0 < shortest < 20.0, r  # static.yaml: starts on the left, goals on the right
+    if r["reached"] == "1":
+        assert float(r["path_length"]) >= shortest * 0.98, r
+PY
+[ "$failures" -eq 0 ] && echo "ok: experiment table, JSON lines, figures, shortest paths"
+expect_bad_input "unknown controller 'nope'" experiment --scenario "$scenarios/static.yaml" --controllers xcsgd,nope --out "$tmp/x"
+expect_bad_input "listed twice" experiment --scenario "$scenarios/static.yaml" --controllers xcsgd,xcsgd --out "$tmp/x"
+expect_bad_input "empty name" experiment --scenario "$scenarios/static.yaml" --controllers xcsgd, --out "$tmp/x"
 
 [ -e "$tmp/x" ] && fail "a rejected run created its output folder"
 if [ "$failures" -ne 0 ]; then
