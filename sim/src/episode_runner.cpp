@@ -126,7 +126,7 @@ EpisodeOutcome EpisodeRunner::run(World& world, std::span<RobotController* const
     if (!finished_[i])
       finish(i);
     const RobotRecord& r = world.robot(i);
-    results_[i] = {r.steps, r.reached_goal, r.contacts, r.path_length};
+    results_[i] = {r.steps, r.reached_goal, r.contacts, r.path_length, r.contacts_by_kind};
   }
   return {step, world.all_at_goal(), {results_.data(), robots}, trace_};
 }

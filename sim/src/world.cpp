@@ -204,8 +204,10 @@ std::size_t World::dynamic_discs_near(Vec2 centre, double reach, std::size_t ski
     const Circle disc = dynamic_disc(item);
     const Vec2 d = disc.center - centre;
     const double limit = reach + disc.radius;
-    if (dot(d, d) <= limit * limit)
+    if (dot(d, d) <= limit * limit) {
+      candidate_items_[found] = static_cast<std::uint16_t>(item);
       candidates_[found++] = disc;
+    }
   };
   if (!grid_.enabled) {
     for (std::size_t m = 0; m < moving_count_; ++m)
@@ -238,16 +240,21 @@ std::size_t World::dynamic_discs_near(Vec2 centre, double reach, std::size_t ski
   return found;
 }
 
-bool World::touches_anything(std::size_t robot, const UnicycleState& state) noexcept {
+std::optional<ContactKind> World::touches_anything(std::size_t robot,
+                                                   const UnicycleState& state) noexcept {
   const Circle disc{{state.x, state.y}, setups_[robot].radius};
   if (index_.deepest_contact(disc, scratch_))
-    return true;
+    return ContactKind::kStatic;
   const std::size_t near = dynamic_discs_near(disc.center, disc.radius, robot);
   for (std::size_t n = 0; n < near; ++n) {
-    if (disc_contact(disc, candidates_[n]))
-      return true;
+    if (!disc_contact(disc, candidates_[n]))
+      continue;
+    const std::size_t item = candidate_items_[n];
+    if (item >= kMaxRobots)
+      return ContactKind::kMovingObstacle;
+    return records_[item].reached_goal ? ContactKind::kRobotAtGoal : ContactKind::kRobot;
   }
-  return false;
+  return std::nullopt;
 }
 
 void World::step(std::span<const MotionCommand> commands) noexcept {
@@ -270,9 +277,11 @@ void World::step(std::span<const MotionCommand> commands) noexcept {
     const UnicycleState before = record.state;
     UnicycleState after = step_unicycle(before, command, setups_[i].limits, dt);
     ++record.steps;
-    if (touches_anything(i, after)) {
-      if (!record.in_contact)
+    if (const std::optional<ContactKind> touched = touches_anything(i, after)) {
+      if (!record.in_contact) {
         ++record.contacts;
+        ++record.contacts_by_kind[static_cast<std::size_t>(*touched)];
+      }
       record.in_contact = true;
       // Blocked: back to the position before the step, speed zero; the
       // turn is kept (a disc turning on the spot cannot touch anything new).

@@ -398,6 +398,7 @@ nlohmann::ordered_json summarise(const RunOptions& o, const Scenario& s, std::si
   std::size_t count_last = 0;
   std::uint64_t steps = 0;
   std::uint64_t collisions = 0;
+  std::array<std::uint64_t, swarm::sim::kContactKinds> collisions_by_kind{};
   double path = 0.0;
   double ratio_sum = 0.0;  // path / shortest over the robot-episodes that reached the goal
   std::size_t ratio_count = 0;
@@ -410,6 +411,8 @@ nlohmann::ordered_json summarise(const RunOptions& o, const Scenario& s, std::si
     clean += clean_run ? 1 : 0;
     steps += row.result.steps;
     collisions += row.result.collisions;
+    for (std::size_t k = 0; k < swarm::sim::kContactKinds; ++k)
+      collisions_by_kind[k] += row.result.collisions_by_kind[k];
     path += row.result.path_length;
     const bool has_ratio =
         row.result.reached_goal && std::isfinite(row.shortest_path) && row.shortest_path > 0.0;
@@ -449,6 +452,11 @@ nlohmann::ordered_json summarise(const RunOptions& o, const Scenario& s, std::si
       {"mean_steps", static_cast<double>(steps) / n},
       {"collisions", collisions},
       {"collisions_per_robot_episode", static_cast<double>(collisions) / n},
+      {"collisions_by_kind",
+       {{"static", collisions_by_kind[0]},
+        {"moving_obstacle", collisions_by_kind[1]},
+        {"robot", collisions_by_kind[2]},
+        {"robot_at_goal", collisions_by_kind[3]}}},
       {"mean_path_length", path / n},
       {"mean_path_ratio",
        ratio_count == 0 ? nlohmann::ordered_json()

@@ -23,6 +23,7 @@ struct RobotEpisodeResult {
   bool reached_goal = false;
   std::uint32_t collisions = 0;
   double path_length = 0.0;  // m
+  std::array<std::uint32_t, kContactKinds> collisions_by_kind{};  // see ContactKind
 };
 
 // One robot's pose at one step (t = step * time step).

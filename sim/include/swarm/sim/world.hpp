@@ -70,12 +70,23 @@ struct MovingObstacle {
   double radius = 0.3;
 };
 
+// What a robot touched when a contact began.
+enum class ContactKind : std::uint8_t {
+  kStatic,          // a wall or a static obstacle
+  kMovingObstacle,  // a moving obstacle
+  kRobot,           // another robot still driving
+  kRobotAtGoal,     // another robot standing at its goal
+};
+inline constexpr std::size_t kContactKinds = 4;
+
 // What happens to each robot, for the episode statistics.
 struct RobotRecord {
   UnicycleState state;
   bool reached_goal = false;
   bool in_contact = false;
   std::uint32_t contacts = 0;
+  // contacts by what the robot touched at the start of each contact streak
+  std::array<std::uint32_t, kContactKinds> contacts_by_kind{};
   std::uint32_t steps = 0;  // steps driven before reaching the goal
   double path_length = 0.0;
 };
@@ -116,7 +127,10 @@ class World {
 
  private:
   World(const WorldSetup& setup, SceneIndex index);
-  bool touches_anything(std::size_t robot, const UnicycleState& state) noexcept;
+  // What the robot's disc at `state` touches (the first found: static
+  // scene, then moving obstacles and robots), if anything.
+  std::optional<ContactKind> touches_anything(std::size_t robot,
+                                              const UnicycleState& state) noexcept;
   // Robots and moving obstacles whose disc comes within `reach` of
   // `centre` (robot `skip` left out), written to candidates_; returns how
   // many. Uses the dynamic grid when there are many of them.
@@ -153,6 +167,7 @@ class World {
   std::array<double, kMaxRangeRays> ray_cos_{};
   std::array<double, kMaxRangeRays> ray_sin_{};
   std::array<Circle, kMaxRobots + kMaxMovingObstacles> candidates_{};
+  std::array<std::uint16_t, kMaxRobots + kMaxMovingObstacles> candidate_items_{};
   double time_ = 0.0;
   std::uint64_t steps_ = 0;
 };
