@@ -132,7 +132,37 @@ TEST(World, ARobotAtItsGoalIsAnObstacleForTheOthers) {
   EXPECT_TRUE(world.robot(0).reached_goal);
   EXPECT_FALSE(world.robot(1).reached_goal);
   EXPECT_EQ(world.robot(1).contacts, 1U);
+  EXPECT_EQ(world.robot(1).contacts_by_kind[static_cast<std::size_t>(ContactKind::kRobotAtGoal)],
+            1U);
   EXPECT_LE(world.robot(1).state.x, 5.0 - 0.4 + 1e-9);
+}
+
+TEST(World, ContactsAreCountedByWhatWasTouched) {
+  // Robot 0 stands still while a mover comes down onto it; robot 1 drives
+  // into the wall; robot 2 drives into robot 3, which is still driving.
+  const PathPoint path[2] = {{2.0, 8.0}, {2.0, 2.0}};
+  MovingObstacle mover;
+  mover.path = WaypointPath::make(path, 2, 1.0, PathMode::kBackAndForth).path.value();
+  mover.radius = 0.3;
+  World world =
+      make_world({robot_at(2.0, 5.0, 0.0, {9.0, 1.0}), robot_at(9.5, 8.0, 0.0, {1.0, 1.0}),
+                  robot_at(5.0, 2.0, 0.0, {9.0, 2.0}), robot_at(5.6, 2.0, 0.0, {9.0, 9.0})},
+                 {mover});
+  const MotionCommand commands[4] = {{0.0, 0.0}, {0.5, 0.0}, {0.5, 0.0}, {0.05, 0.0}};
+  for (int i = 0; i < 30; ++i)
+    world.step(commands);
+  const auto kind = [](ContactKind k) { return static_cast<std::size_t>(k); };
+  EXPECT_EQ(world.robot(0).contacts_by_kind[kind(ContactKind::kMovingObstacle)], 1U);
+  EXPECT_EQ(world.robot(1).contacts_by_kind[kind(ContactKind::kStatic)], 1U);
+  // (robot 3 creeps away, so robot 2 touches it again and again)
+  EXPECT_GE(world.robot(2).contacts_by_kind[kind(ContactKind::kRobot)], 1U);
+  EXPECT_EQ(world.robot(2).contacts_by_kind[kind(ContactKind::kRobot)], world.robot(2).contacts);
+  for (std::size_t r = 0; r < 3; ++r) {
+    std::uint32_t total = 0;
+    for (const std::uint32_t c : world.robot(r).contacts_by_kind)
+      total += c;
+    EXPECT_EQ(total, world.robot(r).contacts) << "robot " << r;
+  }
 }
 
 TEST(World, NoiseAndDropoutComeFromTheSeed) {

@@ -22,7 +22,7 @@ struct RobotEpisodeResult {
   std::uint32_t steps = 0;  // steps driven (to the goal, or the step limit)
   bool reached_goal = false;
   std::uint32_t collisions = 0;
-  double path_length = 0.0;  // m
+  double path_length = 0.0;                                       // m
   std::array<std::uint32_t, kContactKinds> collisions_by_kind{};  // see ContactKind
 };
 
