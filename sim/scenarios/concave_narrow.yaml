@@ -6,7 +6,7 @@ description: convex and concave obstacles in a narrow area; robots R1-R3 go to t
 arena: {width: 12.0, height: 7.0}
 time_step: 0.1
 step_limit: 1500
-sensor: {rays: 8, max_range: 2.0}
+sensor: {rays: 24, max_range: 2.0}
 robot_defaults: {radius: 0.2, goal_radius: 0.3, max_speed: 0.5, max_turn_rate: 2.0}
 obstacles:
   # A C open to the left (a pocket on R2's straight line).

@@ -6,7 +6,7 @@ description: corridor maze with a dead end on the direct line and a patrolling o
 arena: {width: 14.0, height: 10.0}
 time_step: 0.1
 step_limit: 3000
-sensor: {rays: 8, max_range: 2.0}
+sensor: {rays: 24, max_range: 2.0}
 robot_defaults: {radius: 0.2, goal_radius: 0.4, max_speed: 0.5, max_turn_rate: 2.0}
 obstacles:
   - rectangle: {min: [3.0, 0.0], max: [3.4, 7.0]}

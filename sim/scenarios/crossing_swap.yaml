@@ -5,7 +5,7 @@ description: eight robots swap to antipodal points through a centre crossed by a
 arena: {width: 10.0, height: 10.0}
 time_step: 0.1
 step_limit: 1500
-sensor: {rays: 8, max_range: 2.0}
+sensor: {rays: 24, max_range: 2.0}
 robot_defaults: {radius: 0.2, goal_radius: 0.3, max_speed: 0.5, max_turn_rate: 2.0}
 moving_obstacles:
   - {name: O1, radius: 0.35, speed: 0.3, mode: loop, path: [[4.2, 4.2], [5.8, 4.2], [5.8, 5.8], [4.2, 5.8]]}

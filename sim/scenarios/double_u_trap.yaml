@@ -5,7 +5,7 @@ description: nested U-shaped traps with moving obstacles in each; four robots go
 arena: {width: 16.0, height: 10.0}
 time_step: 0.1
 step_limit: 2500
-sensor: {rays: 8, max_range: 2.0}
+sensor: {rays: 24, max_range: 2.0}
 robot_defaults: {radius: 0.2, goal_radius: 1.0, max_speed: 0.5, max_turn_rate: 2.0}
 obstacles:
   - polygon: [[5.0, 1.5], [10.5, 1.5], [10.5, 8.5], [5.0, 8.5], [5.0, 8.1], [10.1, 8.1],

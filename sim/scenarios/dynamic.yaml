@@ -5,7 +5,7 @@ description: dynamic environment, the static area plus three moving obstacles O1
 arena: {width: 10.0, height: 10.0}
 time_step: 0.1
 step_limit: 1200
-sensor: {rays: 8, max_range: 2.0}
+sensor: {rays: 24, max_range: 2.0}
 robot_defaults: {radius: 0.2, goal_radius: 0.3, max_speed: 0.5, max_turn_rate: 2.0}
 obstacles:
   - circle: {center: [3.0, 3.2], radius: 0.6}

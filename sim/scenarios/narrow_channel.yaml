@@ -5,7 +5,7 @@ description: narrow channel with three obstacles moving along straight lines; th
 arena: {width: 14.0, height: 6.0}
 time_step: 0.1
 step_limit: 1500
-sensor: {rays: 8, max_range: 2.0}
+sensor: {rays: 24, max_range: 2.0}
 robot_defaults: {radius: 0.2, goal_radius: 0.3, max_speed: 0.5, max_turn_rate: 2.0}
 obstacles:
   # The channel: 1.6 m wide (y 2.2 to 3.8) from x = 3.5 to x = 10.5, with a

@@ -6,7 +6,7 @@ description: U-shaped trap with three obstacles moving up and down inside; four 
 arena: {width: 12.0, height: 8.0}
 time_step: 0.1
 step_limit: 1500
-sensor: {rays: 8, max_range: 2.0}
+sensor: {rays: 24, max_range: 2.0}
 robot_defaults:
   radius: 0.2
   goal_radius: 1.0

@@ -20,6 +20,7 @@ void observe(World& world, std::size_t robot, Observation& observation) noexcept
   observation.self = world.robot(robot).state;
   observation.goal = world.robot_setup(robot).goal;
   observation.goal_radius = world.robot_setup(robot).goal_radius;
+  observation.radius = world.robot_setup(robot).radius;
   observation.max_speed = world.robot_setup(robot).limits.max_speed;
   observation.max_turn_rate = world.robot_setup(robot).limits.max_turn_rate;
   observation.contacts = world.robot(robot).contacts;

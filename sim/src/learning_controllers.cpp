@@ -29,6 +29,7 @@ core::NavigationObservation NavigationController<N>::convert(const Observation& 
   n.goal_x = o.goal.x;
   n.goal_y = o.goal.y;
   n.time = o.time;
+  n.robot_radius = o.radius;
   n.contact = o.in_contact || o.contacts != contacts_seen_;
   n.at_goal = o.reached_goal;
   return n;

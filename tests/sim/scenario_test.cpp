@@ -123,7 +123,7 @@ TEST(Scenario, UTrapHasFourRobotsThreeMovingObstaclesAndAConcaveU) {
   EXPECT_EQ(u->vertex_count, 8U);
   EXPECT_TRUE(is_concave(*u));
   EXPECT_EQ(s.step_limit, 1500U);
-  EXPECT_EQ(s.world.sensor.rays, 8U);
+  EXPECT_EQ(s.world.sensor.rays, 24U);
   EXPECT_DOUBLE_EQ(s.world.sensor.max_range, 2.0);
   EXPECT_DOUBLE_EQ(s.world.width, 12.0);
   EXPECT_DOUBLE_EQ(s.world.height, 8.0);

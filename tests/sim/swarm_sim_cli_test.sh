@@ -66,7 +66,7 @@ tail -n 1 "$tmp/e.stdout" | /usr/bin/python3 -c 'import json, sys; json.loads(sy
 /usr/bin/python3 - "$tmp/bench.stdout" <<'PY' || fail "bench line: $(cat "$tmp/bench.stdout")"
 import json, sys
 line = json.loads(open(sys.argv[1]).read().strip().splitlines()[-1])
-assert line["robots"] == 4 and line["rays"] == 8 and line["obstacles"] == 4, line
+assert line["robots"] == 4 and line["rays"] == 24 and line["obstacles"] == 4, line
 assert line["robot_steps_per_s"] > 0, line
 PY
 

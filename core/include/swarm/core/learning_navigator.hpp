@@ -18,6 +18,7 @@
 #include <type_traits>
 
 #include "swarm/core/navigation_encoding.hpp"
+#include "swarm/core/scan_motion.hpp"
 #include "swarm/core/strength_lcs.hpp"
 #include "swarm/core/swarm_fitness.hpp"
 #include "swarm/core/tabular_q.hpp"
@@ -45,6 +46,10 @@ struct NavigatorSettings {
   double explore_decay = 0.97;
   // Safety shield: choose only among safe_actions() (navigation_encoding.hpp).
   bool shield = true;
+  // Evasion (with the shield): while a reading comes closer than the robot's
+  // own motion explains (scan_motion.hpp), choose among evasive_actions().
+  bool evade = true;
+  ScanMotionSettings motion;
 };
 
 // The settings the navigator works with: the defaults tuned for navigation
@@ -129,6 +134,8 @@ class LearningNavigator {
   // A new episode: forget the pending decision (the population stays).
   void start_episode(const NavigationObservation& first) noexcept {
     learner_.end_trial();
+    motion_.reset();
+    motion_.update(first, settings_.motion);
     escape_.reset(std::hypot(first.goal_x - first.x, first.goal_y - first.y), first.time);
     pending_ = false;
     learner_.set_explore_probability(explore_probability());
@@ -160,8 +167,7 @@ class LearningNavigator {
     escape_.update(situation.distance_to_goal, now.time, goal_way_blocked, r[1] + r[2], r[6] + r[7],
                    settings_.encoding);
     set_escape_bits(situation, escape_);
-    learner_.set_action_mask(settings_.shield ? safe_actions(situation, settings_.encoding)
-                                              : ~std::uint64_t{0});
+    learner_.set_action_mask(allowed_actions(situation.sector_range, now));
     const int action = learner_.decide(situation.input, mode);
     previous_ = situation;
     previous_pose_ = now;
@@ -181,14 +187,15 @@ class LearningNavigator {
   }
 
   // Whether the primitive being held is still allowed by the safety shield
-  // in `now`; a caller that checks this at every control step and decides
-  // anew when it is not runs the shield at its control rate. Always true
-  // without the shield.
-  bool holds_safe_action(const NavigationObservation& now) const noexcept {
+  // (and evasion) in `now`; a caller that checks this at every control step
+  // and decides anew when it is not runs the shield at its control rate.
+  // Feeds the scan-motion detector, so call it at every control step.
+  // Always true without the shield.
+  bool holds_safe_action(const NavigationObservation& now) noexcept {
     if (!settings_.shield)
       return true;
-    const std::uint64_t safe = safe_actions(sector_ranges(now), settings_.encoding);
-    return ((safe >> static_cast<unsigned>(last_action_)) & 1U) != 0;
+    const std::uint64_t allowed = allowed_actions(sector_ranges(now), now);
+    return ((allowed >> static_cast<unsigned>(last_action_)) & 1U) != 0;
   }
 
   double explore_probability() const noexcept {
@@ -206,6 +213,17 @@ class LearningNavigator {
 
  private:
   double reach() const noexcept { return settings_.max_speed * settings_.decision_period; }
+  // The shield's safe primitives, narrowed to the evasive ones while
+  // something comes at the robot; all without the shield.
+  std::uint64_t allowed_actions(const std::array<double, kNavigationSectors>& ranges,
+                                const NavigationObservation& now) noexcept {
+    if (!settings_.shield)
+      return ~std::uint64_t{0};
+    const std::uint64_t safe = safe_actions(ranges, settings_.encoding);
+    if (!settings_.evade)
+      return safe;
+    return evasive_actions(safe, motion_.update(now, settings_.motion));
+  }
   bool learns_in_exploit() const noexcept {
     if constexpr (std::is_same_v<LearnerParameters, XcsParameters>)
       return settings_.xcs.learn_in_exploit;
@@ -215,6 +233,7 @@ class LearningNavigator {
   NavigatorSettings settings_;
   Learner learner_;
   EscapeMemory escape_;
+  ScanMotionDetector motion_;
   EncodedSituation previous_{};
   NavigationObservation previous_pose_{};
   bool previous_escaping_ = false;

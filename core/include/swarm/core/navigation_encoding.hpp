@@ -114,9 +114,10 @@ struct NavigationObservation {
   double heading = 0.0;  // rad
   double goal_x = 0.0;
   double goal_y = 0.0;
-  double time = 0.0;     // s
-  bool contact = false;  // touched something since the last decision
-  bool at_goal = false;  // within the goal radius
+  double time = 0.0;          // s
+  double robot_radius = 0.2;  // m: ranges are measured from the rim
+  bool contact = false;       // touched something since the last decision
+  bool at_goal = false;       // within the goal radius
 };
 
 struct NavigationEncodingSettings {

@@ -31,6 +31,7 @@ struct Observation {
   UnicycleState self;                        // pose and speeds (localisation)
   Vec2 goal;
   double goal_radius = 0.3;
+  double radius = 0.2;     // the robot's (ranges are measured from its rim)
   double max_speed = 0.5;  // the robot's limits
   double max_turn_rate = 2.0;
   std::uint32_t contacts = 0;  // contact streaks so far this episode (a bumper count)
