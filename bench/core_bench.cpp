@@ -2,6 +2,7 @@
 // matching of a population-sized array of conditions against one input.
 #include <benchmark/benchmark.h>
 
+#include <array>
 #include <memory>
 #include <vector>
 
@@ -93,21 +94,27 @@ BENCHMARK(BM_XcsRobotLikeStep);
 }  // namespace
 
 #include "swarm/core/learning_navigator.hpp"
+#include "swarm/core/rule_sharing.hpp"
 
 namespace {
 
-// One full robot decision of the XCS navigator (encode the scan, reward the
-// previous decision, learn with the GA gated by eq. 16, decide), N = 3000,
-// with changing readings, in steady state after a warm-up.
-void BM_XcsNavigatorDecision(benchmark::State& state) {
+// One full robot decision of the learning navigator (encode the scan of 24
+// rays, reward the previous decision, learn, decide with the shield and
+// evasion), with changing readings, in steady state after a warm-up: the
+// XCS-GD navigator (N = 4000, GA gated by eq. 16), the strength LCS and
+// tabular Q-learning on the same encoding. With `sharing`, also what a
+// robot does for the public rule set at each decision: pick rules to
+// publish (eq. 16's gate) and take up to 4 received ones.
+template <class Navigator, class AfterDecision>
+void run_navigator_decisions(benchmark::State& state, AfterDecision after_decision) {
   using swarm::core::NavigationObservation;
   swarm::core::NavigatorSettings settings = swarm::core::default_navigator_settings();
-  settings.xcs.seed = 9;
-  auto navigator = std::make_unique<swarm::core::XcsNavigator<4096>>(settings);
+  swarm::core::learner_parameters<typename Navigator::LearnerParameters>(settings).seed = 9;
+  auto navigator = std::make_unique<Navigator>(settings);
   NavigationObservation o;
-  o.rays = 8;
-  for (std::size_t k = 0; k < 8; ++k) {
-    o.angle[k] = 0.785398 * static_cast<double>(k);
+  o.rays = 24;
+  for (std::size_t k = 0; k < o.rays; ++k) {
+    o.angle[k] = 0.261799 * static_cast<double>(k);
     o.range[k] = 2.0;
   }
   o.goal_x = 5.0;
@@ -115,19 +122,54 @@ void BM_XcsNavigatorDecision(benchmark::State& state) {
   Random rng(5);
   auto one_decision = [&] {
     o.time += 0.5;
-    o.range[rng.index(8)] = rng.uniform(0.1, 2.0);
+    for (int k = 0; k < 3; ++k)
+      o.range[rng.index(o.rays)] = rng.uniform(0.1, 2.0);
     o.x += rng.uniform(-0.1, 0.1);
     o.heading = rng.uniform(-3.1, 3.1);
     o.contact = rng.chance(0.02);
     benchmark::DoNotOptimize(navigator->decide(o, swarm::core::XcsMode::kExplore));
+    after_decision(*navigator, o.time, rng);
   };
   for (int i = 0; i < 50000; ++i)
     one_decision();
   for (auto _ : state)
     one_decision();
-  state.counters["macro_classifiers"] =
-      static_cast<double>(navigator->learner().counters().macro_classifiers);
+  state.counters["rules"] = static_cast<double>(navigator->learner().counters().macro_classifiers);
+}
+
+constexpr auto kNothingElse = [](auto&, double, Random&) {};
+
+void BM_XcsNavigatorDecision(benchmark::State& state) {
+  run_navigator_decisions<swarm::core::XcsNavigator<4096>>(state, kNothingElse);
 }
 BENCHMARK(BM_XcsNavigatorDecision);
+
+void BM_XcsNavigatorDecisionWithRuleSharing(benchmark::State& state) {
+  using Navigator = swarm::core::XcsNavigator<4096>;
+  swarm::core::RuleSharer<Navigator::Learner> sharer;
+  std::array<Navigator::Learner::Init, swarm::core::kMaxRulesPerPublication> out{};
+  std::array<Navigator::Learner::Init, 4> received{};
+  run_navigator_decisions<Navigator>(state, [&](Navigator& navigator, double now, Random& rng) {
+    benchmark::DoNotOptimize(sharer.pick(navigator.learner(), now, 1.0, out));
+    for (std::size_t k = 0; k < received.size(); ++k) {
+      received[k] = out[k];
+      BitString<1> input;
+      input.words[0] = rng() & ((std::uint64_t{1} << 22) - 1);
+      received[k].condition = TernaryCondition<1>::exactly(input, 22);
+    }
+    benchmark::DoNotOptimize(sharer.take(navigator.learner(), received));
+  });
+}
+BENCHMARK(BM_XcsNavigatorDecisionWithRuleSharing);
+
+void BM_StrengthLcsNavigatorDecision(benchmark::State& state) {
+  run_navigator_decisions<swarm::core::StrengthLcsNavigator<4096>>(state, kNothingElse);
+}
+BENCHMARK(BM_StrengthLcsNavigatorDecision);
+
+void BM_QLearningNavigatorDecision(benchmark::State& state) {
+  run_navigator_decisions<swarm::core::QLearningNavigator<16384>>(state, kNothingElse);
+}
+BENCHMARK(BM_QLearningNavigatorDecision);
 
 }  // namespace

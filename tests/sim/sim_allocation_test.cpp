@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -99,7 +100,9 @@ TEST(SimAllocation, WorldStepsAndSensingAllocateNothing) {
 }  // namespace swarm::sim
 
 #include "swarm/sim/baselines.hpp"
+#include "swarm/sim/controller_catalogue.hpp"
 #include "swarm/sim/episode_runner.hpp"
+#include "swarm/sim/shared_rule_board.hpp"
 
 namespace swarm::sim {
 namespace {
@@ -154,6 +157,53 @@ TEST(SimAllocation, AnEpisodeOfManyRobotsAllocatesNothingAfterTheFirst) {
   EXPECT_EQ(swarm::testing::heap_operations() - before, 0);
   EXPECT_EQ(outcome.robots.size(), 40U);
   EXPECT_GT(outcome.trace.size(), 40U * 100U);
+}
+
+// The learning controllers in the control loop: after their first episode
+// (where each makes its learner), whole episodes of XCS-GD robots that
+// share rules and publish arrival estimates on the board, beside the LCS
+// and Q-learning robots, allocate nothing: every decision (encode, reward,
+// learn, fitness, leader estimate, pick and take shared rules) included.
+TEST(SimAllocation, LearningRobotsSharingRulesAllocateNothingAfterTheirFirstEpisode) {
+  WorldSetup setup;
+  setup.sensor = RangeSensorModel::evenly_spaced(24, 2.0);
+  StaticScene scene;
+  scene.add(Circle{{5.0, 5.0}, 1.0});
+  std::vector<RobotSetup> robots(8);
+  for (std::size_t i = 0; i < robots.size(); ++i) {
+    robots[i].start = {1.0, 1.0 + static_cast<double>(i), 0.0, 0.0, 0.0};
+    robots[i].goal = {9.0, 9.0 - static_cast<double>(i)};
+  }
+  auto board = std::make_unique<SharedRuleBoard>();
+  ControllerContext context;
+  context.board = board.get();
+  context.share_rules = true;
+  std::vector<std::unique_ptr<RobotController>> owned;
+  std::vector<RobotController*> controllers;
+  const char* kinds[] = {"xcsgd", "xcsgd", "xcsgd", "xcs", "lcs", "lcs", "qlearn", "qlearn"};
+  for (std::size_t i = 0; i < robots.size(); ++i) {
+    owned.push_back(make_controller(kinds[i], 7, i, context));
+    controllers.push_back(owned.back().get());
+  }
+  EpisodeRunSettings settings;
+  settings.step_limit = 1500;
+  settings.max_robots = robots.size();
+  EpisodeRunner runner(settings);
+  std::vector<World> worlds;
+  for (int e = 0; e < 4; ++e) {
+    auto built = World::build(setup, scene, {}, robots);
+    ASSERT_TRUE(built.world.has_value()) << built.error;
+    worlds.push_back(std::move(*built.world));
+  }
+  runner.run(worlds[0], controllers);
+  const std::uint64_t published_before = board->published();
+  const long before = swarm::testing::heap_operations();
+  for (std::size_t e = 1; e < worlds.size(); ++e) {
+    board->clear_estimates();
+    runner.run(worlds[e], controllers);
+  }
+  EXPECT_EQ(swarm::testing::heap_operations() - before, 0);
+  EXPECT_GT(board->published(), published_before);  // rules were shared meanwhile
 }
 
 }  // namespace
