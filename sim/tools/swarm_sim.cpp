@@ -1035,7 +1035,7 @@ int experiment_command(const ExperimentOptions& o, const std::string& command_li
   int exit_code = 0;
   if (o.plot) {
     std::vector<std::string> arguments = run_dirs;
-    arguments.push_back("--out");
+    arguments.emplace_back("--out");
     arguments.push_back(o.out);
     const int plot_status = run_plot_script(arguments);
     if (plot_status != 0) {

@@ -113,7 +113,7 @@ class LearningNavigator {
   using LearnerParameters = typename Learner::Parameters;
 
   static NavigatorSettings completed(NavigatorSettings s) {
-    LearnerParameters& p = learner_parameters<LearnerParameters>(s);
+    auto& p = learner_parameters<LearnerParameters>(s);
     p.condition_length = kNavigationConditionBits;
     p.number_of_actions = kMotionPrimitives;
     return s;

@@ -218,7 +218,7 @@ class TabularQLearner {
 
   // The first best (ties: lowest action), as XCS's exploit.
   std::uint32_t best_allowed(std::uint32_t slot, std::uint64_t allowed) const noexcept {
-    std::uint32_t best = static_cast<std::uint32_t>(std::countr_zero(allowed));
+    auto best = static_cast<std::uint32_t>(std::countr_zero(allowed));
     for (std::uint64_t m = allowed & (allowed - 1); m != 0; m &= m - 1) {
       const auto a = static_cast<std::uint32_t>(std::countr_zero(m));
       if (q_[slot][a] > q_[slot][best])
