@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # World-step benchmark of the simulator (release build, single thread):
-# the U-trap scenario with its 4 robots (the issue's target), then robots x
-# obstacles over the benchmark forests (sim/scenarios/bench/). Writes
+# the U-trap scenario with its 4 robots, with 8 rays (the simulator issue's
+# target, measured before the scenarios got 24) and with its own 24, then
+# robots x obstacles over the benchmark forests (sim/scenarios/bench/). Writes
 # runs/bench_sim/results.jsonl and prints a Markdown table.
 #   scripts/bench_sim.sh [SECONDS per point, default 2]
 set -euo pipefail
@@ -13,7 +14,8 @@ sim=build/release/sim/swarm_sim
 out=runs/bench_sim
 mkdir -p "$out"
 : > "$out/results.jsonl"
-"$sim" bench --scenario sim/scenarios/u_trap.yaml --seconds "$seconds" | tee -a "$out/results.jsonl"
+"$sim" bench --scenario sim/scenarios/u_trap.yaml --rays 8 --seconds "$seconds" | tee -a "$out/results.jsonl"
+"$sim" bench --scenario sim/scenarios/u_trap.yaml --seconds "$seconds" | tee "$out/u_trap_own_rays.jsonl"
 for obstacles in 10 100 1000; do
   for robots in 4 16 64 256; do
     "$sim" bench --scenario "sim/scenarios/bench/forest_${obstacles}.yaml" --robots "$robots" \
@@ -24,7 +26,10 @@ python3 - "$out/results.jsonl" <<'PY'
 import json, sys
 rows = [json.loads(line) for line in open(sys.argv[1])]
 u = rows[0]
-print(f"\nU-trap, {u['robots']} robots, {u['rays']} rays: {u['robot_steps_per_s']:,.0f} robot-steps/s\n")
+own = json.loads(open(sys.argv[1].replace("results.jsonl", "u_trap_own_rays.jsonl")).read())
+for r in (u, own):
+    print(f"\nU-trap, {r['robots']} robots, {r['rays']} rays: {r['robot_steps_per_s']:,.0f} robot-steps/s")
+print()
 forest = rows[1:]
 robots = sorted({r["robots"] for r in forest})
 obstacles = sorted({r["static_obstacles"] for r in forest})

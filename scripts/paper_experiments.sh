@@ -3,19 +3,23 @@
 # scenarios, every learner (xcsgd, xcs, lcs, qlearn) and the baselines (apf,
 # bug2) on the same seeds, then XCS-GD with 4 robots with rule sharing on
 # and off. Each `swarm_sim experiment` writes comparison.md/.json and the
-# figures into runs/paper/<scenario>/ (and <scenario>_share4/); the last
-# section is the evaluation of a saved XCS-GD population with new start
-# jitter (seed 1001 on). Uses the optimised `release` build.
-#   scripts/paper_experiments.sh [--seeds K] [--episodes E] [--jobs J] [scenario ...]
+# figures into runs/paper/<scenario>/ (and <scenario>_share4_on|off/); the
+# last part of each scenario evaluates a saved XCS-GD population (the best
+# of seed 1's robots on validation seeds 2001-2003) in every robot, exploit
+# only, on new start jitter (seeds 1001...). Uses the `release` build.
+#   scripts/paper_experiments.sh [--seeds K] [--episodes E] [--jobs J]
+#                                [--evaluation-only] [--out DIR] [scenario ...]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-seeds=10 episodes=300 jobs=2
+seeds=10 episodes=300 jobs=2 evaluation_only=0 out=runs/paper
 scenarios=()
 while (($#)); do
   case "$1" in
     --seeds) seeds=$2; shift 2 ;;
     --episodes) episodes=$2; shift 2 ;;
     --jobs) jobs=$2; shift 2 ;;
+    --evaluation-only) evaluation_only=1; shift ;;
+    --out) out=$2; shift 2 ;;
     -*) echo "paper_experiments.sh: unknown flag $1" >&2; exit 2 ;;
     *) scenarios+=("$1"); shift ;;
   esac
@@ -27,10 +31,10 @@ if [[ ! -x build/release/sim/swarm_sim ]]; then
 fi
 cmake --build --preset release --target swarm_sim_cli > /dev/null
 sim=build/release/sim/swarm_sim
-out=runs/paper
 mkdir -p "$out"
 for scenario in "${scenarios[@]}"; do
   file="sim/scenarios/$scenario.yaml"
+  if ((!evaluation_only)); then
   "$sim" experiment --scenario "$file" --controllers xcsgd,xcs,lcs,qlearn,apf,bug2 \
     --seeds "$seeds" --episodes "$episodes" --jobs "$jobs" --no-progress \
     --out "$out/$scenario" 2> "$out/$scenario.log"
@@ -39,12 +43,25 @@ for scenario in "${scenarios[@]}"; do
       --seeds "$seeds" --episodes "$episodes" --jobs "$jobs" --no-progress --no-plot \
       --out "$out/${scenario}_share4_$share" 2>> "$out/$scenario.log"
   done
-  # Evaluation: the population of seed 1's robot 0 after training, every
-  # robot starting from it, exploit only, new jitter (seeds 1001...).
-  "$sim" run --scenario "$file" --controller xcsgd --seeds 1 --seed 1 \
-    --save-populations --trace none --no-progress --episodes "$episodes" \
+  fi
+  # Evaluation: train seed 1 saving every robot's population, pick the one
+  # that does best on validation episodes (seeds 2001-2003), then test it
+  # in every robot, exploit only, on new start jitter (seeds 1001...).
+  "$sim" run --scenario "$file" --controller xcsgd --seeds 1 --seed 1 --episodes "$episodes" \
+    --save-populations --trace none --no-progress \
     --out "$out/${scenario}_train" > /dev/null 2>> "$out/$scenario.log"
-  "$sim" run --scenario "$file" --controller xcsgd --load "$out/${scenario}_train/populations/seed1_robot0.swxcs" \
-    --eval --episodes 50 --seeds "$seeds" --seed 1001 --jobs "$jobs" --trace none --no-progress \
+  best="" best_rate=-1
+  for population in "$out/${scenario}_train"/populations/seed1_robot*.swxcs; do
+    rate=$("$sim" run --scenario "$file" --controller xcsgd --load "$population" --eval \
+      --episodes 20 --seeds 3 --seed 2001 --jobs "$jobs" --trace none --no-progress \
+      --out "$out/${scenario}_validate" 2>> "$out/$scenario.log" | tail -n 1 |
+      python3 -c 'import json, sys; print(json.load(sys.stdin)["success_without_contact_rate"])')
+    echo "validation $scenario $(basename "$population"): $rate" >&2
+    if python3 -c "import sys; sys.exit(0 if $rate > $best_rate else 1)"; then
+      best=$population best_rate=$rate
+    fi
+  done
+  "$sim" run --scenario "$file" --controller xcsgd --load "$best" --eval --episodes 50 \
+    --seeds "$seeds" --seed 1001 --jobs "$jobs" --trace none --no-progress \
     --out "$out/${scenario}_eval" 2>> "$out/$scenario.log" | tail -n 1
 done

@@ -6,7 +6,7 @@
 //   swarm_sim experiment --scenario FILE --controllers LIST --seeds K --episodes E
 //                 --out DIR [--jobs J] [--share on|off] [--robots N] [--step-limit L]
 //                 [--seed S] [--trace ...] [--trace-every N] [--no-plot] [--no-progress]
-//   swarm_sim bench --scenario FILE [--robots N] [--seconds T] [--controller NAME]
+//   swarm_sim bench --scenario FILE [--robots N] [--seconds T] [--controller NAME] [--rays N]
 //   swarm_sim controllers
 // `run` writes DIR/episodes.csv, DIR/trajectories.csv, DIR/scenario.json and
 // DIR/summary.json; the last stdout line is the summary as one JSON object.
@@ -121,6 +121,7 @@ struct BenchOptions {
   double seconds = 2.0;
   std::string controller = "wander";
   std::uint64_t seed = 1;
+  std::optional<std::size_t> rays;  // override the scenario's ray count (evenly spaced)
 };
 
 // A piece of work for one thread: some episodes of one seed, in order.
@@ -1049,9 +1050,17 @@ int experiment_command(const ExperimentOptions& o, const std::string& command_li
 }
 
 int bench_command(const BenchOptions& o) {
-  const auto scenario = load_or_report(o.scenario_file);
+  auto scenario = load_or_report(o.scenario_file);
   if (!scenario)
     return kExitBadInput;
+  if (o.rays) {
+    const swarm::sim::RangeSensorModel& was = scenario->world.sensor;
+    swarm::sim::RangeSensorModel sensor =
+        swarm::sim::RangeSensorModel::evenly_spaced(*o.rays, was.max_range);
+    sensor.noise_std = was.noise_std;
+    sensor.dropout = was.dropout;
+    scenario->world.sensor = sensor;
+  }
   if (swarm::sim::find_controller_kind(o.controller) == nullptr) {
     std::fprintf(stderr, "swarm_sim: unknown controller '%s'\n", o.controller.c_str());
     return kExitBadInput;
@@ -1191,6 +1200,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   bench_cmd->add_option("--controller", bench.controller, "controller")->capture_default_str();
   bench_cmd->add_option("--seed", bench.seed, "seed")->capture_default_str();
+  bench_cmd->add_option("--rays", bench.rays, "range rays, evenly spaced (default: the scenario's)")
+      ->check(CLI::Range(std::size_t{1}, swarm::sim::kMaxRangeRays));
 
   ExperimentOptions experiment;
   auto* experiment_cmd = app.add_subcommand(
