@@ -1145,6 +1145,37 @@ int bench_command(const BenchOptions& o) {
   return 0;
 }
 
+// The options `run` and `experiment` share (the same fields in both).
+template <class Options>
+void add_episode_options(CLI::App* command, Options& o) {
+  command->add_option("--scenario", o.scenario_file, "scenario YAML file")->required();
+  command->add_option("--episodes", o.episodes, "episodes per seed")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{100000000}))
+      ->capture_default_str();
+  command->add_option("--seed", o.seed, "first seed")->capture_default_str();
+  command->add_option("--seeds", o.seeds, "number of seeds (seed, seed+1, ...)")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{100000}))
+      ->capture_default_str();
+  command->add_option("--out", o.out, "output folder")->required();
+  command->add_option("--robots", o.robots, "robot count (default: the scenario's)")
+      ->check(CLI::Range(std::size_t{1}, swarm::sim::kMaxRobots));
+  command->add_option("--step-limit", o.step_limit, "steps per episode (default: scenario's)")
+      ->check(CLI::Range(std::uint32_t{1}, std::uint32_t{100000000}));
+  command->add_option("--jobs", o.jobs, "parallel threads")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{256}))
+      ->capture_default_str();
+  command->add_option("--trace", o.trace, "episodes written to trajectories.csv")
+      ->check(CLI::IsMember({"all", "first-last", "last", "none"}))
+      ->capture_default_str();
+  command->add_option("--trace-every", o.trace_every, "write every n-th step of a trace")
+      ->check(CLI::Range(std::uint32_t{1}, std::uint32_t{1000000}))
+      ->capture_default_str();
+  command->add_option("--share", o.share, "learning controllers share rules (public rule set)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  command->add_flag("!--no-progress", o.progress, "no progress bar");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -1153,42 +1184,17 @@ int main(int argc, char** argv) {
 
   RunOptions run;
   auto* run_cmd = app.add_subcommand("run", "run episodes of a scenario with a controller");
-  run_cmd->add_option("--scenario", run.scenario_file, "scenario YAML file")->required();
+  add_episode_options(run_cmd, run);
   run_cmd->add_option("--controller", run.controller, "controller name (see `controllers`)")
       ->required();
-  run_cmd->add_option("--episodes", run.episodes, "episodes per seed")
-      ->check(CLI::Range(std::size_t{1}, std::size_t{100000000}))
-      ->capture_default_str();
-  run_cmd->add_option("--seed", run.seed, "first seed")->capture_default_str();
-  run_cmd->add_option("--seeds", run.seeds, "number of seeds (seed, seed+1, ...)")
-      ->check(CLI::Range(std::size_t{1}, std::size_t{100000}))
-      ->capture_default_str();
-  run_cmd->add_option("--out", run.out, "output folder")->required();
-  run_cmd->add_option("--robots", run.robots, "robot count (default: the scenario's)")
-      ->check(CLI::Range(std::size_t{1}, swarm::sim::kMaxRobots));
-  run_cmd->add_option("--step-limit", run.step_limit, "steps per episode (default: scenario's)")
-      ->check(CLI::Range(std::uint32_t{1}, std::uint32_t{100000000}));
-  run_cmd->add_option("--jobs", run.jobs, "parallel threads")
-      ->check(CLI::Range(std::size_t{1}, std::size_t{256}))
-      ->capture_default_str();
-  run_cmd->add_option("--trace", run.trace, "episodes written to trajectories.csv")
-      ->check(CLI::IsMember({"all", "first-last", "last", "none"}))
-      ->capture_default_str();
-  run_cmd->add_option("--trace-every", run.trace_every, "write every n-th step of a trace")
-      ->check(CLI::Range(std::uint32_t{1}, std::uint32_t{1000000}))
-      ->capture_default_str();
   run_cmd->add_option("--comm-range", run.comm_range, "m within which robots hear each other")
       ->check(CLI::Range(0.0, 1e6))
-      ->capture_default_str();
-  run_cmd->add_option("--share", run.share, "learning controllers share rules (public rule set)")
-      ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   run_cmd->add_option("--load", run.load, "population file every robot starts from");
   run_cmd->add_flag("--eval", run.evaluation, "evaluation: exploit only, no learning");
   run_cmd->add_flag("--save-populations", run.save_populations,
                     "write each robot's population to DIR/populations/ at the end");
   run_cmd->add_flag("--plot", run.plot, "draw figures with sim/tools/plot_run.py");
-  run_cmd->add_flag("!--no-progress", run.progress, "no progress bar");
 
   BenchOptions bench;
   auto* bench_cmd = app.add_subcommand("bench", "time the world step of a scenario");
@@ -1206,40 +1212,11 @@ int main(int argc, char** argv) {
   ExperimentOptions experiment;
   auto* experiment_cmd = app.add_subcommand(
       "experiment", "run several controllers on the same seeds and compare them");
-  experiment_cmd->add_option("--scenario", experiment.scenario_file, "scenario YAML file")
-      ->required();
+  add_episode_options(experiment_cmd, experiment);
   experiment_cmd
       ->add_option("--controllers", experiment.controllers, "comma-separated controller names")
       ->capture_default_str();
-  experiment_cmd->add_option("--seeds", experiment.seeds, "number of seeds (seed, seed+1, ...)")
-      ->check(CLI::Range(std::size_t{1}, std::size_t{100000}))
-      ->capture_default_str();
-  experiment_cmd->add_option("--seed", experiment.seed, "first seed")->capture_default_str();
-  experiment_cmd->add_option("--episodes", experiment.episodes, "episodes per seed")
-      ->check(CLI::Range(std::size_t{1}, std::size_t{100000000}))
-      ->capture_default_str();
-  experiment_cmd->add_option("--out", experiment.out, "output folder")->required();
-  experiment_cmd->add_option("--jobs", experiment.jobs, "parallel threads")
-      ->check(CLI::Range(std::size_t{1}, std::size_t{256}))
-      ->capture_default_str();
-  experiment_cmd
-      ->add_option("--share", experiment.share,
-                   "the rule-sharing controllers share rules (the others never do)")
-      ->check(CLI::IsMember({"on", "off"}))
-      ->capture_default_str();
-  experiment_cmd->add_option("--robots", experiment.robots, "robot count (default: the scenario's)")
-      ->check(CLI::Range(std::size_t{1}, swarm::sim::kMaxRobots));
-  experiment_cmd
-      ->add_option("--step-limit", experiment.step_limit, "steps per episode (default: scenario's)")
-      ->check(CLI::Range(std::uint32_t{1}, std::uint32_t{100000000}));
-  experiment_cmd->add_option("--trace", experiment.trace, "episodes written to trajectories.csv")
-      ->check(CLI::IsMember({"all", "first-last", "last", "none"}))
-      ->capture_default_str();
-  experiment_cmd->add_option("--trace-every", experiment.trace_every, "write every n-th step")
-      ->check(CLI::Range(std::uint32_t{1}, std::uint32_t{1000000}))
-      ->capture_default_str();
   experiment_cmd->add_flag("!--no-plot", experiment.plot, "no figures");
-  experiment_cmd->add_flag("!--no-progress", experiment.progress, "no progress bar");
 
   auto* list_cmd = app.add_subcommand("controllers", "list the controllers");
 

@@ -14,6 +14,7 @@
 #include <optional>
 #include <string>
 
+#include "swarm/core/action_mask.hpp"
 #include "swarm/core/random.hpp"
 #include "swarm/core/ternary.hpp"
 #include "swarm/core/xcs_parameters.hpp"
@@ -270,19 +271,10 @@ class StrengthLcs {
   }
 
   std::uint64_t allowed_actions() const noexcept {
-    const std::uint64_t all = params_.number_of_actions >= 64
-                                  ? ~std::uint64_t{0}
-                                  : (std::uint64_t{1} << params_.number_of_actions) - 1;
-    const std::uint64_t allowed = allowed_actions_ & all;
-    return allowed != 0 ? allowed : all;
+    return usable_actions(allowed_actions_, params_.number_of_actions);
   }
-
   std::uint32_t random_action(std::uint64_t allowed) noexcept {
-    std::uint64_t pick = rng_.below(static_cast<std::uint64_t>(std::popcount(allowed)));
-    std::uint64_t m = allowed;
-    while (pick-- > 0)
-      m &= m - 1;
-    return static_cast<std::uint32_t>(std::countr_zero(m));
+    return random_action_in(allowed, rng_);
   }
 
   // Covering (section 2.1.3): the weakest rule takes the input as its

@@ -22,6 +22,7 @@
 #include <optional>
 #include <string>
 
+#include "swarm/core/action_mask.hpp"
 #include "swarm/core/random.hpp"
 #include "swarm/core/ternary.hpp"
 #include "swarm/core/xcs_parameters.hpp"
@@ -205,11 +206,7 @@ class TabularQLearner {
   }
 
   std::uint64_t allowed_in_range() const noexcept {
-    const std::uint64_t all = params_.number_of_actions == 64
-                                  ? ~std::uint64_t{0}
-                                  : (std::uint64_t{1} << params_.number_of_actions) - 1;
-    const std::uint64_t allowed = allowed_actions_ & all;
-    return allowed != 0 ? allowed : all;
+    return usable_actions(allowed_actions_, params_.number_of_actions);
   }
 
   double max_q(std::uint32_t slot, std::uint64_t allowed) const noexcept {
@@ -228,11 +225,7 @@ class TabularQLearner {
   }
 
   std::uint32_t random_allowed(std::uint64_t allowed) noexcept {
-    std::uint64_t pick = rng_.below(static_cast<std::uint64_t>(std::popcount(allowed)));
-    std::uint64_t m = allowed;
-    while (pick-- > 0)
-      m &= m - 1;
-    return static_cast<std::uint32_t>(std::countr_zero(m));
+    return random_action_in(allowed, rng_);
   }
 
   void update(std::uint32_t slot, std::uint32_t action, double target) noexcept {

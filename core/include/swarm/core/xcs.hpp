@@ -18,6 +18,7 @@
 #include <span>
 #include <string>
 
+#include "swarm/core/action_mask.hpp"
 #include "swarm/core/policy_crossover.hpp"
 #include "swarm/core/random.hpp"
 #include "swarm/core/swarm_fitness.hpp"
@@ -25,15 +26,6 @@
 #include "swarm/core/xcs_parameters.hpp"
 
 namespace swarm::core {
-
-// Bit count without relying on a hardware instruction the baseline target
-// may lack (std::popcount becomes a library call on plain x86-64).
-constexpr int popcount64(std::uint64_t x) noexcept {
-  x = x - ((x >> 1U) & 0x5555555555555555ULL);
-  x = (x & 0x3333333333333333ULL) + ((x >> 2U) & 0x3333333333333333ULL);
-  x = (x + (x >> 4U)) & 0x0f0f0f0f0f0f0f0fULL;
-  return static_cast<int>((x * 0x0101010101010101ULL) >> 56U);
-}
 
 // Learning counters of one XCS instance.
 struct XcsCounters {
@@ -401,11 +393,7 @@ class Xcs {
   }
 
   std::uint32_t random_missing_action() noexcept {
-    const std::uint64_t all = params_.number_of_actions == 64
-                                  ? ~std::uint64_t{0}
-                                  : (std::uint64_t{1} << params_.number_of_actions) - 1U;
-    return nth_set_bit(all & ~present_actions_,
-                       rng_.below(static_cast<std::uint64_t>(popcount64(all & ~present_actions_))));
+    return random_action_in(all_actions(params_.number_of_actions) & ~present_actions_, rng_);
   }
 
   // GENERATE COVERING CLASSIFIER: condition from the input with P#,
@@ -487,7 +475,7 @@ class Xcs {
 
   std::uint32_t random_present_action() noexcept {
     const std::uint64_t usable = usable_actions();
-    return nth_set_bit(usable, rng_.below(static_cast<std::uint64_t>(popcount64(usable))));
+    return random_action_in(usable, rng_);
   }
 
   // SELECT ACTION: explore picks uniformly among the actions in [M] (or
@@ -1138,12 +1126,6 @@ class Xcs {
     for (std::uint32_t i = 0; i < size_; ++i)
       n += numerosity_[i] > 0 ? 1U : 0U;
     return n;
-  }
-
-  static std::uint32_t nth_set_bit(std::uint64_t mask, std::uint64_t n) noexcept {
-    for (std::uint64_t k = 0; k < n; ++k)
-      mask &= mask - 1;
-    return static_cast<std::uint32_t>(std::countr_zero(mask));
   }
 
   template <class T>
