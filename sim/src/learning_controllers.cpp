@@ -109,11 +109,10 @@ void NavigationController<N>::share_rules(const Observation& o) noexcept {
   if constexpr (kSharesRules) {
     if (options_.board == nullptr || !options_.share_rules || options_.evaluation)
       return;
-    // Publish behind the gate (1 + fit1) * fit3, fit1 from the nearest
-    // reading (eq. 11), fit3 from the leader estimate (eq. 15).
-    double nearest = o.sensor != nullptr ? o.sensor->max_range : 2.0;
-    for (std::size_t k = 0; k < o.scan.rays; ++k)
-      nearest = std::min(nearest, o.scan.distance[k]);
+    // Publish behind the gate (1 + fit1) * fit3: fit1 (eq. 11) from the
+    // nearest reading of the decision just taken, fit3 from the leader
+    // estimate (eq. 15).
+    const double nearest = navigator_->last_situation().nearest_range;
     const double gate =
         (1.0 + core::safety_fitness(nearest, navigator_->settings().encoding.safety_radius)) *
         fit3_;

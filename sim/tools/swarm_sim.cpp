@@ -529,6 +529,18 @@ std::optional<std::vector<std::uint8_t>> read_file_bytes(const std::string& path
   return bytes;
 }
 
+// Creates a folder (and its parents); false, with a message, when it cannot.
+bool make_folder(const std::filesystem::path& folder) {
+  std::error_code error;
+  std::filesystem::create_directories(folder, error);
+  if (error) {
+    std::fprintf(stderr, "swarm_sim: cannot create %s: %s\n", folder.string().c_str(),
+                 error.message().c_str());
+    return false;
+  }
+  return true;
+}
+
 std::optional<Scenario> load_or_report(const std::string& file) {
   auto loaded = swarm::sim::load_scenario_file(file);
   if (!loaded.scenario) {
@@ -613,22 +625,13 @@ int execute_run(const RunOptions& o, RunReport& report) {
     return kExitBadInput;
   }
 
-  std::error_code fs_error;
   const std::filesystem::path out_dir(o.out);
-  std::filesystem::create_directories(out_dir, fs_error);
-  if (fs_error) {
-    std::fprintf(stderr, "swarm_sim: cannot create %s: %s\n", o.out.c_str(),
-                 fs_error.message().c_str());
+  if (!make_folder(out_dir))
     return kExitFailure;
-  }
   if (o.save_populations) {
     context.populations_dir = (out_dir / "populations").string();
-    std::filesystem::create_directories(context.populations_dir, fs_error);
-    if (fs_error) {
-      std::fprintf(stderr, "swarm_sim: cannot create %s: %s\n", context.populations_dir.c_str(),
-                   fs_error.message().c_str());
+    if (!make_folder(context.populations_dir))
       return kExitFailure;
-    }
   }
   std::ofstream episodes_csv(out_dir / "episodes.csv", std::ios::binary);
   std::ofstream trajectories_csv(out_dir / "trajectories.csv", std::ios::binary);
@@ -983,14 +986,9 @@ int experiment_command(const ExperimentOptions& o, const std::string& command_li
   const auto scenario = load_or_report(o.scenario_file);
   if (!scenario)
     return kExitBadInput;
-  std::error_code fs_error;
   const std::filesystem::path out_dir(o.out);
-  std::filesystem::create_directories(out_dir, fs_error);
-  if (fs_error) {
-    std::fprintf(stderr, "swarm_sim: cannot create %s: %s\n", o.out.c_str(),
-                 fs_error.message().c_str());
+  if (!make_folder(out_dir))
     return kExitFailure;
-  }
 
   nlohmann::ordered_json table;
   table["scenario"] = scenario->name;

@@ -210,6 +210,8 @@ class LearningNavigator {
   bool escaping() const noexcept { return escape_.escaping(); }
   MotionPrimitive last_action() const noexcept { return last_action_; }
   DecisionOutcome last_outcome() const noexcept { return last_outcome_; }
+  // The situation of the last decision (its nearest reading is fit1's d).
+  const EncodedSituation& last_situation() const noexcept { return previous_; }
 
  private:
   double reach() const noexcept { return settings_.max_speed * settings_.decision_period; }

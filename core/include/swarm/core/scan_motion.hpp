@@ -47,17 +47,17 @@ class ScanMotionDetector {
       return approaching_;
     last_time_ = o.time;
     Scan& now = ring_[next_];
-    store(o, now);
+    store(o, now, direction_x_, direction_y_);
     approaching_ = 0;
     const std::size_t lag = s.lag_steps < kHistory ? s.lag_steps : kHistory - 1;
     if (count_ >= lag && lag > 0) {
       const Scan& old = ring_[(next_ + kHistory - lag) % kHistory];
+      const double cos_window = std::cos(s.window);
       for (std::size_t k = 0; k < now.rays; ++k) {
         if (!now.hit[k] || o.range[k] > s.watch_distance)
           continue;
-        const double dx = std::cos(o.heading + o.angle[k]);
-        const double dy = std::sin(o.heading + o.angle[k]);
-        const double predicted = old_surface_distance(old, o.x, o.y, dx, dy, s.window);
+        const double predicted =
+            old_surface_distance(old, o.x, o.y, direction_x_[k], direction_y_[k], cos_window);
         if (predicted - o.robot_radius - o.range[k] > s.margin)
           approaching_ |= std::uint32_t{1} << sector_of(o.angle[k]);
       }
@@ -78,22 +78,26 @@ class ScanMotionDetector {
     std::array<bool, kMaxNavigationRays> hit{};
   };
 
-  static void store(const NavigationObservation& o, Scan& scan) noexcept {
+  // The scan's world-frame hit points, and its rays' directions (dx, dy).
+  static void store(const NavigationObservation& o, Scan& scan,
+                    std::array<double, kMaxNavigationRays>& dx,
+                    std::array<double, kMaxNavigationRays>& dy) noexcept {
     scan.rays = o.rays;
     for (std::size_t k = 0; k < o.rays; ++k) {
       const double reach = o.robot_radius + o.range[k];
+      dx[k] = std::cos(o.heading + o.angle[k]);
+      dy[k] = std::sin(o.heading + o.angle[k]);
       scan.hit[k] = o.range[k] < o.max_range - 1e-6;
-      scan.x[k] = o.x + reach * std::cos(o.heading + o.angle[k]);
-      scan.y[k] = o.y + reach * std::sin(o.heading + o.angle[k]);
+      scan.x[k] = o.x + reach * dx[k];
+      scan.y[k] = o.y + reach * dy[k];
     }
   }
 
   // Distance from the robot's centre to the nearest old hit point within
-  // `window` radians of the ray's direction; +inf when none.
+  // the window (its cosine given) around the ray's direction; +inf when none.
   static double old_surface_distance(const Scan& old, double ox, double oy, double dx, double dy,
-                                     double window) noexcept {
+                                     double cos_window) noexcept {
     double best = std::numeric_limits<double>::infinity();
-    const double cos_window = std::cos(window);
     for (std::size_t j = 0; j < old.rays; ++j) {
       if (!old.hit[j])
         continue;
@@ -111,6 +115,8 @@ class ScanMotionDetector {
   std::array<Scan, kHistory> ring_{};
   std::size_t count_ = 0;
   std::size_t next_ = 0;
+  std::array<double, kMaxNavigationRays> direction_x_{};  // this scan's rays, world frame
+  std::array<double, kMaxNavigationRays> direction_y_{};
   std::uint32_t approaching_ = 0;
   double last_time_ = -1e300;
 };
