@@ -4,24 +4,6 @@
 
 namespace swarm::drivers {
 
-std::string_view describe(DecodeError error) noexcept {
-  switch (error) {
-    case DecodeError::kNone:
-      return "ok";
-    case DecodeError::kUnknownId:
-      return "unknown CAN id";
-    case DecodeError::kWrongLength:
-      return "wrong data length";
-    case DecodeError::kNotClassicDataFrame:
-      return "not a classic 11-bit data frame";
-    case DecodeError::kValueOutOfRange:
-      return "value out of range";
-    case DecodeError::kUnknownStatus:
-      return "unknown status code";
-  }
-  return "unknown decode error";
-}
-
 can_frame encode_range(const RangeReading& reading) noexcept {
   can_frame frame{};
   const auto sensor = std::min<std::uint8_t>(reading.sensor, kMaxRangeSensors - 1);

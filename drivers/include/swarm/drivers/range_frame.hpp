@@ -13,6 +13,8 @@
 #include <cstdint>
 #include <string_view>
 
+#include "swarm/drivers/decode_error.hpp"
+
 namespace swarm::drivers {
 
 inline constexpr canid_t kRangeFrameBaseId = 0x100;
@@ -29,17 +31,6 @@ struct RangeReading {
   std::uint8_t sequence = 0;
   friend bool operator==(const RangeReading&, const RangeReading&) = default;
 };
-
-enum class DecodeError : std::uint8_t {
-  kNone = 0,
-  kUnknownId,
-  kWrongLength,
-  kNotClassicDataFrame,  // extended id, remote or error frame, or id bits above bit 10
-  kValueOutOfRange,
-  kUnknownStatus,
-};
-
-std::string_view describe(DecodeError error) noexcept;
 
 // Result of a decode: `error == kNone` means `reading` is valid.
 struct RangeDecodeResult {
