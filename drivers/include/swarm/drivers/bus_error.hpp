@@ -25,15 +25,15 @@ std::string_view describe(BusState state) noexcept;
 // (can_id without CAN_ERR_FLAG).
 struct BusErrorReport {
   std::uint32_t classes = 0;
-  bool tx_timeout = false;         // CAN_ERR_TX_TIMEOUT
-  bool lost_arbitration = false;   // CAN_ERR_LOSTARB
-  bool controller_problem = false; // CAN_ERR_CRTL (details in controller_flags)
-  bool protocol_violation = false; // CAN_ERR_PROT
-  bool transceiver_problem = false;// CAN_ERR_TRX
-  bool no_ack = false;             // CAN_ERR_ACK
-  bool bus_off = false;            // CAN_ERR_BUSOFF
-  bool bus_error = false;          // CAN_ERR_BUSERROR
-  bool restarted = false;          // CAN_ERR_RESTARTED: the controller left bus-off
+  bool tx_timeout = false;            // CAN_ERR_TX_TIMEOUT
+  bool lost_arbitration = false;      // CAN_ERR_LOSTARB
+  bool controller_problem = false;    // CAN_ERR_CRTL (details in controller_flags)
+  bool protocol_violation = false;    // CAN_ERR_PROT
+  bool transceiver_problem = false;   // CAN_ERR_TRX
+  bool no_ack = false;                // CAN_ERR_ACK
+  bool bus_off = false;               // CAN_ERR_BUSOFF
+  bool bus_error = false;             // CAN_ERR_BUSERROR
+  bool restarted = false;             // CAN_ERR_RESTARTED: the controller left bus-off
   std::uint8_t controller_flags = 0;  // data[1] for CAN_ERR_CRTL
   std::uint8_t tx_error_count = 0;    // data[6] when CAN_ERR_CNT is set
   std::uint8_t rx_error_count = 0;    // data[7] when CAN_ERR_CNT is set

@@ -37,6 +37,7 @@ enum class ReadStatus : std::uint8_t {
   kFrame,       // a data or remote frame
   kErrorFrame,  // an error frame (CAN_ERR_FLAG); `error` says what happened
   kEmpty,       // nothing to read now (would block)
+  kMalformed,   // a datagram that is not a classic frame; dropped and counted
   kFailed,      // the port failed (errno in last_errno()); reopen it
 };
 
@@ -53,6 +54,7 @@ struct CanPortCounters {
   std::uint64_t error_frames = 0;     // error frames returned by read()
   std::uint64_t frames_sent = 0;
   std::uint64_t rx_lost = 0;       // frames the port knows it missed (overrun)
+  std::uint64_t rx_malformed = 0;  // reads that were not a classic frame
   std::uint64_t tx_busy = 0;       // writes refused with kBusy
   std::uint64_t tx_bus_off = 0;    // writes refused with kBusOff
   std::uint64_t tx_invalid = 0;    // writes refused with kInvalid

@@ -35,7 +35,8 @@ struct DecodeCounters {
   }
   [[nodiscard]] std::uint64_t rejected_total() const noexcept {
     std::uint64_t total = 0;
-    for (std::size_t i = 1; i < kDecodeErrorKinds; ++i) total += by_error[i];
+    for (std::size_t i = 1; i < kDecodeErrorKinds; ++i)
+      total += by_error[i];
     return total;
   }
 };
