@@ -511,6 +511,8 @@ SimCanPort::OpenResult SimCanPort::open(std::string_view name, const CanPortOpti
     if (lock_node_slot(state->bus_fd, slot, F_WRLCK, F_OFD_SETLK)) {
       state->slot = slot;
       claimed = true;
+      // A node that died here left in_use set; it is not live until joined.
+      store(bus.nodes[slot].in_use, 0U, std::memory_order_seq_cst);
     }
   }
   if (!claimed) {
@@ -844,8 +846,11 @@ SimBusStatistics SimCanPort::bus_statistics() const noexcept {
   statistics.busy_ns = load(bus.busy_ns);
   statistics.model_since_ns = load(bus.model_since);
   for (std::size_t slot = 0; slot < kSimBusNodes; ++slot) {
-    if (slot == s.slot || node_slot_alive(s.bus_fd, slot))
+    // Live: the slot's lock is held (by a process that is alive) and the
+    // node finished joining (it receives from here on).
+    if (slot == s.slot || (load(bus.nodes[slot].in_use) != 0U && node_slot_alive(s.bus_fd, slot))) {
       ++statistics.live_nodes;
+    }
   }
   return statistics;
 }

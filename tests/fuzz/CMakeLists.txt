@@ -18,3 +18,4 @@ swarm_add_fuzzer(fuzz_sync_frame SOURCES sync_frame_fuzz.cpp LINKS swarm::driver
 swarm_add_fuzzer(fuzz_heartbeat_frame SOURCES heartbeat_frame_fuzz.cpp LINKS swarm::drivers)
 swarm_add_fuzzer(fuzz_bus_error_frame SOURCES bus_error_frame_fuzz.cpp LINKS swarm::drivers)
 swarm_add_fuzzer(fuzz_candump_log SOURCES candump_log_fuzz.cpp LINKS swarm::drivers)
+swarm_add_fuzzer(fuzz_sim_can_uri SOURCES sim_can_uri_fuzz.cpp LINKS swarm::drivers)
