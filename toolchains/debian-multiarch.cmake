@@ -18,10 +18,14 @@ set(CMAKE_PREFIX_PATH /usr/lib/${SWARM_TARGET_TRIPLET}/cmake)
 set(ENV{PKG_CONFIG_LIBDIR} "/usr/lib/${SWARM_TARGET_TRIPLET}/pkgconfig:/usr/share/pkgconfig")
 set(ENV{PKG_CONFIG_PATH} "")
 
-# Tests run through qemu-user; -L gives the target's loader and libraries.
-# (qemu-user from scripts/setup-debian.sh).
+# Tests run through qemu-user (from scripts/setup-debian.sh). `-L /` makes
+# the target's loader and libc the multiarch ones (libc6:arm64 / libc6:armhf,
+# the same Debian release as every other target library the tests link).
+# The cross toolchain's own copy under /usr/${SWARM_TARGET_TRIPLET} is an
+# older build: with it, every std::thread and every fork() child crashes
+# under qemu-user 7.2 (a ten-line program shows it).
 if(CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
-  set(CMAKE_CROSSCOMPILING_EMULATOR qemu-aarch64 -L /usr/${SWARM_TARGET_TRIPLET})
+  set(CMAKE_CROSSCOMPILING_EMULATOR qemu-aarch64 -L /)
 else()
-  set(CMAKE_CROSSCOMPILING_EMULATOR qemu-arm -L /usr/${SWARM_TARGET_TRIPLET})
+  set(CMAKE_CROSSCOMPILING_EMULATOR qemu-arm -L /)
 endif()

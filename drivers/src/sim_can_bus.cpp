@@ -278,7 +278,8 @@ struct SimCanPort::State {
     const std::uint64_t sent = load(node().wake_count);
     if (sent != wakes_consumed) {
       std::array<char, 64> sink{};
-      const std::uint64_t pending = std::min<std::uint64_t>(sent - wakes_consumed, sink.size());
+      const auto pending =
+          static_cast<std::size_t>(std::min<std::uint64_t>(sent - wakes_consumed, sink.size()));
       const ssize_t got = ::read(wake_fds[slot], sink.data(), pending);
       if (got > 0)
         wakes_consumed += static_cast<std::uint64_t>(got);
@@ -469,7 +470,6 @@ SimCanPort::OpenResult SimCanPort::open(std::string_view name, const CanPortOpti
     pthread_mutexattr_init(&attributes);
     pthread_mutexattr_setpshared(&attributes, PTHREAD_PROCESS_SHARED);
     pthread_mutexattr_setrobust(&attributes, PTHREAD_MUTEX_ROBUST);
-    pthread_mutexattr_setprotocol(&attributes, PTHREAD_PRIO_INHERIT);
     const int made = pthread_mutex_init(&bus.write_lock, &attributes);
     pthread_mutexattr_destroy(&attributes);
     if (made != 0) {

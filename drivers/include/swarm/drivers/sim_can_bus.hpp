@@ -4,9 +4,11 @@
 // Mechanism: the bus is a file, DIR/NAME.bus (DIR is $SWARM_CAN_SIM_DIR, else
 // /dev/shm/swarm-can), mapped into every node's memory. It holds a ring of
 // kSimBusFrames frames in one global order (a CAN bus's arbitration order):
-// a writer takes the bus's robust, priority-inheriting process-shared mutex
-// for the few stores of one frame; readers are lock-free, each with its own
-// cursor, and detect being lapped (counted as rx_lost). A reader sleeps on its
+// a writer takes the bus's robust process-shared mutex for the few
+// stores of one frame (not priority-inheriting: the simulated bus serves
+// simulation and HIL, a robot's control loop uses SocketCAN; and qemu-user
+// 7.2, which runs the cross builds' tests, crashes on a contended PI mutex); readers are lock-free,
+// each with its own cursor, and detect being lapped (counted as rx_lost). A reader sleeps on its
 // own FIFO, DIR/NAME.node<K>.wake; a writer writes one byte to the FIFO of
 // each node that said it is about to sleep, so a busy reader costs writers
 // nothing. Node slots are claimed with open-file-description locks on the bus
