@@ -1,7 +1,7 @@
 // Range sensor CAN frame codec: a pure function pair over Linux
 // `struct can_frame`, no I/O (the PX4 split: protocol here, driver shell
 // elsewhere). Layout (classic CAN, 11-bit ids; see drivers/README.md):
-//   id      0x100 + sensor index (0..15)
+//   id      0x100 + sensor index (0..31, ids 0x100..0x11F)
 //   dlc     4
 //   byte 0-1 distance in millimetres, unsigned little-endian, 0..kMaxRangeMm
 //   byte 2   status (RangeStatus)
@@ -11,14 +11,14 @@
 #include <linux/can.h>
 
 #include <cstdint>
-#include <string_view>
 
 #include "swarm/drivers/decode_error.hpp"
 
 namespace swarm::drivers {
 
 inline constexpr canid_t kRangeFrameBaseId = 0x100;
-inline constexpr std::uint8_t kMaxRangeSensors = 16;
+// Sensors one robot can carry (the simulator's robots have 24 rays).
+inline constexpr std::uint8_t kMaxRangeSensors = 32;
 inline constexpr std::uint16_t kMaxRangeMm = 60000;
 inline constexpr std::uint8_t kRangeFrameLength = 4;
 
