@@ -11,6 +11,8 @@
 #include <cstring>
 #include <limits>
 
+#include "swarm/drivers/sim_can_bus.hpp"
+
 namespace swarm::drivers {
 namespace {
 
@@ -21,6 +23,9 @@ constexpr std::size_t kTimestampFractionDigits = 6;
 constexpr canid_t kErrorFrameIdBits = CAN_ERR_FLAG | CAN_ERR_MASK;
 
 constexpr char kHexDigits[] = "0123456789ABCDEF";
+
+static_assert(kMaxCandumpInterfaceLength >= kSimBusNameLength,
+              "every simulated bus name must fit a candump line");
 
 // 0..15 for a hex digit, 16 for anything else.
 constexpr unsigned hex_value(char c) noexcept {
@@ -373,7 +378,7 @@ CandumpParseResult parse_candump_line(std::string_view line) noexcept {
                       pos);
   }
   if (pos - interface_begin > kMaxCandumpInterfaceLength) {
-    return line_error(CandumpParseError::kBadInterface, "interface name longer than 32 characters",
+    return line_error(CandumpParseError::kBadInterface, "interface name longer than 48 characters",
                       interface_begin);
   }
   const std::string_view interface = line.substr(interface_begin, pos - interface_begin);

@@ -125,7 +125,7 @@ TEST(CandumpFormat, RefusesWhatWouldNotParseBack) {
   for (const std::string_view interface :
        {std::string_view{}, std::string_view{"can 0"}, std::string_view{"can#0"},
         std::string_view{"(can0)"}, std::string_view{"can\x01"},
-        std::string_view{"a23456789012345678901234567890123"}}) {
+        std::string_view{"a234567890123456789012345678901234567890123456789"}}) {
     EXPECT_EQ(format_candump_line(good, kTimestamp, interface, line), 0U) << interface;
     EXPECT_NE(candump_format_problem(good, kTimestamp, interface), nullptr) << interface;
   }
@@ -247,7 +247,8 @@ TEST(CandumpParse, RejectsEveryKindOfMalformedLine) {
       {"(1436509052.249713) 123#00", E::kBadInterface, 24},
       {"(1436509052.249713) vc(an0 123#00", E::kBadInterface, 23},
       {"(1436509052.249713) vcan\x7f 123#00", E::kBadInterface, 25},
-      {"(1436509052.249713) a23456789012345678901234567890123 123#00", E::kBadInterface, 21},
+      {"(1436509052.249713) a234567890123456789012345678901234567890123456789 123#00",
+       E::kBadInterface, 21},
       {"(1436509052.249713) vcan0", E::kMissingFrame, 26},
       {"(1436509052.249713) vcan0 \t ", E::kMissingFrame, 29},
       {"(1436509052.249713) vcan0 12#00", E::kBadId, 27},

@@ -40,9 +40,9 @@
 
 namespace swarm::drivers {
 
-// Longest interface name a line may carry (Linux allows 15; simulated bus
-// names may be longer). log2asc reads at most 21 characters.
-inline constexpr std::size_t kMaxCandumpInterfaceLength = 32;
+// Longest interface name a line may carry: Linux allows 15 characters, a
+// simulated bus name kSimBusNameLength (48). log2asc reads at most 21.
+inline constexpr std::size_t kMaxCandumpInterfaceLength = 48;
 // A buffer of this many characters always holds a line format_candump_line
 // writes: "(" 10 digits "." 6 digits ") " interface " " 8 digits "#" 16 hex "_X".
 inline constexpr std::size_t kCandumpLineCapacity = 19 + 1 + kMaxCandumpInterfaceLength + 1 + 27;
