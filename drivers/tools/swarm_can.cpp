@@ -48,6 +48,8 @@ constexpr int kExitFailure = 1;
 constexpr int kExitBadInput = 2;
 
 constexpr std::int64_t kNanosecondsPerSecond = 1'000'000'000;
+// Frames dump and record read between two looks at the clock and the signals.
+constexpr std::size_t kReadBatch = 64;
 
 // Set by SIGINT/SIGTERM; a signal handler can touch nothing else.
 volatile std::sig_atomic_t stop_signal = 0;
@@ -125,12 +127,22 @@ int receive_frames(CanPort& port, const ReceiveOptions& options, const sigset_t&
   std::uint64_t received = 0;
   const auto done = [&] { return options.count && received >= wanted; };
 
-  while (!done()) {
-    // Everything waiting first.
+  const auto report_short = [&](const char* why) {
+    std::fprintf(stderr, "swarm_can: %s: received %llu of %llu frames\n", why,
+                 static_cast<unsigned long long>(received),
+                 static_cast<unsigned long long>(wanted));
+    return kExitFailure;
+  };
+
+  for (;;) {
+    // What is waiting, in batches, so that a flooded bus still lets the
+    // timeout and a stop signal in.
     ReceivedFrame frame;
     ReadStatus status = ReadStatus::kEmpty;
-    while (!done() && ((status = port.read(frame)) == ReadStatus::kFrame ||
-                       status == ReadStatus::kErrorFrame)) {
+    for (std::size_t batch = 0; !done() && batch < kReadBatch; ++batch) {
+      status = port.read(frame);
+      if (status != ReadStatus::kFrame && status != ReadStatus::kErrorFrame)
+        break;
       if (frame.timestamp_ns <= 0)
         frame.timestamp_ns = clock_ns(CLOCK_REALTIME);
       if (!sink(frame))
@@ -138,45 +150,46 @@ int receive_frames(CanPort& port, const ReceiveOptions& options, const sigset_t&
       ++received;
     }
     if (done())
-      break;
+      return kExitSuccess;
     if (status == ReadStatus::kFailed) {
       std::fprintf(stderr, "swarm_can: reading the port failed: %s\n",
                    std::strerror(port.last_errno()));
       return kExitFailure;
     }
-    if (!idle())
+    const bool quiet = status == ReadStatus::kEmpty;
+    if (quiet && !idle())
       return kExitFailure;
-    if (stop_signal != 0) {
-      if (!options.count)
-        return kExitSuccess;
-      std::fprintf(stderr, "swarm_can: interrupted: received %llu of %llu frames\n",
-                   static_cast<unsigned long long>(received),
-                   static_cast<unsigned long long>(wanted));
-      return kExitFailure;
-    }
-    timespec wait{};
-    timespec* wait_limit = nullptr;
+    if (stop_signal != 0)
+      return options.count ? report_short("interrupted") : kExitSuccess;
+    timespec wait{};  // zero: only let a pending signal in
+    timespec* wait_limit = &wait;
     if (deadline) {
       const std::int64_t remaining = *deadline - clock_ns(CLOCK_MONOTONIC);
-      if (remaining <= 0) {
-        if (!options.count)
-          return kExitSuccess;
-        std::fprintf(stderr, "swarm_can: timeout: received %llu of %llu frames\n",
-                     static_cast<unsigned long long>(received),
-                     static_cast<unsigned long long>(wanted));
-        return kExitFailure;
+      if (remaining <= 0)
+        return options.count ? report_short("timeout") : kExitSuccess;
+      if (quiet) {
+        wait.tv_sec = static_cast<time_t>(remaining / kNanosecondsPerSecond);
+        wait.tv_nsec = static_cast<long>(remaining % kNanosecondsPerSecond);
       }
-      wait.tv_sec = static_cast<time_t>(remaining / kNanosecondsPerSecond);
-      wait.tv_nsec = static_cast<long>(remaining % kNanosecondsPerSecond);
-      wait_limit = &wait;
+    } else if (quiet) {
+      wait_limit = nullptr;  // until a frame or a signal
     }
+    // SIGINT and SIGTERM are blocked everywhere but here: one that came
+    // since the last check is handled now, not slept through.
     pollfd readable{port.poll_fd(), POLLIN, 0};
     if (ppoll(&readable, 1, wait_limit, &unblocked) < 0 && errno != EINTR) {
       std::fprintf(stderr, "swarm_can: waiting for frames failed: %s\n", std::strerror(errno));
       return kExitFailure;
     }
   }
-  return kExitSuccess;
+}
+
+// The port knows it missed frames (it was read too slowly): say so.
+void warn_about_lost_frames(const CanPort& port) {
+  if (const std::uint64_t lost = port.counters().rx_lost; lost != 0) {
+    std::fprintf(stderr, "swarm_can: the port lost %llu frames (read too slowly)\n",
+                 static_cast<unsigned long long>(lost));
+  }
 }
 
 CanPortOptions receive_port_options(const ReceiveOptions& options) {
@@ -212,7 +225,9 @@ int dump_command(const ReceiveOptions& options) {
     }
     return true;
   };
-  return receive_frames(port, options, unblocked, print, [] { return true; });
+  const int code = receive_frames(port, options, unblocked, print, [] { return true; });
+  warn_about_lost_frames(port);
+  return code;
 }
 
 int record_command(const ReceiveOptions& options, const std::string& out_path) {
@@ -254,6 +269,7 @@ int record_command(const ReceiveOptions& options, const std::string& out_path) {
     return false;
   };
   const int code = receive_frames(port, options, unblocked, write, flush);
+  warn_about_lost_frames(port);
   if (!log.close()) {
     if (!reported)
       report();
