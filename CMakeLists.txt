@@ -15,6 +15,14 @@ option(SWARM_WITH_DDS "Build idl/ and transport/ (needs Fast DDS for the target)
 option(SWARM_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
 
 include(SwarmCompileOptions)
+if(SWARM_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SWARM_BUILD_FUZZERS needs clang (libFuzzer); use the `fuzz` preset")
+  endif()
+  # Coverage instrumentation in every library the fuzz targets link, so that
+  # libFuzzer sees the parsers' branches (the targets add -fsanitize=fuzzer).
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 # Third-party packages (Debian 12; scripts/setup-debian.sh installs them).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -46,9 +54,6 @@ if(SWARM_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
 if(SWARM_BUILD_FUZZERS)
-  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-    message(FATAL_ERROR "SWARM_BUILD_FUZZERS needs clang (libFuzzer); use the `fuzz` preset")
-  endif()
   add_subdirectory(tests/fuzz)
 endif()
 

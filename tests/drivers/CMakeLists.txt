@@ -28,4 +28,5 @@ swarm_add_test(drivers_multiprocess_test
 # swarm_can end to end on a simulated bus: send, dump, record, replay, bad input.
 add_test(NAME swarm_can_cli
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/swarm_can_cli_test.sh $<TARGET_FILE:swarm_can>)
-set_tests_properties(swarm_can_cli PROPERTIES LABELS "drivers:multiprocess" TIMEOUT 120)
+# host-only: the script runs the binary itself, not through the emulator.
+set_tests_properties(swarm_can_cli PROPERTIES LABELS "drivers:multiprocess:host-only" TIMEOUT 120)
