@@ -3,10 +3,10 @@
 // and 8 nodes. Each node is its own process (fork), as in HIL. Readers sleep
 // in poll() on the port's descriptor, so the latency includes the wake-up.
 //
-// Baseline in the same run: the same ping through a plain pipe between two
-// processes (a writer's write() to a reader blocked in poll()), which is the
-// kernel's own wake-up latency on this machine; the bus is reported as a
-// ratio to it.
+// Baseline in the same run: the same pings through plain pipes to as many
+// reader processes blocked in poll() (the writer writes each ping to every
+// pipe), which is the kernel's own wake-up cost on this machine for that
+// fan-out; the bus is reported as a ratio to it.
 //
 //   sim_can_bench [--frames N] [--rate HZ] [--nodes LIST] [--json]
 //     defaults: 20000 latency frames at 5000 Hz, nodes 2,8
@@ -242,46 +242,63 @@ RunResult run_bus(const std::string& directory, std::size_t nodes, std::size_t f
   return result;
 }
 
-// Baseline: the same ping through a pipe to a process blocked in poll().
-Percentiles run_pipe_baseline(std::size_t frames, double rate_hz) {
-  std::array<int, 2> data{};
-  if (::pipe(data.data()) != 0)
-    std::abort();
-  Child child = spawn([&](int results) {
-    ::close(data[1]);
-    std::vector<std::int64_t> samples;
-    samples.reserve(kMaxSamples);
-    std::int64_t stamp = 0;
-    for (;;) {
-      pollfd descriptor{data[0], POLLIN, 0};
-      ::poll(&descriptor, 1, 1000);
-      if (!read_all(data[0], &stamp, sizeof stamp) || stamp == 0)
-        break;
-      if (samples.size() < kMaxSamples)
-        samples.push_back(clock_ns(CLOCK_REALTIME) - stamp);
-    }
-    const std::uint64_t count = samples.size();
-    write_all(results, &count, sizeof count);
-    write_all(results, samples.data(), samples.size() * sizeof(std::int64_t));
-  });
-  ::close(data[0]);
+// Baseline: the same pings through pipes, one per reader process blocked in
+// poll(): the writer stamps the time once and writes it to every pipe, as
+// the bus's writer wakes every sleeping node. With 7 readers on 2 cores this
+// measures what the kernel's own wake-ups cost for that fan-out.
+Percentiles run_pipe_baseline(std::size_t readers, std::size_t frames, double rate_hz) {
+  std::vector<int> write_ends;
+  std::vector<Child> children;
+  for (std::size_t r = 0; r < readers; ++r) {
+    std::array<int, 2> data{};
+    if (::pipe(data.data()) != 0)
+      std::abort();
+    children.push_back(spawn([&](int results) {
+      ::close(data[1]);
+      for (const int other : write_ends)
+        ::close(other);
+      std::vector<std::int64_t> samples;
+      samples.reserve(kMaxSamples);
+      std::int64_t stamp = 0;
+      for (;;) {
+        pollfd descriptor{data[0], POLLIN, 0};
+        ::poll(&descriptor, 1, 1000);
+        if (!read_all(data[0], &stamp, sizeof stamp) || stamp == 0)
+          break;
+        if (samples.size() < kMaxSamples)
+          samples.push_back(clock_ns(CLOCK_REALTIME) - stamp);
+      }
+      const std::uint64_t count = samples.size();
+      write_all(results, &count, sizeof count);
+      write_all(results, samples.data(), samples.size() * sizeof(std::int64_t));
+    }));
+    ::close(data[0]);
+    write_ends.push_back(data[1]);
+  }
   const std::int64_t period = static_cast<std::int64_t>(1e9 / rate_hz);
   const std::int64_t start = clock_ns(CLOCK_MONOTONIC);
   for (std::size_t i = 0; i < frames; ++i) {
     sleep_until(start + static_cast<std::int64_t>(i) * period);
     const std::int64_t stamp = clock_ns(CLOCK_REALTIME);
-    write_all(data[1], &stamp, sizeof stamp);
+    for (const int fd : write_ends)
+      write_all(fd, &stamp, sizeof stamp);
   }
   const std::int64_t stop = 0;
-  write_all(data[1], &stop, sizeof stop);
-  std::uint64_t count = 0;
-  read_all(child.results, &count, sizeof count);
-  std::vector<std::int64_t> samples(count);
-  read_all(child.results, samples.data(), samples.size() * sizeof(std::int64_t));
-  ::close(data[1]);
-  ::close(child.results);
-  ::waitpid(child.pid, nullptr, 0);
-  return percentiles(std::move(samples));
+  for (const int fd : write_ends)
+    write_all(fd, &stop, sizeof stop);
+  std::vector<std::int64_t> all_samples;
+  for (Child& child : children) {
+    std::uint64_t count = 0;
+    read_all(child.results, &count, sizeof count);
+    std::vector<std::int64_t> samples(count);
+    read_all(child.results, samples.data(), samples.size() * sizeof(std::int64_t));
+    all_samples.insert(all_samples.end(), samples.begin(), samples.end());
+    ::close(child.results);
+    ::waitpid(child.pid, nullptr, 0);
+  }
+  for (const int fd : write_ends)
+    ::close(fd);
+  return percentiles(std::move(all_samples));
 }
 
 }  // namespace
@@ -332,19 +349,20 @@ int main(int argc, char** argv) {
       std::filesystem::temp_directory_path() / ("swarm-can-bench-" + std::to_string(::getpid()));
   std::filesystem::create_directories(directory);
 
-  const Percentiles pipe = run_pipe_baseline(frames, rate_hz);
-  if (!json) {
-    std::printf(
-        "baseline pipe wake-up (2 processes, %zu pings at %.0f Hz): p50 %.1f us  p99 %.1f us  max "
-        "%.1f us\n",
-        frames, rate_hz, pipe.p50_us, pipe.p99_us, pipe.max_us);
-  } else {
-    std::printf(
-        "{\"bench\":\"pipe_baseline\",\"frames\":%zu,\"rate_hz\":%.0f,\"p50_us\":%.2f,\"p99_us\":%."
-        "2f,\"max_us\":%.2f}\n",
-        frames, rate_hz, pipe.p50_us, pipe.p99_us, pipe.max_us);
-  }
   for (const std::size_t nodes : node_counts) {
+    const Percentiles pipe = run_pipe_baseline(nodes - 1, frames, rate_hz);
+    if (!json) {
+      std::printf(
+          "baseline: pipes to %zu reader processes, %zu pings at %.0f Hz: p50 %.1f us  p99 %.1f us "
+          " "
+          "max %.1f us\n",
+          nodes - 1, frames, rate_hz, pipe.p50_us, pipe.p99_us, pipe.max_us);
+    } else {
+      std::printf(
+          "{\"bench\":\"pipe_baseline\",\"readers\":%zu,\"frames\":%zu,\"rate_hz\":%.0f,"
+          "\"p50_us\":%.2f,\"p99_us\":%.2f,\"max_us\":%.2f}\n",
+          nodes - 1, frames, rate_hz, pipe.p50_us, pipe.p99_us, pipe.max_us);
+    }
     const RunResult latency = run_bus(directory.string(), nodes, frames, rate_hz);
     // Throughput: offered rates doubling until a reader falls behind; the
     // highest rate every reader took without losing a frame, and the rate
