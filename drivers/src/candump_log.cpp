@@ -2,13 +2,13 @@
 
 #include <fcntl.h>
 #include <linux/can/error.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <cstdarg>
 #include <cstring>
+#include <ctime>
 #include <limits>
 
 #include "swarm/drivers/sim_can_bus.hpp"
@@ -466,7 +466,7 @@ CandumpWriteStatus CandumpWriter::write(const can_frame& frame, std::int64_t tim
   }
   if (const char* problem = candump_format_problem(frame, timestamp_ns, interface)) {
     set_message("%s: frame %llu cannot be written: %s", path_.c_str(),
-                static_cast<unsigned long long>(frames_written_ + 1), problem);
+                static_cast<unsigned long long>(frames_written_) + 1ULL, problem);
     return CandumpWriteStatus::kUnformattable;
   }
   char line[kCandumpLineCapacity + 1];

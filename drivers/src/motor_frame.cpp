@@ -37,8 +37,10 @@ can_frame encode_motor(const MotorCommand& command) noexcept {
   frame.can_id = kMotorFrameId;
   frame.can_dlc = kMotorFrameLength;
   const bool drive = command.mode == MotorMode::kDrive;
-  put_int16(&frame.data[0], drive ? to_fixed(command.v_mps, kMaxMotorSpeedMmPerS) : 0);
-  put_int16(&frame.data[2], drive ? to_fixed(command.omega_radps, kMaxMotorOmegaMilliRadPerS) : 0);
+  put_int16(&frame.data[0],
+            drive ? to_fixed(command.v_mps, kMaxMotorSpeedMmPerS) : std::int16_t{0});
+  put_int16(&frame.data[2],
+            drive ? to_fixed(command.omega_radps, kMaxMotorOmegaMilliRadPerS) : std::int16_t{0});
   frame.data[4] = static_cast<std::uint8_t>(drive ? MotorMode::kDrive : MotorMode::kSafeStop);
   frame.data[5] = command.sequence;
   return frame;

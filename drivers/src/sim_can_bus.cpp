@@ -721,7 +721,7 @@ WriteStatus SimCanPort::write(const can_frame& frame) noexcept {
   if (bus.corrupt_threshold != 0 && draw() < bus.corrupt_threshold) {
     const std::uint64_t bit = draw();
     if (sent.can_dlc > 0) {
-      const auto index = static_cast<std::size_t>(bit % (8U * sent.can_dlc));
+      const auto index = static_cast<std::size_t>(bit % (std::uint64_t{8} * sent.can_dlc));
       sent.data[index / 8] = static_cast<std::uint8_t>(sent.data[index / 8] ^ (1U << (index % 8)));
     } else {
       sent.can_id ^= static_cast<canid_t>(1U << (bit % 11U));

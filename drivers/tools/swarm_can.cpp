@@ -13,8 +13,6 @@
 // port or a file failed, frames were dropped, or dump/record --count ended by
 // the timeout or a signal before N frames: "timeout: received K of N frames").
 #include <poll.h>
-#include <signal.h>
-#include <time.h>
 
 #include <CLI/CLI.hpp>
 #include <array>
@@ -24,6 +22,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <functional>
 #include <optional>
 #include <string>
@@ -351,7 +350,8 @@ int replay_command(const ReplayCommandOptions& options) {
     return kExitBadInput;
   }
   CandumpReader::Record record;
-  for (CandumpReadStatus status; (status = check.next(record)) != CandumpReadStatus::kEnd;) {
+  for (CandumpReadStatus status = check.next(record); status != CandumpReadStatus::kEnd;
+       status = check.next(record)) {
     if (status == CandumpReadStatus::kFailed) {
       print_error(check.error());
       return kExitBadInput;

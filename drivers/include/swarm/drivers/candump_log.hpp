@@ -211,7 +211,7 @@ class CandumpReader {
   [[nodiscard]] const std::string& path() const noexcept { return path_; }
 
  private:
-  static constexpr std::size_t kBufferSize = 64 * 1024;
+  static constexpr std::size_t kBufferSize = std::size_t{64} * 1024;
   static constexpr std::size_t kMessageCapacity = 512;
 
   // Next raw line into `line`; false at the end or on a read error.
