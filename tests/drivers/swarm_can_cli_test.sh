@@ -4,7 +4,8 @@
 # format; record, then replay --fast onto another dump, reproduces the same
 # frames in order (and replay with the log's timing too); bad frames, bad
 # URIs and malformed or missing logs exit 2 and name the problem; dump
-# --count with nothing on the bus exits 1 when the timeout ends.
+# --count with nothing on the bus exits 1 when the timeout ends; a dump in
+# another network namespace is on the same bus.
 #   swarm_can_cli_test.sh SWARM_CAN
 set -euo pipefail
 can=$1
@@ -141,6 +142,26 @@ grep -qF "skipped $tmp/malformed.log:2:" "$tmp/skip.err" || fail "skipped line n
 expect_exit 1 "timeout: received 0 of 1 frames" dump --port "sim:${bus}_f" --count 1 --timeout 0.5
 expect_exit 0 "" dump --port "sim:${bus}_f" --timeout 0.2  # no --count: the timeout just ends it
 [ -s "$tmp/out" ] && fail "dump with nothing on the bus printed: $(cat "$tmp/out")"
+
+# --- across network namespaces ------------------------------------------------------
+# HIL runs each robot in its own network namespace; the bus is a file, so a
+# dump in a fresh namespace (unshare -n: needs root) hears a send outside it.
+if unshare -n true 2> /dev/null; then
+  unshare -n "$can" dump --port "sim:${bus}_g" --count 1 --timeout 5 > "$tmp/netns.out" 2> "$tmp/netns.err" &
+  netns_dump=$!
+  pids+=("$netns_dump")
+  for _ in $(seq 100); do
+    grep -q '^swarm_can: dumping' "$tmp/netns.err" && break
+    sleep 0.05
+  done
+  "$can" send --port "sim:${bus}_g" 42A#0102 || fail "send to the namespaced dump exited $?"
+  finish netns "$netns_dump"
+  [ "$rc" -eq 0 ] || fail "dump in its own network namespace exited $rc: $(cat "$tmp/netns.err")"
+  grep -q ' 42A#0102$' "$tmp/netns.out" || fail "namespaced dump printed: $(cat "$tmp/netns.out")"
+  [ "$failures" -eq 0 ] && echo "ok: a node in another network namespace is on the same bus"
+else
+  echo "skip: unshare -n not permitted here (needs root); the cross-namespace check did not run"
+fi
 
 if [ "$failures" -ne 0 ]; then
   echo "$failures failure(s)"
