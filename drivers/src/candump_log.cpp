@@ -676,19 +676,27 @@ std::int64_t saturating_add(std::int64_t a, std::int64_t b) noexcept {
   return a + b;
 }
 
+constexpr std::int64_t kReplayStopCheckNs = 50'000'000;
+
 bool stop_requested(const ReplayOptions& options) noexcept {
   return options.stop_requested != nullptr && *options.stop_requested != 0;
 }
 
-// Sleeps until `deadline_ns` on CLOCK_MONOTONIC. False if a stop was requested.
+// Sleeps until `deadline_ns` on CLOCK_MONOTONIC. False if a stop was
+// requested. It sleeps in slices of at most kReplayStopCheckNs, so that a
+// stop that lands between a check and the sleep (no EINTR then) still ends
+// a long gap in the log within that time.
 bool sleep_until(std::int64_t deadline_ns, const ReplayOptions& options) noexcept {
-  const timespec deadline = to_timespec(deadline_ns);
   for (;;) {
-    const int rc = clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &deadline, nullptr);
-    if (rc != EINTR)
-      return true;  // slept (or cannot sleep: write now rather than never)
     if (stop_requested(options))
       return false;
+    const std::int64_t now = monotonic_now_ns();
+    if (now >= deadline_ns)
+      return true;
+    const timespec slice = to_timespec(std::min(deadline_ns, now + kReplayStopCheckNs));
+    const int rc = clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &slice, nullptr);
+    if (rc != 0 && rc != EINTR)
+      return true;  // cannot sleep: write now rather than never
   }
 }
 
@@ -756,6 +764,10 @@ ReplayResult replay_candump(CandumpReader& reader, CanPort& port, const ReplayOp
       }
     }
 
+    if (stop_requested(options)) {
+      result.stopped = true;
+      return result;
+    }
     WriteStatus written = port.write(record.frame);
     for (int retry = 0; written == WriteStatus::kBusy && retry < kReplayBusyRetryLimit; ++retry) {
       ++result.busy_retries;

@@ -38,6 +38,8 @@ std::optional<std::string> MotorLimits::validate() const {
     return std::string("max_acceleration_mps2 must be positive and finite");
   if (!(max_angular_acceleration_radps2 > 0.0 && std::isfinite(max_angular_acceleration_radps2)))
     return std::string("max_angular_acceleration_radps2 must be positive and finite");
+  if (!(max_command_interval_s > 0.0 && max_command_interval_s <= 10.0))
+    return std::string("max_command_interval_s must be in (0, 10] s");
   return std::nullopt;
 }
 
@@ -60,12 +62,20 @@ can_frame MotorDriver::command(double v_mps, double omega_radps, std::int64_t no
   if (v_target != v_mps || omega_target != omega_radps)
     ++counters_.clamped;
 
-  const double dt = seconds_since_last(now_ns);
+  double dt = seconds_since_last(now_ns);
+  double v_from = last_.v_mps;
+  double omega_from = last_.omega_radps;
+  if (dt > limits_.max_command_interval_s) {
+    // A stale last command: start again from standstill, one interval's ramp.
+    dt = limits_.max_command_interval_s;
+    v_from = 0.0;
+    omega_from = 0.0;
+  }
   MotorCommand next;
   next.mode = MotorMode::kDrive;
-  next.v_mps = limit_change(last_.v_mps, v_target, limits_.max_acceleration_mps2 * dt);
+  next.v_mps = limit_change(v_from, v_target, limits_.max_acceleration_mps2 * dt);
   next.omega_radps =
-      limit_change(last_.omega_radps, omega_target, limits_.max_angular_acceleration_radps2 * dt);
+      limit_change(omega_from, omega_target, limits_.max_angular_acceleration_radps2 * dt);
   if (next.v_mps != v_target || next.omega_radps != omega_target)
     ++counters_.rate_limited;
   return send(next, now_ns);
@@ -110,7 +120,9 @@ DecodeError MotorCommandReceiver::accept(const can_frame& frame, std::int64_t no
 }
 
 bool MotorCommandReceiver::fresh(std::int64_t now_ns) const noexcept {
-  return received_ &&
+  // A clock that went back before the command's receipt (a restarted
+  // simulation, a reset clock) makes it stale, not fresh for ever.
+  return received_ && now_ns >= received_ns_ &&
          elapsed_ns(received_ns_, now_ns) <= static_cast<std::uint64_t>(command_timeout_ns_);
 }
 

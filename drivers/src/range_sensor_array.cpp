@@ -10,7 +10,11 @@ constexpr double kMaxRangeFrameMetres = kMaxRangeMm / 1000.0;
 // now_ns - received_ns, without overflow for any pair of times. A clock that
 // went backwards (a restarted simulation) gives age 0, not a negative age.
 std::int64_t age_since(std::int64_t received_ns, std::int64_t now_ns) noexcept {
-  if (now_ns <= received_ns)
+  // A clock that went back before the receipt (a restarted simulation, a
+  // reset clock) makes the reading as old as can be: stale, not fresh.
+  if (now_ns < received_ns)
+    return kNeverReceivedAgeNs - 1;
+  if (now_ns == received_ns)
     return 0;
   // Modular unsigned difference: exact, since now_ns > received_ns.
   const std::uint64_t age =

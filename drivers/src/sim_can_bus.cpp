@@ -26,9 +26,10 @@ namespace swarm::drivers {
 namespace {
 
 constexpr std::uint64_t kBusMagic = 0x314e4143'4d525753ULL;  // "SWRMCAN1"
-constexpr std::uint32_t kBusLayoutVersion = 1;
+constexpr std::uint32_t kBusLayoutVersion = 2;
 constexpr std::uint32_t kMaxTxQueueFrames = 64;
 constexpr off_t kNodeLockBase = 1 << 20;  // byte-range locks of node slots, past the mapping
+constexpr std::int64_t kWatchdogNs = 100'000'000;  // see State::arm_watchdog
 
 static_assert(std::atomic_ref<std::uint64_t>::is_always_lock_free);
 static_assert(std::atomic_ref<std::uint32_t>::is_always_lock_free);
@@ -39,7 +40,6 @@ struct alignas(64) SharedNode {
   std::uint32_t in_use;        // 1 while a node holds the slot
   std::uint32_t armed;         // 1: the node is about to sleep; wake it
   std::uint64_t generation;    // +1 per join
-  std::uint64_t wake_count;    // bytes writers sent to the node's FIFO
   std::int64_t bus_off_until;  // CLOCK_MONOTONIC ns of the injected bus-off's end
   std::uint64_t bus_off_serial;
   std::int64_t tx_due[kMaxTxQueueFrames];  // due times of its last frames (bit-rate model)
@@ -138,7 +138,7 @@ bool make_directories(const std::string& path) {
     if (at != path.size() && path[at] != '/')
       continue;
     const std::string prefix = path.substr(0, at);
-    if (::mkdir(prefix.c_str(), 0777) != 0 && errno != EEXIST)
+    if (::mkdir(prefix.c_str(), 0700) != 0 && errno != EEXIST)
       return false;
   }
   return true;
@@ -216,8 +216,8 @@ std::string sim_bus_directory() {
   }
   struct stat info {};
   if (::stat("/dev/shm", &info) == 0 && S_ISDIR(info.st_mode))
-    return "/dev/shm/swarm-can";
-  return "/tmp/swarm-can";
+    return "/dev/shm/swarm-can-" + std::to_string(::getuid());
+  return "/tmp/swarm-can-" + std::to_string(::getuid());
 }
 
 struct SimCanPort::State {
@@ -230,13 +230,13 @@ struct SimCanPort::State {
   int bus_fd = -1;
   SharedBus* bus = nullptr;
   std::size_t slot = 0;
+  bool slot_claimed = false;  // `slot` is this node's (else nothing of the bus is touched)
   std::uint64_t origin = 0;
   std::array<int, kSimBusNodes> wake_fds{};  // every slot's FIFO, opened read-write
   int timer_fd = -1;
   int epoll_fd = -1;
   bool timer_set = false;
   std::uint64_t cursor = 0;
-  std::uint64_t wakes_consumed = 0;
   std::uint64_t bus_off_serial_seen = 0;
   bool in_bus_off = false;
   CanPortCounters counters;
@@ -246,9 +246,11 @@ struct SimCanPort::State {
   State() { wake_fds.fill(-1); }
   ~State() {
     if (bus != nullptr) {
-      SharedNode& node = bus->nodes[slot];
-      store(node.armed, 0U);
-      store(node.in_use, 0U);
+      if (slot_claimed) {
+        SharedNode& node = bus->nodes[slot];
+        store(node.armed, 0U, std::memory_order_seq_cst);
+        store(node.in_use, 0U, std::memory_order_seq_cst);
+      }
       ::munmap(bus, sizeof(SharedBus));
     }
     for (const int fd : wake_fds) {
@@ -274,31 +276,33 @@ struct SimCanPort::State {
     if (::timerfd_settime(timer_fd, TFD_TIMER_ABSTIME, &when, nullptr) == 0)
       timer_set = true;
   }
+  // Empties the node's FIFO and an expired timer before the node says it
+  // is about to sleep. The FIFO is read to EAGAIN: a byte from a writer
+  // that raced a join, a leave or this very call must not keep the poll
+  // descriptor readable for ever.
   void consume_wakeups() noexcept {
-    const std::uint64_t sent = load(node().wake_count);
-    if (sent != wakes_consumed) {
-      std::array<char, 64> sink{};
-      const auto pending =
-          static_cast<std::size_t>(std::min<std::uint64_t>(sent - wakes_consumed, sink.size()));
-      const ssize_t got = ::read(wake_fds[slot], sink.data(), pending);
-      if (got > 0)
-        wakes_consumed += static_cast<std::uint64_t>(got);
-    }
+    drain(wake_fds[slot]);
     if (timer_set) {
       std::uint64_t expirations = 0;
       if (::read(timer_fd, &expirations, sizeof expirations) > 0)
         timer_set = false;
     }
   }
+  // A node about to sleep keeps a timer running (kWatchdogNs), so that a
+  // wake-up lost to a writer killed between taking the node's `armed` flag
+  // and writing its byte costs at most that long.
+  void arm_watchdog() noexcept {
+    if (!timer_set)
+      arm_timer(monotonic_ns() + kWatchdogNs);
+  }
   void wake(std::size_t target) const noexcept {
     SharedNode& peer = bus->nodes[target];
-    if (load(peer.armed) == 0U)
+    // Sequentially consistent, pairing with the reader's store of `armed`
+    // and load of head (a Dekker pair: one of the two sees the other).
+    if (load(peer.armed, std::memory_order_seq_cst) == 0U)
       return;
-    if (std::atomic_ref<std::uint32_t>(peer.armed).exchange(0U, std::memory_order_seq_cst) == 0U) {
+    if (std::atomic_ref<std::uint32_t>(peer.armed).exchange(0U, std::memory_order_seq_cst) == 0U)
       return;
-    }
-    // Count first: the reader drains as many bytes as were counted.
-    fetch_add(peer.wake_count, std::uint64_t{1});
     const char byte = 1;
     (void)!::write(wake_fds[target], &byte, 1);
   }
@@ -306,7 +310,7 @@ struct SimCanPort::State {
     for (std::size_t other = 0; other < kSimBusNodes; ++other) {
       if (other == slot && !options.receive_own_frames)
         continue;
-      if (load(bus->nodes[other].in_use) != 0U)
+      if (load(bus->nodes[other].in_use, std::memory_order_seq_cst) != 0U)
         wake(other);
     }
   }
@@ -315,7 +319,7 @@ struct SimCanPort::State {
 SimCanPort::SimCanPort(std::unique_ptr<State> state) : state_(std::move(state)) {}
 SimCanPort::~SimCanPort() = default;
 
-std::string SimCanPort::parse_uri(std::string_view rest, std::string& name,
+static std::string parse_uri_into(std::string_view rest, std::string& name,
                                   SimCanPortSettings& settings) {
   const auto question = rest.find('?');
   name = std::string(rest.substr(0, question));
@@ -382,6 +386,20 @@ std::string SimCanPort::parse_uri(std::string_view rest, std::string& name,
   return {};
 }
 
+// Parses into copies and changes the caller's name and settings only when
+// the whole URI is valid: bad input changes no state.
+std::string SimCanPort::parse_uri(std::string_view rest, std::string& name,
+                                  SimCanPortSettings& settings) {
+  std::string parsed_name;
+  SimCanPortSettings parsed = settings;
+  std::string error = parse_uri_into(rest, parsed_name, parsed);
+  if (error.empty()) {
+    name = std::move(parsed_name);
+    settings = std::move(parsed);
+  }
+  return error;
+}
+
 SimCanPort::OpenResult SimCanPort::open(std::string_view name, const CanPortOptions& options,
                                         const SimCanPortSettings& settings) {
   OpenResult result;
@@ -424,7 +442,7 @@ SimCanPort::OpenResult SimCanPort::open(std::string_view name, const CanPortOpti
     return result;
   }
   const std::string bus_path = state->directory + "/" + state->name + ".bus";
-  state->bus_fd = ::open(bus_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+  state->bus_fd = ::open(bus_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0600);
   if (state->bus_fd < 0) {
     result.error = errno_text("sim bus: cannot open " + bus_path, errno);
     return result;
@@ -464,8 +482,11 @@ SimCanPort::OpenResult SimCanPort::open(std::string_view name, const CanPortOpti
   }
   state->bus = static_cast<SharedBus*>(mapping);
   SharedBus& bus = *state->bus;
-  if (create) {
-    // ftruncate zero-filled the file; only the mutex and the model need setting.
+  // A creator that died between sizing the file and publishing the magic
+  // left a bus of the right size with no magic; under the whole-file lock,
+  // nobody else can be using it: make it again.
+  if (create || load(bus.magic) == 0) {
+    std::memset(static_cast<void*>(&bus), 0, sizeof bus);
     pthread_mutexattr_t attributes;
     pthread_mutexattr_init(&attributes);
     pthread_mutexattr_setpshared(&attributes, PTHREAD_PROCESS_SHARED);
@@ -496,7 +517,7 @@ SimCanPort::OpenResult SimCanPort::open(std::string_view name, const CanPortOpti
   for (std::size_t slot = 0; slot < kSimBusNodes; ++slot) {
     const std::string fifo =
         state->directory + "/" + state->name + ".node" + std::to_string(slot) + ".wake";
-    if (::mkfifo(fifo.c_str(), 0666) != 0 && errno != EEXIST) {
+    if (::mkfifo(fifo.c_str(), 0600) != 0 && errno != EEXIST) {
       result.error = errno_text("sim bus: cannot make " + fifo, errno);
       return result;
     }
@@ -510,6 +531,7 @@ SimCanPort::OpenResult SimCanPort::open(std::string_view name, const CanPortOpti
   for (std::size_t slot = 0; slot < kSimBusNodes && !claimed; ++slot) {
     if (lock_node_slot(state->bus_fd, slot, F_WRLCK, F_OFD_SETLK)) {
       state->slot = slot;
+      state->slot_claimed = true;
       claimed = true;
       // A node that died here left in_use set; it is not live until joined.
       store(bus.nodes[slot].in_use, 0U, std::memory_order_seq_cst);
@@ -542,16 +564,23 @@ SimCanPort::OpenResult SimCanPort::open(std::string_view name, const CanPortOpti
   state->origin = state->slot | (generation << 8U);
   store(node.bus_off_until, std::int64_t{0});
   state->bus_off_serial_seen = load(node.bus_off_serial);
-  state->wakes_consumed = load(node.wake_count);
   store(node.tx_next, 0U);
   for (std::int64_t& due : node.tx_due)
     store(due, std::int64_t{0});
   node.pid = static_cast<std::int32_t>(::getpid());
   std::memset(node.label, 0, sizeof node.label);
   std::memcpy(node.label, state->label.data(), state->label.size());
+  // The cursor first, then in use (live_nodes counts it from here on, and
+  // writers wake it). A frame written in between is the node's to read,
+  // but no writer woke it: it wakes itself, so that a loop that polls
+  // before its first read does not sleep through it.
   store(node.armed, 1U, std::memory_order_seq_cst);
   state->cursor = load(bus.head, std::memory_order_seq_cst);
   store(node.in_use, 1U, std::memory_order_seq_cst);
+  if (load(bus.head, std::memory_order_seq_cst) != state->cursor) {
+    const char byte = 1;
+    (void)!::write(state->wake_fds[state->slot], &byte, 1);
+  }
 
   result.port = std::unique_ptr<SimCanPort>(new SimCanPort(std::move(state)));
   if (settings.apply_model)
@@ -611,8 +640,10 @@ ReadStatus SimCanPort::read(ReceivedFrame& out) noexcept {
       s.consume_wakeups();
       store(node.armed, 1U, std::memory_order_seq_cst);
       head = load(bus.head, std::memory_order_seq_cst);
-      if (s.cursor == head)
+      if (s.cursor == head) {
+        s.arm_watchdog();
         return ReadStatus::kEmpty;
+      }
     }
     const SharedFrame& slot = bus.frames[s.cursor % kSimBusFrames];
     const std::uint64_t published = 2 * s.cursor + 2;
@@ -811,10 +842,14 @@ SimBusModel SimCanPort::bus_model() const noexcept {
 std::size_t SimCanPort::inject_bus_off(std::int64_t duration_ns, std::string_view label) noexcept {
   State& s = *state_;
   std::size_t hit = 0;
-  const std::int64_t until = monotonic_ns() + std::max<std::int64_t>(duration_ns, 0);
+  // Saturating: a huge duration means "until further notice", not a wrap.
+  const std::int64_t now = monotonic_ns();
+  const std::int64_t duration = std::clamp<std::int64_t>(duration_ns, 0, INT64_MAX - now);
+  const std::int64_t until = now + duration;
   for (std::size_t other = 0; other < kSimBusNodes; ++other) {
     SharedNode& peer = s.bus->nodes[other];
-    if (load(peer.in_use) == 0U || !node_slot_alive(s.bus_fd, other))
+    // A node's own OFD lock never shows to itself: its own slot is alive.
+    if (load(peer.in_use) == 0U || (other != s.slot && !node_slot_alive(s.bus_fd, other)))
       continue;
     if (label.empty()) {
       if (other == s.slot)

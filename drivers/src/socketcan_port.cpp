@@ -107,7 +107,8 @@ SocketCanPort::OpenResult SocketCanPort::open(std::string_view interface,
            "socketcan: CAN_RAW_ERR_FILTER") ||
       !set(SOL_CAN_RAW, CAN_RAW_RECV_OWN_MSGS, &own, sizeof own,
            "socketcan: CAN_RAW_RECV_OWN_MSGS") ||
-      !set(SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on, "socketcan: SO_TIMESTAMPNS")) {
+      !set(SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on, "socketcan: SO_TIMESTAMPNS") ||
+      !set(SOL_SOCKET, SO_RXQ_OVFL, &on, sizeof on, "socketcan: SO_RXQ_OVFL")) {
     return result;
   }
   sockaddr_can address{};
@@ -125,6 +126,7 @@ std::unique_ptr<SocketCanPort> SocketCanPort::adopt(int fd, std::string_view int
   const int on = 1;
   // Best effort: a descriptor without timestamps gets the read time instead.
   (void)setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on);
+  (void)setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &on, sizeof on);
   return std::unique_ptr<SocketCanPort>(new SocketCanPort(fd, interface));
 }
 
@@ -132,7 +134,8 @@ ReadStatus SocketCanPort::read(ReceivedFrame& out) noexcept {
   // One byte more than a classic frame, so that an oversized datagram (a
   // CAN FD frame, or anything else) shows as oversized instead of truncated.
   alignas(can_frame) unsigned char buffer[sizeof(can_frame) + 1];
-  alignas(cmsghdr) unsigned char control[CMSG_SPACE(sizeof(timespec))];
+  alignas(cmsghdr) unsigned char
+      control[CMSG_SPACE(sizeof(timespec)) + CMSG_SPACE(sizeof(std::uint32_t))];
   iovec vector{buffer, sizeof buffer};
   msghdr message{};
   message.msg_iov = &vector;
@@ -144,8 +147,11 @@ ReadStatus SocketCanPort::read(ReceivedFrame& out) noexcept {
     if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)
       return ReadStatus::kEmpty;
     last_errno_ = errno;
-    if (errno == ENETDOWN)
+    if (errno == ENETDOWN) {
+      if (state_ != BusState::kBusOff)
+        bus_off_from_interface_down_ = true;
       state_ = BusState::kBusOff;
+    }
     ++counters_.io_errors;
     return ReadStatus::kFailed;
   }
@@ -170,14 +176,24 @@ ReadStatus SocketCanPort::read(ReceivedFrame& out) noexcept {
       timespec stamp{};
       std::memcpy(&stamp, CMSG_DATA(header), sizeof stamp);
       out.timestamp_ns = static_cast<std::int64_t>(stamp.tv_sec) * 1'000'000'000 + stamp.tv_nsec;
+    } else if (header->cmsg_level == SOL_SOCKET && header->cmsg_type == SO_RXQ_OVFL &&
+               header->cmsg_len >= CMSG_LEN(sizeof(std::uint32_t))) {
+      // The socket's cumulative count of frames dropped for a full receive
+      // buffer (a loop that stalled): the growth since the last read is lost.
+      std::uint32_t dropped = 0;
+      std::memcpy(&dropped, CMSG_DATA(header), sizeof dropped);
+      counters_.rx_lost += static_cast<std::uint32_t>(dropped - kernel_drops_);
+      kernel_drops_ = dropped;
     }
   }
   if (out.timestamp_ns == 0)
     out.timestamp_ns = realtime_now_ns();
   if (is_error_frame(frame)) {
     out.error = decode_error_frame(frame);
-    if (out.error.state_known)
+    if (out.error.state_known) {
       state_ = out.error.state;
+      bus_off_from_interface_down_ = false;
+    }
     ++counters_.error_frames;
     return ReadStatus::kErrorFrame;
   }
@@ -194,8 +210,14 @@ WriteStatus SocketCanPort::write(const can_frame& frame) noexcept {
   const ssize_t sent = ::send(fd_, &frame, sizeof frame, MSG_DONTWAIT | MSG_NOSIGNAL);
   if (sent == static_cast<ssize_t>(sizeof frame)) {
     ++counters_.frames_sent;
-    if (state_ == BusState::kBusOff)
-      state_ = BusState::kErrorActive;  // it left bus-off
+    // Only a bus-off learned from ENETDOWN ends with a write that goes
+    // through (the interface is up again). A controller that reported
+    // bus-off by an error frame stops its carrier but may still queue
+    // writes: it leaves bus-off with a restarted (or back-to-active) frame.
+    if (state_ == BusState::kBusOff && bus_off_from_interface_down_) {
+      state_ = BusState::kErrorActive;
+      bus_off_from_interface_down_ = false;
+    }
     return WriteStatus::kSent;
   }
   const int error = sent < 0 ? errno : EMSGSIZE;
@@ -204,8 +226,10 @@ WriteStatus SocketCanPort::write(const can_frame& frame) noexcept {
     return WriteStatus::kBusy;
   }
   if (error == ENETDOWN || error == ENXIO) {
-    // A controller that went bus-off without auto restart takes the
-    // interface down: writes fail with ENETDOWN until it is restarted.
+    // The interface is down (ip link set down, or a driver that takes it
+    // down at bus-off): writes fail until it is up again.
+    if (state_ != BusState::kBusOff)
+      bus_off_from_interface_down_ = true;
     state_ = BusState::kBusOff;
     ++counters_.tx_bus_off;
     return WriteStatus::kBusOff;

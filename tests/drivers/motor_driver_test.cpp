@@ -25,6 +25,7 @@ MotorLimits test_limits() {
   limits.max_omega_radps = 2.0;
   limits.max_acceleration_mps2 = 1.0;
   limits.max_angular_acceleration_radps2 = 4.0;
+  limits.max_command_interval_s = 0.5;
   return limits;
 }
 
@@ -58,6 +59,8 @@ TEST(MotorLimits, ValidateNamesTheBadField) {
   EXPECT_NE(problem([](auto& l) {
               l.max_angular_acceleration_radps2 = -1.0;
             }).find("max_angular_acceleration_radps2"),
+            std::string::npos);
+  EXPECT_NE(problem([](auto& l) { l.max_command_interval_s = 0.0; }).find("max_command_interval_s"),
             std::string::npos);
 }
 
@@ -101,38 +104,62 @@ TEST(MotorDriver, LimitsAccelerationByTheElapsedTime) {
 }
 
 TEST(MotorDriver, ClampsToTheSpeedLimits) {
-  MotorDriver driver(test_limits());
+  MotorLimits brisk = test_limits();
+  brisk.max_acceleration_mps2 = 1000.0;  // any ramp reaches the limits in one step
+  brisk.max_angular_acceleration_radps2 = 1000.0;
+  MotorDriver driver(brisk);
   driver.command(0.0, 0.0, 0);
-  const MotorCommand fast = sent(driver.command(3.0, -5.0, 10'000 * kMs));  // 10 s: any ramp
+  const MotorCommand fast = sent(driver.command(3.0, -5.0, 100 * kMs));
   EXPECT_DOUBLE_EQ(fast.v_mps, 1.0);
   EXPECT_DOUBLE_EQ(fast.omega_radps, -2.0);
   EXPECT_EQ(driver.counters().clamped, 1U);
   EXPECT_EQ(driver.counters().rate_limited, 0U);
-  const MotorCommand reverse = sent(driver.command(-1e300, 1e300, 20'000 * kMs));
+  const MotorCommand reverse = sent(driver.command(-1e300, 1e300, 200 * kMs));
   EXPECT_DOUBLE_EQ(reverse.v_mps, -1.0);
   EXPECT_DOUBLE_EQ(reverse.omega_radps, 2.0);
   EXPECT_EQ(driver.counters().clamped, 2U);
-  driver.command(0.5, 0.5, 30'000 * kMs);
+  driver.command(0.5, 0.5, 300 * kMs);
   EXPECT_EQ(driver.counters().clamped, 2U);
 }
 
 TEST(MotorDriver, SafeStopBypassesTheRampAndTheNextCommandRampsUpFromZero) {
   MotorDriver driver(test_limits());
   driver.command(0.0, 0.0, 0);
-  ASSERT_DOUBLE_EQ(sent(driver.command(0.8, 1.0, 1000 * kMs)).v_mps, 0.8);
+  for (std::int64_t t = 100; t <= 1000; t += 100)
+    driver.command(0.8, 1.0, t * kMs);
+  ASSERT_NEAR(driver.last_command().v_mps, 0.8, kTolerance);
   const can_frame stop = driver.safe_stop(1010 * kMs);
   const MotorCommand stopped = sent(stop);
   EXPECT_EQ(stopped.mode, MotorMode::kSafeStop);
   EXPECT_EQ(stopped.v_mps, 0.0);  // at once, not 0.79
   EXPECT_EQ(stopped.omega_radps, 0.0);
-  EXPECT_EQ(stopped.sequence, 2);
+  EXPECT_EQ(stopped.sequence, 11);  // after 11 drive commands
   EXPECT_EQ(driver.last_command().mode, MotorMode::kSafeStop);
   EXPECT_EQ(driver.counters().safe_stops, 1U);
   const MotorCommand resumed = sent(driver.command(0.8, 1.0, 1110 * kMs));
   EXPECT_EQ(resumed.mode, MotorMode::kDrive);
   EXPECT_DOUBLE_EQ(resumed.v_mps, 0.1);
   EXPECT_DOUBLE_EQ(resumed.omega_radps, 0.4);
-  EXPECT_EQ(resumed.sequence, 3);
+  EXPECT_EQ(resumed.sequence, 12);
+}
+
+TEST(MotorDriver, AGapLongerThanTheCommandIntervalRampsAgainFromStandstill) {
+  MotorDriver driver(test_limits());  // 1 m/s^2, interval 0.5 s
+  driver.command(0.0, 0.0, 0);
+  for (std::int64_t t = 100; t <= 1000; t += 100)
+    driver.command(1.0, 0.0, t * kMs);
+  ASSERT_NEAR(driver.last_command().v_mps, 1.0, kTolerance);
+  // A safe stop, then a command after a pause of 5 s: not a jump to 1 m/s
+  // (acceleration times 5 s), but one interval's ramp from standstill.
+  driver.safe_stop(1100 * kMs);
+  EXPECT_DOUBLE_EQ(sent(driver.command(1.0, 0.0, 6100 * kMs)).v_mps, 0.5);
+  // The same after a loop that stalled while driving: from standstill.
+  for (std::int64_t t = 6200; t <= 7000; t += 100)
+    driver.command(1.0, 0.0, t * kMs);
+  ASSERT_NEAR(driver.last_command().v_mps, 1.0, kTolerance);
+  EXPECT_DOUBLE_EQ(sent(driver.command(1.0, 0.0, 9000 * kMs)).v_mps, 0.5);
+  // Within the interval the ramp continues from the last command.
+  EXPECT_DOUBLE_EQ(sent(driver.command(1.0, 0.0, 9400 * kMs)).v_mps, 0.9);
 }
 
 TEST(MotorDriver, NonFiniteInputCommandsZeroWithinTheLimits) {

@@ -141,9 +141,11 @@ TEST(RangeSensorArray, PerSensorAgeAndIndependentSequences) {
   EXPECT_EQ(array.sequence_counters(0).missed, 3U);
   EXPECT_EQ(array.sequence_counters(1).missed, 0U);
   EXPECT_EQ(array.counters().accepted(), 4U);
-  // A clock that went backwards gives age 0, not a negative one.
-  EXPECT_EQ(take(array, 0).scan.age_ns[0], 0);
-  EXPECT_EQ(take(array, 0).scan.health[0], RangeHealth::kOk);
+  // A clock that went back before the reading (a restarted simulation)
+  // makes it stale, never fresh and never a negative age.
+  EXPECT_EQ(take(array, 0).scan.age_ns[0], kNeverReceivedAgeNs - 1);
+  EXPECT_EQ(take(array, 0).scan.health[0], RangeHealth::kStale);
+  EXPECT_FALSE(array.healthy(0));
 }
 
 TEST(RangeSensorArray, PoseFreshness) {

@@ -144,6 +144,10 @@ void read_into(CanPort& port, ChildReport& report, std::uint64_t count, int time
     } else if (status == ReadStatus::kErrorFrame) {
       ++report.error_frames;
       report.bus_off_frames += received.error.bus_off ? 1U : 0U;
+      // While bus-off, a write is refused.
+      if (received.error.bus_off && port.write(numbered(0x200, 0)) == WriteStatus::kBusOff) {
+        ++report.write_refused_bus_off;
+      }
       report.restarted_frames += received.error.restarted ? 1U : 0U;
     } else {
       pollfd descriptor{port.poll_fd(), POLLIN, 0};
@@ -311,9 +315,8 @@ TEST_F(SimCanBusProcesses, FaultInjectionIsCountedAcrossProcesses) {
     if (!port)
       return;
     wait_for_go(go_fd);
+    // Bus-off burst: told by error frames, its write refused meanwhile.
     read_into(*port, report, kFrames, 1500);
-    // Bus-off burst: told by error frames, writes refused meanwhile.
-    report.write_refused_bus_off = port->counters().tx_bus_off;
   });
   Child logger([this](ChildReport& report, int go_fd) {
     auto port = open({}, "logger");
@@ -345,6 +348,7 @@ TEST_F(SimCanBusProcesses, FaultInjectionIsCountedAcrossProcesses) {
   }
   EXPECT_EQ(rr.bus_off_frames, 1U) << "the robot was told it went bus-off";
   EXPECT_EQ(rr.restarted_frames, 1U) << "and that it restarted";
+  EXPECT_EQ(rr.write_refused_bus_off, 1U) << "its write while bus-off was refused";
   EXPECT_EQ(rl.error_frames, 0U) << "the logger was not affected";
 }
 

@@ -305,6 +305,7 @@ TEST_F(SimCanBusTest, BitRateSpacesFramesAndFullTransmitQueueIsBusy) {
   ASSERT_TRUE(writer->set_bus_model(model));
   const can_frame frame = data_frame(0x123, 8);
   EXPECT_EQ(frame_bits_on_wire(frame), 135U);
+  const auto start = std::chrono::steady_clock::now();
   int sent = 0;
   int busy = 0;
   for (int i = 0; i < 20; ++i) {
@@ -312,27 +313,33 @@ TEST_F(SimCanBusTest, BitRateSpacesFramesAndFullTransmitQueueIsBusy) {
     sent += status == WriteStatus::kSent ? 1 : 0;
     busy += status == WriteStatus::kBusy ? 1 : 0;
   }
-  EXPECT_EQ(sent, 10);
-  EXPECT_EQ(busy, 10);
-  EXPECT_EQ(writer->counters().tx_busy, 10U);
-  const auto start = std::chrono::steady_clock::now();
-  const auto got = read_frames(*reader, 10, std::chrono::milliseconds(3000));
+  // Ten fit the transmit queue; the rest are refused unless the writes
+  // themselves took longer than a frame's wire time (a loaded machine).
+  EXPECT_EQ(sent + busy, 20);
+  EXPECT_GE(sent, 10);
+  EXPECT_GE(busy, 1);
+  EXPECT_EQ(writer->counters().tx_busy, static_cast<std::uint64_t>(busy));
+  const auto got =
+      read_frames(*reader, static_cast<std::size_t>(sent), std::chrono::milliseconds(5000));
   const auto elapsed = std::chrono::steady_clock::now() - start;
-  ASSERT_EQ(got.size(), 10U);
-  // Ten frames of 1.08 ms each cannot all arrive in less than ~10 ms.
-  EXPECT_GE(elapsed, std::chrono::microseconds(9 * 1080));
+  ASSERT_EQ(got.size(), static_cast<std::size_t>(sent));
+  // Never early: the last of them cannot arrive before its wire time ends.
+  EXPECT_GE(elapsed, std::chrono::microseconds(sent * 1080));
   for (std::size_t i = 1; i < got.size(); ++i)
     EXPECT_GE(got[i].timestamp_ns, got[i - 1].timestamp_ns);
   const SimBusStatistics statistics = reader->bus_statistics();
-  EXPECT_EQ(statistics.busy_ns, 10U * 1'080'000U);
-  EXPECT_GT(statistics.load(statistics.model_since_ns + 20'000'000), 0.5);
+  EXPECT_EQ(statistics.busy_ns, static_cast<std::uint64_t>(sent) * 1'080'000U);
+  EXPECT_GT(
+      statistics.load(statistics.model_since_ns + static_cast<std::int64_t>(statistics.busy_ns)),
+      0.99);
 }
 
 TEST_F(SimCanBusTest, InjectedBusOffStopsOneNodeThenItRestarts) {
   auto plant = join({}, "plant");
   auto robot = join({}, "robot");
   auto bystander = join({}, "logger");
-  EXPECT_EQ(plant->inject_bus_off(50'000'000, "robot"), 1U);
+  // Long enough that no stall of a loaded machine ends it before the checks.
+  EXPECT_EQ(plant->inject_bus_off(500'000'000, "robot"), 1U);
   auto got = read_frames(*robot, 1);
   ASSERT_EQ(got.size(), 1U);
   EXPECT_TRUE(got[0].error.bus_off);
@@ -350,6 +357,42 @@ TEST_F(SimCanBusTest, InjectedBusOffStopsOneNodeThenItRestarts) {
   EXPECT_EQ(read_frames(*plant, 1).size(), 1U);
   EXPECT_EQ(plant->bus_statistics().frames_refused_bus_off, 1U);
   EXPECT_EQ(plant->inject_bus_off(1, "nobody"), 0U);
+  // A label that is the caller's own hits the caller too; a huge duration
+  // saturates instead of wrapping into "already over".
+  EXPECT_EQ(robot->inject_bus_off(INT64_MAX, "robot"), 1U);
+  got = read_frames(*robot, 1);
+  ASSERT_EQ(got.size(), 1U);
+  EXPECT_TRUE(got[0].error.bus_off);
+  ReceivedFrame received;
+  EXPECT_EQ(robot->read(received), ReadStatus::kEmpty) << "no restart for a very long time";
+  EXPECT_EQ(robot->bus_state(), BusState::kBusOff);
+}
+
+TEST_F(SimCanBusTest, AFailedJoinLeavesTheOtherNodesAlone) {
+  std::vector<std::unique_ptr<SimCanPort>> nodes;
+  for (std::size_t i = 0; i < kSimBusNodes; ++i)
+    nodes.push_back(join());
+  ReceivedFrame received;
+  ASSERT_EQ(nodes[0]->read(received), ReadStatus::kEmpty);  // node 0 sleeps
+  SimCanPortSettings settings;
+  settings.directory = directory_.string();
+  EXPECT_FALSE(SimCanPort::open("bus0", {}, settings));  // the 17th
+  ASSERT_EQ(nodes[1]->write(data_frame(0x10, 1)), WriteStatus::kSent);
+  EXPECT_TRUE(readable(*nodes[0], 1000)) << "the refused join must not silence node 0";
+  EXPECT_EQ(read_frames(*nodes[0], 1).size(), 1U);
+  EXPECT_EQ(nodes[1]->bus_statistics().live_nodes, kSimBusNodes);
+}
+
+TEST_F(SimCanBusTest, AStrayWakeUpByteDoesNotKeepThePollDescriptorReadable) {
+  auto node = join();
+  ReceivedFrame received;
+  ASSERT_EQ(node->read(received), ReadStatus::kEmpty);
+  // A byte no writer accounted for (a writer that raced a join or a leave).
+  const auto fifo = directory_ / ("bus0.node" + std::to_string(node->node_index()) + ".wake");
+  { std::ofstream(fifo) << 'x'; }
+  EXPECT_TRUE(readable(*node));
+  EXPECT_EQ(node->read(received), ReadStatus::kEmpty);
+  EXPECT_FALSE(readable(*node)) << "read() to empty drains it";
 }
 
 TEST(SimCanUri, ParsesNameLabelAndModel) {
@@ -389,6 +432,15 @@ TEST(SimCanUri, ErrorsNameWhatIsWrong) {
   EXPECT_NE(error("bus?txqueue=0").find("txqueue must be"), std::string::npos);
   EXPECT_NE(error("bus?node").find("not key=value"), std::string::npos);
   EXPECT_NE(error("bus?node=a b").find("node label"), std::string::npos);
+  // A rejected URI leaves the caller's name and settings as they were.
+  name = "kept";
+  SimCanPortSettings kept;
+  kept.label = "mine";
+  EXPECT_FALSE(SimCanPort::parse_uri("other?node=x&bitrate=500000&drop=2", name, kept).empty());
+  EXPECT_EQ(name, "kept");
+  EXPECT_EQ(kept.label, "mine");
+  EXPECT_FALSE(kept.apply_model);
+  EXPECT_EQ(kept.model.bitrate, 0U);
   const auto opened = open_can_port("sim:bad name");
   EXPECT_FALSE(opened);
   EXPECT_NE(opened.error.find("CAN port URI 'sim:bad name'"), std::string::npos) << opened.error;

@@ -98,6 +98,18 @@ TEST_F(InjectedSocketCan, ErrorFramesMoveTheBusState) {
   EXPECT_EQ(port_->counters().frames_received, 0U);
 }
 
+TEST_F(InjectedSocketCan, BusOffLastsUntilTheRestartNotUntilTheNextWrite) {
+  ReceivedFrame received;
+  inject(make_bus_off_frame());
+  ASSERT_EQ(port_->read(received), ReadStatus::kErrorFrame);
+  // A controller off the bus may still queue writes: that is no recovery.
+  EXPECT_EQ(port_->write(data_frame(0x200, 6)), WriteStatus::kSent);
+  EXPECT_EQ(port_->bus_state(), BusState::kBusOff);
+  inject(make_restarted_frame());
+  ASSERT_EQ(port_->read(received), ReadStatus::kErrorFrame);
+  EXPECT_EQ(port_->bus_state(), BusState::kErrorActive);
+}
+
 TEST_F(InjectedSocketCan, DatagramsThatAreNotClassicFramesAreCountedAndDropped) {
   ReceivedFrame received;
   received.frame = data_frame(0x42, 2);

@@ -124,7 +124,7 @@ expect_exit 2 "missing.log:0: cannot open" replay --port "sim:${bus}_d" "$tmp/mi
 expect_exit 2 "--count" dump --port "sim:${bus}_d" --count 0
 expect_exit 2 "cannot open for writing" record --port "sim:${bus}_d" --out "$tmp/no/such/dir.log" --timeout 0
 # A malformed log sends nothing: the whole log is checked first.
-start_receiver quiet dump --port "sim:${bus}_e" --count 1 --timeout 0.5
+start_receiver quiet dump --port "sim:${bus}_e" --count 1 --timeout 2
 quiet=$receiver_pid
 "$can" replay --port "sim:${bus}_e" "$tmp/malformed.log" --fast 2> /dev/null && fail "malformed log replayed"
 finish quiet "$quiet"

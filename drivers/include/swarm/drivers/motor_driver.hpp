@@ -26,6 +26,11 @@ struct MotorLimits {
   double max_omega_radps = 2.0;                  // |omega|, at most the frame bound (10 rad/s)
   double max_acceleration_mps2 = 1.0;            // |dv/dt| between two commands
   double max_angular_acceleration_radps2 = 4.0;  // |domega/dt| between two commands
+  // The longest gap between two commands that still counts as one ramp (a
+  // few control periods). After a longer gap the last command is stale (the
+  // motor controller's receiver has timed out to a stop): the ramp starts
+  // again from standstill, never jumping by acceleration times the gap.
+  double max_command_interval_s = 0.1;
 
   // nullopt if usable, else a message naming the bad field.
   [[nodiscard]] std::optional<std::string> validate() const;

@@ -2,11 +2,10 @@
 // for several processes on one machine, also across network namespaces.
 //
 // Mechanism: the bus is a file, DIR/NAME.bus (DIR is $SWARM_CAN_SIM_DIR, else
-// /dev/shm/swarm-can), mapped into every node's memory. It holds a ring of
-// kSimBusFrames frames in one global order (a CAN bus's arbitration order):
-// a writer takes the bus's robust process-shared mutex for the few
-// stores of one frame (not priority-inheriting: the simulated bus serves
-// simulation and HIL, a robot's control loop uses SocketCAN; and qemu-user
+// /dev/shm/swarm-can-UID, mode 0700: the user's own), mapped into every node's memory. It holds a
+// ring of kSimBusFrames frames in one global order (a CAN bus's arbitration order): a writer takes
+// the bus's robust process-shared mutex for the few stores of one frame (not priority-inheriting:
+// the simulated bus serves simulation and HIL, a robot's control loop uses SocketCAN; and qemu-user
 // 7.2, which runs the cross builds' tests, crashes on a contended PI mutex); readers are lock-free,
 // each with its own cursor, and detect being lapped (counted as rx_lost). A reader sleeps on its
 // own FIFO, DIR/NAME.node<K>.wake; a writer writes one byte to the FIFO of
@@ -80,7 +79,8 @@ struct SimCanPortSettings {
   std::string directory;  // empty: sim_bus_directory()
 };
 
-// $SWARM_CAN_SIM_DIR, else /dev/shm/swarm-can (or /tmp/swarm-can without /dev/shm).
+// $SWARM_CAN_SIM_DIR, else /dev/shm/swarm-can-UID (or /tmp/swarm-can-UID without
+// /dev/shm), UID the user's id: a bus is its user's, created 0700 / 0600.
 std::string sim_bus_directory();
 
 class SimCanPort final : public CanPort {

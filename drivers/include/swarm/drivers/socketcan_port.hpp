@@ -46,6 +46,8 @@ class SocketCanPort final : public CanPort {
   std::string interface_;
   CanPortCounters counters_;
   BusState state_ = BusState::kErrorActive;
+  bool bus_off_from_interface_down_ = false;  // bus-off learned from ENETDOWN, not an error frame
+  std::uint32_t kernel_drops_ = 0;            // the last SO_RXQ_OVFL count
   int last_errno_ = 0;
 };
 
