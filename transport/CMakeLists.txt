@@ -4,4 +4,6 @@ swarm_folder_library(transport
   SOURCES
     src/participant_qos.cpp
     src/rule_validation.cpp
+    src/sample_conversion.cpp
+    src/swarm_node.cpp
   PUBLIC_LINKS swarm::idl swarm::core fastrtps)

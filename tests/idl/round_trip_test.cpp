@@ -160,6 +160,7 @@ TEST(IdlRoundTrip, LeaderEstimateKeepsEveryField) {
         kLeaderDomain, "swarm/leader", shared_memory);
     ASSERT_TRUE(pair.ready());
     swarm::msg::LeaderEstimate sent;
+    sent.robot(5);
     sent.leader_robot(2);
     sent.sequence_number(77);
     sent.stamp_s(12.75);
@@ -167,11 +168,14 @@ TEST(IdlRoundTrip, LeaderEstimateKeepsEveryField) {
     sent.speed(0.3);
     sent.azimuth(-3.0);
     sent.target({9.0, 4.5});
+    sent.time_to_target(51.5);
+    sent.at_target(true);
     sent.t_leader(42.0);
     sent.p_system(0.75);
     sent.swarm_size(4);
     swarm::msg::LeaderEstimate received;
     ASSERT_TRUE(pair.send(sent, received));
+    EXPECT_EQ(received.robot(), 5);
     EXPECT_EQ(received.leader_robot(), 2);
     EXPECT_EQ(received.sequence_number(), 77U);
     EXPECT_EQ(received.stamp_s(), 12.75);
@@ -179,6 +183,8 @@ TEST(IdlRoundTrip, LeaderEstimateKeepsEveryField) {
     EXPECT_EQ(received.speed(), 0.3);
     EXPECT_EQ(received.azimuth(), -3.0);
     EXPECT_EQ(received.target(), sent.target());
+    EXPECT_EQ(received.time_to_target(), 51.5);
+    EXPECT_TRUE(received.at_target());
     EXPECT_EQ(received.t_leader(), 42.0);
     EXPECT_EQ(received.p_system(), 0.75);
     EXPECT_EQ(received.swarm_size(), 4);

@@ -11,9 +11,13 @@
 namespace {
 
 std::atomic<long> heap_operations_total{0};
+// The same count for the calling thread alone (a control loop that shares
+// its process with threads that do allocate, such as DDS's).
+thread_local long heap_operations_of_thread = 0;
 
 void* counted_allocation(std::size_t size, std::size_t alignment) {
   heap_operations_total.fetch_add(1, std::memory_order_relaxed);
+  ++heap_operations_of_thread;
   if (size == 0)
     size = 1;
   void* p = alignment <= alignof(std::max_align_t)
@@ -28,6 +32,7 @@ void counted_free(void* p) noexcept {
   if (p == nullptr)
     return;
   heap_operations_total.fetch_add(1, std::memory_order_relaxed);
+  ++heap_operations_of_thread;
   std::free(p);
 }
 
@@ -86,4 +91,8 @@ void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
 
 long swarm::testing::heap_operations() noexcept {
   return heap_operations_total.load(std::memory_order_relaxed);
+}
+
+long swarm::testing::heap_operations_on_this_thread() noexcept {
+  return heap_operations_of_thread;
 }

@@ -7,4 +7,7 @@ namespace swarm::testing {
 // Allocations plus frees through operator new/delete since start-up.
 long heap_operations() noexcept;
 
+// The same, counting only the calls made by the calling thread.
+long heap_operations_on_this_thread() noexcept;
+
 }  // namespace swarm::testing

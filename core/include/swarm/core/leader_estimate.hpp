@@ -73,6 +73,28 @@ struct ArrivalEstimate {
   double heard_at = 0.0;  // s, the listener's clock when it was heard
 };
 
+// What a robot tells the swarm each decision (swarm/leader): its own
+// motion, target and eq. (13) arrival estimate, and the leader and P_system
+// it computes from what it hears (eqs. 14-15). A plain record; transport
+// carries it, SwarmFeasibility takes its ArrivalEstimate.
+struct SwarmEstimate {
+  std::uint16_t robot = 0;
+  std::uint64_t sequence_number = 0;
+  double stamp = 0.0;  // s, the sender's monotonic clock
+  MotionEstimate motion;
+  Eigen::Vector2d target = Eigen::Vector2d::Zero();
+  double time_to_target = std::numeric_limits<double>::infinity();  // s; inf: never
+  bool at_target = false;
+  std::uint16_t leader_robot = 0;
+  double t_leader = 0.0;
+  double p_system = 1.0;
+  std::uint16_t swarm_size = 0;
+
+  [[nodiscard]] ArrivalEstimate arrival(double heard_at) const noexcept {
+    return {robot, time_to_target, at_target, heard_at};
+  }
+};
+
 struct LeaderView {
   std::uint32_t robot = 0;
   double t_leader = 0.0;

@@ -1,0 +1,133 @@
+// One robot's node on the swarm's DDS network: it owns the domain
+// participant, the three topics (swarm/rules, swarm/leader, swarm/state),
+// their writers and readers, and a communication thread that does all the
+// DDS work. The control loop only touches preallocated single-producer /
+// single-consumer queues: every control-side call below is noexcept, never
+// allocates and never blocks; a full queue drops and counts.
+//
+// The communication thread waits on a WaitSet for data, liveliness changes
+// and missed deadlines, takes every sample, rejects (and counts) the ones
+// that fail validation, converts the rest to core types and queues them for
+// the control loop; it takes the control loop's outgoing records, converts
+// them and writes them; and it keeps the membership: the robots whose
+// swarm/state writers are alive (liveliness, lease from the profiles file)
+// and that were heard within the member timeout.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "swarm/core/leader_estimate.hpp"
+#include "swarm/core/shared_rule.hpp"
+#include "swarm/transport/rule_validation.hpp"
+#include "swarm/transport/sample_conversion.hpp"
+
+namespace swarm::transport {
+
+inline constexpr std::size_t kMaxSwarmMembers = 64;
+
+struct SwarmNodeConfig {
+  std::uint16_t robot_id = 1;
+  std::uint32_t domain_id = 0;
+  std::string partition = "swarm";  // the swarm's name: nodes of other swarms do not match
+  std::string profiles_file;        // Fast DDS XML profiles (transport/profiles/swarm_profiles.xml)
+  std::string participant_profile = "swarm.participant.loopback";
+  // "" or "ADDRESS:PORT": be a client of that Fast DDS discovery server
+  // (fast-discovery-server -i 0 -l ADDRESS -p PORT), for networks without
+  // multicast.
+  std::string discovery_server;
+  RuleLimits rule_limits;                       // own_robot is set from robot_id
+  std::size_t queue_depth = 256;                // each of the five queues
+  double member_timeout_s = 3.0;                // a robot unheard on swarm/state this long leaves
+  std::chrono::microseconds poll_period{1000};  // the communication thread's longest wait
+  // A listener (a tool such as swarm_dds): reads the swarm, writes nothing,
+  // and so is no member; its publish_* calls return false.
+  bool listen_only = false;
+};
+
+// Empty if usable, else what is wrong (naming the field).
+std::string validate(const SwarmNodeConfig& config);
+
+// Robots currently in the swarm (this one not included), sorted by id.
+struct MembershipSnapshot {
+  std::array<std::uint16_t, kMaxSwarmMembers> robots{};
+  std::size_t count = 0;
+  std::uint64_t changes = 0;  // joins plus leaves since start-up
+  [[nodiscard]] bool contains(std::uint16_t robot) const noexcept {
+    for (std::size_t i = 0; i < count; ++i) {
+      if (robots[i] == robot)
+        return true;
+    }
+    return false;
+  }
+};
+
+struct SwarmNodeCounters {
+  std::uint64_t rules_published = 0;  // written to DDS
+  std::uint64_t rules_received = 0;   // accepted and queued for the control loop
+  std::array<std::uint64_t, kRuleRejectionKinds> rules_rejected{};  // by RuleRejection
+  std::uint64_t rules_dropped_outgoing = 0;                         // control loop's queue was full
+  std::uint64_t rules_dropped_incoming = 0;  // control loop did not take them in time
+  std::uint64_t estimates_published = 0;
+  std::uint64_t estimates_received = 0;
+  std::array<std::uint64_t, kSampleRejectionKinds> estimates_rejected{};
+  std::uint64_t estimates_dropped_outgoing = 0;
+  std::uint64_t estimates_dropped_incoming = 0;
+  std::uint64_t states_published = 0;
+  std::uint64_t states_received = 0;
+  std::array<std::uint64_t, kSampleRejectionKinds> states_rejected{};
+  std::uint64_t states_dropped_outgoing = 0;
+  std::uint64_t leader_deadlines_missed = 0;  // swarm/leader instances silent past the deadline
+  std::uint64_t write_failures = 0;
+  std::uint64_t members_joined = 0;
+  std::uint64_t members_left = 0;
+
+  [[nodiscard]] std::uint64_t rules_rejected_total() const noexcept;
+};
+
+class SwarmNode {
+ public:
+  struct CreateResult {
+    std::unique_ptr<SwarmNode> node;
+    std::string error;
+    explicit operator bool() const noexcept { return node != nullptr; }
+  };
+
+  // Loads the profiles, creates the participant, topics and endpoints,
+  // allocates the queues and starts the communication thread.
+  static CreateResult create(const SwarmNodeConfig& config);
+  ~SwarmNode();
+  SwarmNode(const SwarmNode&) = delete;
+  SwarmNode& operator=(const SwarmNode&) = delete;
+
+  // ---- Control-loop side: noexcept, allocation-free, never blocks --------
+  // Queues a rule to publish; the node sets its origin (this robot) and
+  // sequence number. False (counted) when the queue is full.
+  bool publish_rule(const core::SharedRule& rule) noexcept;
+  // Queues this robot's estimate (robot id and sequence set by the node).
+  bool publish_estimate(const core::SwarmEstimate& estimate) noexcept;
+  // Queues this robot's state (robot id and sequence set by the node).
+  bool publish_state(const RobotStateRecord& state) noexcept;
+  // Takes the next received, validated rule / estimate. False when none.
+  bool take_rule(core::SharedRule& rule) noexcept;
+  bool take_estimate(core::SwarmEstimate& estimate) noexcept;
+  // The latest membership (a consistent copy).
+  [[nodiscard]] MembershipSnapshot members() const noexcept;
+  // A consistent-enough copy of the counters (each one exact).
+  [[nodiscard]] SwarmNodeCounters counters() const noexcept;
+
+  [[nodiscard]] std::uint16_t robot_id() const noexcept;
+
+  struct Implementation;
+
+ private:
+  explicit SwarmNode(std::unique_ptr<Implementation> implementation);
+  std::unique_ptr<Implementation> impl_;
+};
+
+}  // namespace swarm::transport

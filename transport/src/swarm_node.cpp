@@ -1,0 +1,621 @@
+#include "swarm/transport/swarm_node.hpp"
+
+#include <fastdds/rtps/attributes/ServerAttributes.h>
+#include <fastdds/rtps/common/Locator.h>
+#include <fastrtps/utils/IPLocator.h>
+
+#include <algorithm>
+#include <charconv>
+#include <fastdds/dds/core/condition/WaitSet.hpp>
+#include <fastdds/dds/core/status/StatusMask.hpp>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <mutex>
+#include <thread>
+
+#include "swarm/idl/swarm_messagesPubSubTypes.h"
+#include "swarm/transport/realtime_queue.hpp"
+#include "swarm/transport/topics.hpp"
+
+namespace swarm::transport {
+
+namespace dds = eprosima::fastdds::dds;
+namespace rtps = eprosima::fastrtps::rtps;
+
+namespace {
+
+// The GUID prefix of Fast DDS discovery server id 0 (fast-discovery-server -i 0).
+constexpr const char* kDiscoveryServerZeroPrefix = "44.53.00.5f.45.50.52.4f.53.49.4d.41";
+// The communication thread repeats the last state this often when the
+// control loop published none, so that the membership does not depend on
+// the control loop's rate.
+constexpr double kStateRepeatPeriodS = 0.5;
+
+double monotonic_seconds() noexcept {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// "ADDRESS:PORT" -> a UDPv4 locator; false if malformed.
+bool parse_server(const std::string& text, rtps::Locator_t& locator) {
+  const auto colon = text.rfind(':');
+  if (colon == std::string::npos || colon == 0)
+    return false;
+  const std::string address = text.substr(0, colon);
+  unsigned port = 0;
+  const char* first = text.data() + colon + 1;
+  const char* last = text.data() + text.size();
+  const auto [end, error] = std::from_chars(first, last, port);
+  if (error != std::errc{} || end != last || port == 0 || port > 65535)
+    return false;
+  locator.kind = LOCATOR_KIND_UDPv4;
+  if (!eprosima::fastrtps::rtps::IPLocator::setIPv4(locator, address))
+    return false;
+  locator.port = port;
+  return true;
+}
+
+template <typename Counter>
+void add(Counter& counter, std::uint64_t amount = 1) noexcept {
+  counter.fetch_add(amount, std::memory_order_relaxed);
+}
+
+}  // namespace
+
+std::uint64_t SwarmNodeCounters::rules_rejected_total() const noexcept {
+  std::uint64_t total = 0;
+  for (std::size_t i = 1; i < rules_rejected.size(); ++i)
+    total += rules_rejected[i];
+  return total;
+}
+
+std::string validate(const SwarmNodeConfig& config) {
+  if (config.profiles_file.empty())
+    return "profiles_file: the Fast DDS XML profiles file is required";
+  if (config.domain_id > 232)
+    return "domain_id: must be 0..232 (the RTPS port mapping), got " +
+           std::to_string(config.domain_id);
+  if (config.partition.empty() || config.partition.size() > 64)
+    return "partition: the swarm's name must have 1 to 64 characters";
+  if (config.participant_profile.empty())
+    return "participant_profile: must name a participant profile of the profiles file";
+  if (!config.discovery_server.empty()) {
+    rtps::Locator_t locator;
+    if (!parse_server(config.discovery_server, locator))
+      return "discovery_server: expected ADDRESS:PORT, got '" + config.discovery_server + "'";
+  }
+  if (config.queue_depth < 1 || config.queue_depth > 65536)
+    return "queue_depth: must be 1..65536";
+  if (!(config.member_timeout_s > 0.0 && config.member_timeout_s <= 3600.0))
+    return "member_timeout_s: must be in (0, 3600]";
+  if (config.poll_period.count() < 100 || config.poll_period.count() > 1'000'000)
+    return "poll_period: must be 100 us .. 1 s";
+  if (config.rule_limits.condition_length == 0 || config.rule_limits.actions == 0)
+    return "rule_limits: condition_length and actions must be positive";
+  return {};
+}
+
+struct SwarmNode::Implementation {
+  struct Member {
+    std::uint16_t robot = 0;
+    double last_heard = 0.0;
+    dds::InstanceHandle_t writer;  // its swarm/state writer
+  };
+
+  explicit Implementation(const SwarmNodeConfig& c)
+      : config(c),
+        out_rules(c.queue_depth),
+        out_estimates(c.queue_depth),
+        out_states(c.queue_depth),
+        in_rules(c.queue_depth),
+        in_estimates(c.queue_depth) {
+    config.rule_limits.own_robot = config.robot_id;
+  }
+  ~Implementation() {
+    running.store(false);
+    if (thread.joinable())
+      thread.join();
+    if (participant != nullptr) {
+      participant->delete_contained_entities();
+      dds::DomainParticipantFactory::get_instance()->delete_participant(participant);
+    }
+  }
+  Implementation(const Implementation&) = delete;
+  Implementation& operator=(const Implementation&) = delete;
+
+  std::string build();
+  void run();
+  void take_rules(double now);
+  void take_estimates();
+  void take_states(double now);
+  void follow_statuses();
+  void write_outgoing(double now);
+  void join_member(std::uint16_t robot, double now, const dds::InstanceHandle_t& writer);
+  void leave_member(std::uint16_t robot);
+  void leave_member_by_writer(const dds::InstanceHandle_t& writer);
+  void expire_members(double now);
+  void publish_membership();
+
+  SwarmNodeConfig config;
+  dds::DomainParticipant* participant = nullptr;
+  dds::Publisher* publisher = nullptr;
+  dds::Subscriber* subscriber = nullptr;
+  dds::DataWriter* rules_writer = nullptr;
+  dds::DataWriter* leader_writer = nullptr;
+  dds::DataWriter* state_writer = nullptr;
+  dds::DataReader* rules_reader = nullptr;
+  dds::DataReader* leader_reader = nullptr;
+  dds::DataReader* state_reader = nullptr;
+
+  // Control loop -> communication thread.
+  RealtimeQueue<core::SharedRule> out_rules;
+  RealtimeQueue<core::SwarmEstimate> out_estimates;
+  RealtimeQueue<RobotStateRecord> out_states;
+  // Communication thread -> control loop.
+  RealtimeQueue<core::SharedRule> in_rules;
+  RealtimeQueue<core::SwarmEstimate> in_estimates;
+  // Sequence numbers, set on the control side (one producer each).
+  std::uint64_t next_rule_sequence = 0;
+  std::uint64_t next_estimate_sequence = 0;
+  std::uint64_t next_state_sequence = 0;
+
+  // Counters: written by one thread each, read by any.
+  struct {
+    std::atomic<std::uint64_t> rules_published{0}, rules_received{0};
+    std::array<std::atomic<std::uint64_t>, kRuleRejectionKinds> rules_rejected{};
+    std::atomic<std::uint64_t> estimates_published{0}, estimates_received{0};
+    std::array<std::atomic<std::uint64_t>, kSampleRejectionKinds> estimates_rejected{};
+    std::atomic<std::uint64_t> states_published{0}, states_received{0};
+    std::array<std::atomic<std::uint64_t>, kSampleRejectionKinds> states_rejected{};
+    std::atomic<std::uint64_t> leader_deadlines_missed{0}, write_failures{0};
+    std::atomic<std::uint64_t> members_joined{0}, members_left{0};
+  } counts;
+
+  // Membership: the communication thread's table, and the snapshot it
+  // publishes to other threads (a sequence lock over atomics).
+  std::array<Member, kMaxSwarmMembers> members{};
+  std::size_t member_count = 0;
+  std::atomic<std::uint64_t> snapshot_version{0};
+  std::array<std::atomic<std::uint16_t>, kMaxSwarmMembers> snapshot_robots{};
+  std::atomic<std::size_t> snapshot_count{0};
+  std::atomic<std::uint64_t> snapshot_changes{0};
+  bool membership_dirty = true;
+
+  RobotStateRecord last_state{};
+  bool have_state = false;
+  double last_state_written = -1e300;
+  std::uint32_t deadline_missed_seen = 0;
+
+  std::atomic<bool> running{true};
+  std::thread thread;
+};
+
+std::string SwarmNode::Implementation::build() {
+  auto* factory = dds::DomainParticipantFactory::get_instance();
+  // Profiles are loaded once per process (the factory keeps them).
+  static std::mutex load_mutex;
+  {
+    const std::lock_guard<std::mutex> lock(load_mutex);
+    if (factory->load_XML_profiles_file(config.profiles_file) != ReturnCode_t::RETCODE_OK)
+      return "profiles_file: cannot load Fast DDS profiles from '" + config.profiles_file + "'";
+  }
+  dds::DomainParticipantQos participant_qos;
+  if (factory->get_participant_qos_from_profile(config.participant_profile, participant_qos) !=
+      ReturnCode_t::RETCODE_OK) {
+    return "participant_profile: '" + config.participant_profile + "' is not in " +
+           config.profiles_file;
+  }
+  participant_qos.name("swarm robot " + std::to_string(config.robot_id));
+  if (!config.discovery_server.empty()) {
+    rtps::Locator_t locator;
+    parse_server(config.discovery_server, locator);
+    eprosima::fastdds::rtps::RemoteServerAttributes server;
+    server.ReadguidPrefix(kDiscoveryServerZeroPrefix);
+    server.metatrafficUnicastLocatorList.push_back(locator);
+    auto& discovery = participant_qos.wire_protocol().builtin.discovery_config;
+    discovery.discoveryProtocol = rtps::DiscoveryProtocol_t::CLIENT;
+    discovery.m_DiscoveryServers.push_back(server);
+    participant_qos.wire_protocol().builtin.initialPeersList.clear();
+  }
+  participant = factory->create_participant(config.domain_id, participant_qos);
+  if (participant == nullptr)
+    return "cannot create the DDS participant (domain " + std::to_string(config.domain_id) + ")";
+
+  dds::TypeSupport rule_type(new msg::SharedRulePubSubType());
+  dds::TypeSupport leader_type(new msg::LeaderEstimatePubSubType());
+  dds::TypeSupport state_type(new msg::RobotStatePubSubType());
+  rule_type.register_type(participant);
+  leader_type.register_type(participant);
+  state_type.register_type(participant);
+  auto* rules_topic = participant->create_topic(std::string(kRulesTopic), rule_type.get_type_name(),
+                                                dds::TOPIC_QOS_DEFAULT);
+  auto* leader_topic = participant->create_topic(
+      std::string(kLeaderTopic), leader_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+  auto* state_topic = participant->create_topic(std::string(kStateTopic),
+                                                state_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+  if (rules_topic == nullptr || leader_topic == nullptr || state_topic == nullptr)
+    return "cannot create the swarm's topics";
+
+  // The swarm's name is the partition of every publisher and subscriber.
+  dds::PublisherQos publisher_qos = dds::PUBLISHER_QOS_DEFAULT;
+  publisher_qos.partition().push_back(config.partition.c_str());
+  dds::SubscriberQos subscriber_qos = dds::SUBSCRIBER_QOS_DEFAULT;
+  subscriber_qos.partition().push_back(config.partition.c_str());
+  publisher = participant->create_publisher(publisher_qos);
+  subscriber = participant->create_subscriber(subscriber_qos);
+  if (publisher == nullptr || subscriber == nullptr)
+    return "cannot create the publisher and subscriber";
+
+  const auto make_writer = [&](dds::Topic* topic, std::string_view name) -> dds::DataWriter* {
+    dds::DataWriterQos qos;
+    if (publisher->get_datawriter_qos_from_profile(std::string(name), qos) !=
+        ReturnCode_t::RETCODE_OK) {
+      return nullptr;
+    }
+    return publisher->create_datawriter(topic, qos);
+  };
+  const auto make_reader = [&](dds::Topic* topic, std::string_view name) -> dds::DataReader* {
+    dds::DataReaderQos qos;
+    if (subscriber->get_datareader_qos_from_profile(std::string(name), qos) !=
+        ReturnCode_t::RETCODE_OK) {
+      return nullptr;
+    }
+    return subscriber->create_datareader(topic, qos);
+  };
+  rules_writer = make_writer(rules_topic, kRulesTopic);
+  leader_writer = make_writer(leader_topic, kLeaderTopic);
+  state_writer = make_writer(state_topic, kStateTopic);
+  rules_reader = make_reader(rules_topic, kRulesTopic);
+  leader_reader = make_reader(leader_topic, kLeaderTopic);
+  state_reader = make_reader(state_topic, kStateTopic);
+  if (rules_writer == nullptr || leader_writer == nullptr || state_writer == nullptr ||
+      rules_reader == nullptr || leader_reader == nullptr || state_reader == nullptr) {
+    return "cannot create the writers and readers: the profiles file needs data_writer and "
+           "data_reader profiles named swarm/rules, swarm/leader and swarm/state";
+  }
+  thread = std::thread([this] { run(); });
+  return {};
+}
+
+void SwarmNode::Implementation::run() {
+  dds::WaitSet wait_set;
+  rules_reader->get_statuscondition().set_enabled_statuses(dds::StatusMask::data_available());
+  leader_reader->get_statuscondition().set_enabled_statuses(
+      dds::StatusMask::data_available() << dds::StatusMask::requested_deadline_missed());
+  state_reader->get_statuscondition().set_enabled_statuses(
+      dds::StatusMask::data_available() << dds::StatusMask::liveliness_changed());
+  wait_set.attach_condition(rules_reader->get_statuscondition());
+  wait_set.attach_condition(leader_reader->get_statuscondition());
+  wait_set.attach_condition(state_reader->get_statuscondition());
+  const auto period = std::chrono::duration<double>(config.poll_period).count();
+  const eprosima::fastrtps::Duration_t timeout(period);
+  dds::ConditionSeq active;
+  while (running.load(std::memory_order_relaxed)) {
+    wait_set.wait(active, timeout);
+    const double now = monotonic_seconds();
+    take_rules(now);
+    take_estimates();
+    take_states(now);
+    follow_statuses();
+    expire_members(now);
+    write_outgoing(now);
+    publish_membership();
+  }
+  wait_set.detach_condition(rules_reader->get_statuscondition());
+  wait_set.detach_condition(leader_reader->get_statuscondition());
+  wait_set.detach_condition(state_reader->get_statuscondition());
+}
+
+void SwarmNode::Implementation::take_rules(double /*now*/) {
+  msg::SharedRule sample;
+  dds::SampleInfo info;
+  const auto own = rules_writer->get_instance_handle();
+  while (rules_reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+    if (!info.valid_data || info.publication_handle == own)
+      continue;  // instance news, or this robot's own rule coming back
+    const RuleRejection verdict = validate_rule(sample, config.rule_limits);
+    if (verdict != RuleRejection::kAccepted) {
+      add(counts.rules_rejected[static_cast<std::size_t>(verdict)]);
+      continue;
+    }
+    core::SharedRule rule;
+    from_message(sample, rule);
+    if (in_rules.try_push(rule))
+      add(counts.rules_received);
+  }
+}
+
+void SwarmNode::Implementation::take_estimates() {
+  msg::LeaderEstimate sample;
+  dds::SampleInfo info;
+  const auto own = leader_writer->get_instance_handle();
+  while (leader_reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+    if (!info.valid_data || info.publication_handle == own)
+      continue;
+    const SampleRejection verdict = validate_estimate(sample, config.robot_id);
+    if (verdict != SampleRejection::kAccepted) {
+      add(counts.estimates_rejected[static_cast<std::size_t>(verdict)]);
+      continue;
+    }
+    core::SwarmEstimate estimate;
+    from_message(sample, estimate);
+    if (in_estimates.try_push(estimate))
+      add(counts.estimates_received);
+  }
+}
+
+void SwarmNode::Implementation::take_states(double now) {
+  msg::RobotState sample;
+  dds::SampleInfo info;
+  const auto own = state_writer->get_instance_handle();
+  while (state_reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+    if (info.publication_handle == own)
+      continue;
+    if (!info.valid_data) {
+      // The instance lost its writers or was disposed: that robot left.
+      if (info.instance_state != dds::ALIVE_INSTANCE_STATE) {
+        msg::RobotState key;
+        if (state_reader->get_key_value(&key, info.instance_handle) == ReturnCode_t::RETCODE_OK)
+          leave_member(key.robot());
+      }
+      continue;
+    }
+    const SampleRejection verdict = validate_state(sample, config.robot_id);
+    if (verdict != SampleRejection::kAccepted) {
+      add(counts.states_rejected[static_cast<std::size_t>(verdict)]);
+      continue;
+    }
+    add(counts.states_received);
+    join_member(sample.robot(), now, info.publication_handle);
+  }
+}
+
+void SwarmNode::Implementation::follow_statuses() {
+  dds::RequestedDeadlineMissedStatus deadline;
+  if (leader_reader->get_requested_deadline_missed_status(deadline) == ReturnCode_t::RETCODE_OK &&
+      deadline.total_count > deadline_missed_seen) {
+    add(counts.leader_deadlines_missed,
+        static_cast<std::uint64_t>(deadline.total_count - deadline_missed_seen));
+    deadline_missed_seen = deadline.total_count;
+  }
+  dds::LivelinessChangedStatus liveliness;
+  if (state_reader->get_liveliness_changed_status(liveliness) == ReturnCode_t::RETCODE_OK &&
+      liveliness.not_alive_count_change > 0) {
+    // A robot's state writer lost its liveliness (the robot died or its
+    // network went away): it leaves now, not at the member timeout.
+    leave_member_by_writer(liveliness.last_publication_handle);
+  }
+}
+
+void SwarmNode::Implementation::write_outgoing(double now) {
+  core::SharedRule rule;
+  msg::SharedRule rule_sample;
+  while (out_rules.try_pop(rule)) {
+    to_message(rule, rule_sample);
+    if (rules_writer->write(&rule_sample))
+      add(counts.rules_published);
+    else
+      add(counts.write_failures);
+  }
+  core::SwarmEstimate estimate;
+  msg::LeaderEstimate leader_sample;
+  while (out_estimates.try_pop(estimate)) {
+    to_message(estimate, leader_sample);
+    if (leader_writer->write(&leader_sample))
+      add(counts.estimates_published);
+    else
+      add(counts.write_failures);
+  }
+  RobotStateRecord state;
+  bool fresh_state = false;
+  while (out_states.try_pop(state)) {
+    last_state = state;
+    have_state = true;
+    fresh_state = true;
+  }
+  if (config.listen_only)
+    return;
+  if (!have_state) {
+    // Before the control loop's first state: announce the robot anyway.
+    last_state.robot = config.robot_id;
+    have_state = true;
+    fresh_state = true;
+  }
+  if (fresh_state || now - last_state_written >= kStateRepeatPeriodS) {
+    if (!fresh_state) {
+      last_state.sequence_number += 1;  // a repeat is a new sample
+      last_state.stamp = now;
+    }
+    msg::RobotState state_sample;
+    to_message(last_state, state_sample);
+    if (state_writer->write(&state_sample)) {
+      add(counts.states_published);
+      last_state_written = now;
+    } else {
+      add(counts.write_failures);
+    }
+  }
+}
+
+void SwarmNode::Implementation::join_member(std::uint16_t robot, double now,
+                                            const dds::InstanceHandle_t& writer) {
+  for (std::size_t i = 0; i < member_count; ++i) {
+    if (members[i].robot == robot) {
+      members[i].last_heard = now;
+      members[i].writer = writer;
+      return;
+    }
+  }
+  if (member_count == kMaxSwarmMembers)
+    return;  // full: the swarm is bigger than this node keeps track of
+  members[member_count++] = {robot, now, writer};
+  std::sort(members.begin(), members.begin() + static_cast<std::ptrdiff_t>(member_count),
+            [](const Member& a, const Member& b) { return a.robot < b.robot; });
+  add(counts.members_joined);
+  membership_dirty = true;
+}
+
+void SwarmNode::Implementation::leave_member(std::uint16_t robot) {
+  for (std::size_t i = 0; i < member_count; ++i) {
+    if (members[i].robot != robot)
+      continue;
+    std::move(members.begin() + static_cast<std::ptrdiff_t>(i) + 1,
+              members.begin() + static_cast<std::ptrdiff_t>(member_count),
+              members.begin() + static_cast<std::ptrdiff_t>(i));
+    --member_count;
+    add(counts.members_left);
+    membership_dirty = true;
+    return;
+  }
+}
+
+void SwarmNode::Implementation::leave_member_by_writer(const dds::InstanceHandle_t& writer) {
+  for (std::size_t i = 0; i < member_count; ++i) {
+    if (members[i].writer == writer) {
+      leave_member(members[i].robot);
+      return;
+    }
+  }
+}
+
+void SwarmNode::Implementation::expire_members(double now) {
+  for (std::size_t i = 0; i < member_count;) {
+    if (now - members[i].last_heard > config.member_timeout_s) {
+      leave_member(members[i].robot);
+    } else {
+      ++i;
+    }
+  }
+}
+
+void SwarmNode::Implementation::publish_membership() {
+  if (!membership_dirty)
+    return;
+  membership_dirty = false;
+  // Sequence lock: odd while writing; readers retry on a change.
+  snapshot_version.fetch_add(1, std::memory_order_acq_rel);
+  for (std::size_t i = 0; i < member_count; ++i)
+    snapshot_robots[i].store(members[i].robot, std::memory_order_relaxed);
+  snapshot_count.store(member_count, std::memory_order_relaxed);
+  snapshot_changes.store(counts.members_joined.load() + counts.members_left.load(),
+                         std::memory_order_relaxed);
+  snapshot_version.fetch_add(1, std::memory_order_release);
+}
+
+SwarmNode::SwarmNode(std::unique_ptr<Implementation> implementation)
+    : impl_(std::move(implementation)) {}
+SwarmNode::~SwarmNode() = default;
+
+SwarmNode::CreateResult SwarmNode::create(const SwarmNodeConfig& config) {
+  CreateResult result;
+  if (std::string problem = validate(config); !problem.empty()) {
+    result.error = "swarm node: " + problem;
+    return result;
+  }
+  auto implementation = std::make_unique<Implementation>(config);
+  if (std::string problem = implementation->build(); !problem.empty()) {
+    result.error = "swarm node: " + problem;
+    return result;
+  }
+  result.node = std::unique_ptr<SwarmNode>(new SwarmNode(std::move(implementation)));
+  return result;
+}
+
+bool SwarmNode::publish_rule(const core::SharedRule& rule) noexcept {
+  if (impl_->config.listen_only)
+    return false;
+  core::SharedRule stamped = rule;
+  stamped.origin_robot = impl_->config.robot_id;
+  stamped.sequence_number = impl_->next_rule_sequence;
+  if (!impl_->out_rules.try_push(stamped))
+    return false;
+  ++impl_->next_rule_sequence;
+  return true;
+}
+
+bool SwarmNode::publish_estimate(const core::SwarmEstimate& estimate) noexcept {
+  if (impl_->config.listen_only)
+    return false;
+  core::SwarmEstimate stamped = estimate;
+  stamped.robot = impl_->config.robot_id;
+  stamped.sequence_number = impl_->next_estimate_sequence;
+  if (!impl_->out_estimates.try_push(stamped))
+    return false;
+  ++impl_->next_estimate_sequence;
+  return true;
+}
+
+bool SwarmNode::publish_state(const RobotStateRecord& state) noexcept {
+  if (impl_->config.listen_only)
+    return false;
+  RobotStateRecord stamped = state;
+  stamped.robot = impl_->config.robot_id;
+  stamped.sequence_number = impl_->next_state_sequence;
+  if (!impl_->out_states.try_push(stamped))
+    return false;
+  ++impl_->next_state_sequence;
+  return true;
+}
+
+bool SwarmNode::take_rule(core::SharedRule& rule) noexcept {
+  return impl_->in_rules.try_pop(rule);
+}
+
+bool SwarmNode::take_estimate(core::SwarmEstimate& estimate) noexcept {
+  return impl_->in_estimates.try_pop(estimate);
+}
+
+MembershipSnapshot SwarmNode::members() const noexcept {
+  MembershipSnapshot snapshot;
+  for (;;) {
+    const std::uint64_t before = impl_->snapshot_version.load(std::memory_order_acquire);
+    if ((before & 1U) != 0U)
+      continue;
+    snapshot.count =
+        std::min(impl_->snapshot_count.load(std::memory_order_relaxed), kMaxSwarmMembers);
+    for (std::size_t i = 0; i < snapshot.count; ++i)
+      snapshot.robots[i] = impl_->snapshot_robots[i].load(std::memory_order_relaxed);
+    snapshot.changes = impl_->snapshot_changes.load(std::memory_order_relaxed);
+    std::atomic_thread_fence(std::memory_order_acquire);
+    if (impl_->snapshot_version.load(std::memory_order_relaxed) == before)
+      return snapshot;
+  }
+}
+
+SwarmNodeCounters SwarmNode::counters() const noexcept {
+  const auto& c = impl_->counts;
+  SwarmNodeCounters out;
+  out.rules_published = c.rules_published.load();
+  out.rules_received = c.rules_received.load();
+  for (std::size_t i = 0; i < kRuleRejectionKinds; ++i)
+    out.rules_rejected[i] = c.rules_rejected[i].load();
+  out.rules_dropped_outgoing = impl_->out_rules.dropped();
+  out.rules_dropped_incoming = impl_->in_rules.dropped();
+  out.estimates_published = c.estimates_published.load();
+  out.estimates_received = c.estimates_received.load();
+  for (std::size_t i = 0; i < kSampleRejectionKinds; ++i) {
+    out.estimates_rejected[i] = c.estimates_rejected[i].load();
+    out.states_rejected[i] = c.states_rejected[i].load();
+  }
+  out.estimates_dropped_outgoing = impl_->out_estimates.dropped();
+  out.estimates_dropped_incoming = impl_->in_estimates.dropped();
+  out.states_published = c.states_published.load();
+  out.states_received = c.states_received.load();
+  out.states_dropped_outgoing = impl_->out_states.dropped();
+  out.leader_deadlines_missed = c.leader_deadlines_missed.load();
+  out.write_failures = c.write_failures.load();
+  out.members_joined = c.members_joined.load();
+  out.members_left = c.members_left.load();
+  return out;
+}
+
+std::uint16_t SwarmNode::robot_id() const noexcept {
+  return impl_->config.robot_id;
+}
+
+}  // namespace swarm::transport
