@@ -12,3 +12,21 @@ swarm_add_test(swarm_node_test
   TIMEOUT 120)
 target_compile_definitions(swarm_node_test PRIVATE
   SWARM_PROFILES_FILE="${PROJECT_SOURCE_DIR}/transport/profiles/swarm_profiles.xml")
+
+# A stand-in robot process (one SwarmNode) for the multi-process tests and
+# the transport benchmark.
+add_executable(swarm_test_robot swarm_test_robot.cpp)
+target_link_libraries(swarm_test_robot PRIVATE swarm::transport swarm::warnings)
+
+# Robot processes: rule exchange between four, a late joiner, SIGKILL and
+# membership, a discovery server.
+swarm_add_test(swarm_processes_test
+  SOURCES swarm_processes_test.cpp
+  LINKS swarm::transport
+  LABELS "transport;dds;multiprocess;host-only"
+  ENVIRONMENT ${SWARM_DDS_TEST_ENVIRONMENT}
+  TIMEOUT 120)
+add_dependencies(swarm_processes_test swarm_test_robot)
+target_compile_definitions(swarm_processes_test PRIVATE
+  SWARM_TEST_ROBOT="$<TARGET_FILE:swarm_test_robot>"
+  SWARM_PROFILES_FILE="${PROJECT_SOURCE_DIR}/transport/profiles/swarm_profiles.xml")
