@@ -33,3 +33,16 @@ target_compile_definitions(swarm_sim_cli PRIVATE
   SWARM_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/tools/plot_run.py")
 target_link_libraries(swarm_sim_cli PRIVATE swarm::sim CLI11::CLI11 nlohmann_json::nlohmann_json
                                             Threads::Threads swarm::warnings)
+
+# The hardware-in-the-loop side of sim that uses transport (DESIGN.md:
+# sim/hil -> transport): the swarm channel over Fast DDS (--transport dds).
+if(SWARM_WITH_DDS)
+  add_library(swarm_sim_hil STATIC src/hil/dds_swarm_channel.cpp)
+  add_library(swarm::sim_hil ALIAS swarm_sim_hil)
+  target_link_libraries(swarm_sim_hil PUBLIC swarm::sim swarm::transport PRIVATE swarm::warnings)
+  set_target_properties(swarm_sim_hil PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(swarm_sim_cli PRIVATE swarm::sim_hil)
+  target_compile_definitions(swarm_sim_cli PRIVATE
+    SWARM_SIM_WITH_DDS=1
+    SWARM_DDS_PROFILES_FILE="${PROJECT_SOURCE_DIR}/transport/profiles/swarm_profiles.xml")
+endif()

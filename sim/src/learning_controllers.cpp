@@ -3,7 +3,7 @@
 #include <algorithm>
 
 #include "swarm/core/population_codec.hpp"
-#include "swarm/sim/shared_rule_board.hpp"
+#include "swarm/sim/swarm_channel.hpp"
 
 namespace swarm::sim {
 
@@ -82,7 +82,7 @@ void NavigationController<N>::update_feasibility(const Observation& o) noexcept 
   mine.at_target = o.reached_goal;
   mine.heard_at = o.time;
   options_.board->publish_estimate(mine);
-  options_.board->hear_estimates(feasibility_);
+  options_.board->hear_estimates(options_.robot, feasibility_);
   fit3_ = core::feasibility_fitness(feasibility_.p_system(o.time));
 }
 

@@ -56,6 +56,9 @@
 #include "swarm/sim/path_planner.hpp"
 #include "swarm/sim/scenario.hpp"
 #include "swarm/sim/shared_rule_board.hpp"
+#ifdef SWARM_SIM_WITH_DDS
+#include "swarm/sim/hil/dds_swarm_channel.hpp"
+#endif
 
 extern char** environ;
 
@@ -94,6 +97,12 @@ void append_number(std::string& out, std::uint64_t value) {
 
 enum class TraceChoice { kAll, kFirstAndLast, kLast, kNone };
 
+#ifdef SWARM_DDS_PROFILES_FILE
+constexpr const char* kDefaultDdsProfiles = SWARM_DDS_PROFILES_FILE;
+#else
+constexpr const char* kDefaultDdsProfiles = "";
+#endif
+
 struct RunOptions {
   std::string scenario_file;
   std::string controller;
@@ -108,6 +117,9 @@ struct RunOptions {
   std::uint32_t trace_every = 1;
   double comm_range = 0.0;
   std::string share = "on";
+  std::string transport = "inprocess";  // inprocess | dds (rules and estimates over Fast DDS)
+  std::uint32_t dds_domain = 0;
+  std::string dds_profiles = kDefaultDdsProfiles;
   std::string load;  // population file every robot starts from
   bool evaluation = false;
   bool save_populations = false;
@@ -196,6 +208,9 @@ struct RunContext {
   std::string controller;
   bool share_rules = true;
   bool evaluation = false;
+  bool dds = false;  // --transport dds
+  std::uint32_t dds_domain = 0;
+  std::string dds_profiles;
   std::vector<std::uint8_t> initial_population;
   std::string populations_dir;  // non-empty: save each robot's population at the end
   std::size_t robots = 0;
@@ -224,7 +239,26 @@ UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
   // The swarm's board (public rule set, arrival estimates): one per unit,
   // i.e. per seed for the controllers that learn (their episodes of a seed
   // run in one unit).
-  auto board = std::make_unique<swarm::sim::SharedRuleBoard>();
+  std::unique_ptr<swarm::sim::SwarmChannel> board;
+  if (context.dds) {
+#ifdef SWARM_SIM_WITH_DDS
+    // One partition per simulated swarm, so that parallel units (--jobs)
+    // and other runs on the domain never hear each other.
+    swarm::sim::DdsChannelSettings settings;
+    settings.domain_id = context.dds_domain;
+    settings.partition = "swarm_sim-" + std::to_string(::getpid()) + "-" +
+                         std::to_string(unit.seed) + "-" + std::to_string(unit.first_episode);
+    settings.profiles_file = context.dds_profiles;
+    auto created = swarm::sim::DdsSwarmChannel::create(context.robots, settings);
+    if (!created) {
+      out.error = "seed " + std::to_string(unit.seed) + ": " + created.error;
+      return out;
+    }
+    board = std::move(created.channel);
+#endif
+  } else {
+    board = std::make_unique<swarm::sim::SharedRuleBoard>();
+  }
   swarm::sim::ControllerContext controller_context;
   controller_context.board = board.get();
   controller_context.share_rules = context.share_rules && !context.evaluation;
@@ -441,6 +475,7 @@ nlohmann::ordered_json summarise(const RunOptions& o, const Scenario& s, std::si
       {"seeds", seeds},
       {"step_limit", step_limit},
       {"share", o.share},
+      {"transport", o.transport},
       {"evaluation", o.evaluation},
       {"loaded_population", o.load},
       {"robot_episodes", rows.size()},
@@ -589,6 +624,16 @@ int execute_run(const RunOptions& o, RunReport& report) {
   context.controller = o.controller;
   context.share_rules = o.share == "on";
   context.evaluation = o.evaluation;
+  context.dds = o.transport == "dds";
+  context.dds_domain = o.dds_domain;
+  context.dds_profiles = o.dds_profiles;
+#ifndef SWARM_SIM_WITH_DDS
+  if (context.dds) {
+    std::fprintf(stderr,
+                 "swarm_sim: --transport dds: this build has no DDS (SWARM_WITH_DDS=OFF)\n");
+    return kExitBadInput;
+  }
+#endif
   if (!o.load.empty()) {
     std::optional<std::vector<std::uint8_t>> bytes = read_file_bytes(o.load);
     if (!bytes) {
@@ -751,6 +796,9 @@ struct ExperimentOptions {
   std::string out;
   std::size_t jobs = 1;
   std::string share = "on";
+  std::string transport = "inprocess";
+  std::uint32_t dds_domain = 0;
+  std::string dds_profiles = kDefaultDdsProfiles;
   std::optional<std::size_t> robots;
   std::optional<std::uint32_t> step_limit;
   std::string trace = "first-last";
@@ -1015,6 +1063,9 @@ int experiment_command(const ExperimentOptions& o, const std::string& command_li
     run.trace = o.trace;
     run.trace_every = o.trace_every;
     run.share = kind->shares_rules ? o.share : "off";
+    run.transport = o.transport;
+    run.dds_domain = o.dds_domain;
+    run.dds_profiles = o.dds_profiles;
     run.progress = o.progress;
     std::fprintf(stderr, "swarm_sim experiment: %s\n", name.c_str());
     RunReport report;
@@ -1170,6 +1221,17 @@ void add_episode_options(CLI::App* command, Options& o) {
       ->capture_default_str();
   command->add_option("--share", o.share, "learning controllers share rules (public rule set)")
       ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  command
+      ->add_option("--transport", o.transport,
+                   "how robots share rules and estimates: inprocess (deterministic) or dds "
+                   "(each robot a Fast DDS node, as on the robots; not bit-reproducible)")
+      ->check(CLI::IsMember({"inprocess", "dds"}))
+      ->capture_default_str();
+  command->add_option("--dds-domain", o.dds_domain, "--transport dds: DDS domain id")
+      ->check(CLI::Range(std::uint32_t{0}, std::uint32_t{232}))
+      ->capture_default_str();
+  command->add_option("--dds-profiles", o.dds_profiles, "--transport dds: Fast DDS XML profiles")
       ->capture_default_str();
   command->add_flag("!--no-progress", o.progress, "no progress bar");
 }

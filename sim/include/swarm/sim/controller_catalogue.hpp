@@ -24,14 +24,14 @@ struct ControllerKind {
   bool saves_population = false;  // --save-populations / --load
 };
 
-class SharedRuleBoard;
+class SwarmChannel;
 
 // What a run gives the controllers it makes.
 struct ControllerContext {
   // The swarm's board: learning kinds publish and hear arrival estimates
   // (the leader estimate) on it, and, with share_rules, the XCS kinds share
   // rules through it (swarm_sim --share on). Null: every robot is alone.
-  SharedRuleBoard* board = nullptr;
+  SwarmChannel* board = nullptr;
   bool share_rules = true;
   bool evaluation = false;  // learning kinds: exploit only, no learning
   // Learning kinds: a saved population (core/population_codec.hpp) every

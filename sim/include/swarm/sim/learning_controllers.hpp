@@ -7,7 +7,7 @@
 // control rate); in training it learns while it drives (explore mode,
 // online, multistep), in evaluation it only acts (exploit).
 //
-// Swarm side, through the SharedRuleBoard (in process; DDS on the robots):
+// Swarm side, through the SwarmChannel (in process, or DDS as on the robots):
 // at each decision the robot publishes its arrival estimate (eq. 13: its
 // position, speed and heading against its goal, Sigma = the safety radius
 // R), hears the others', elects the leader and computes P_system (eq. 14)
@@ -30,14 +30,14 @@
 
 namespace swarm::sim {
 
-class SharedRuleBoard;
+class SwarmChannel;
 
 struct LearningControllerOptions {
   bool gradient_descent = true;  // XCS learners: XCS-GD; false: plain XCS
   bool evaluation = false;       // exploit only, no learning
   std::uint64_t seed = 1;
   std::uint32_t robot = 0;           // id of the robot (origin of its rules and estimates)
-  SharedRuleBoard* board = nullptr;  // the swarm's board; null: the robot is alone
+  SwarmChannel* board = nullptr;  // the swarm's board; null: the robot is alone
   bool share_rules = true;           // XCS learners: publish and take rules on the board
   std::span<const std::uint8_t> initial_population;  // XCS learners: a saved population
   core::RuleSharingSettings sharing;

@@ -16,15 +16,15 @@
 
 #include "swarm/core/leader_estimate.hpp"
 #include "swarm/core/learning_navigator.hpp"
+#include "swarm/sim/swarm_channel.hpp"
 
 namespace swarm::sim {
 
-class SharedRuleBoard {
+class SharedRuleBoard final : public SwarmChannel {
  public:
-  using Record = core::XcsNavigator<4096>::Learner::Init;
   static constexpr std::size_t kCapacity = 1024;
 
-  void publish(std::uint32_t origin, std::span<const Record> rules) noexcept {
+  void publish(std::uint32_t origin, std::span<const Record> rules) noexcept override {
     for (const Record& r : rules) {
       Entry& e = ring_[next_ % kCapacity];
       e.origin = origin;
@@ -37,7 +37,7 @@ class SharedRuleBoard {
   // the ring), up to out.size(); advances the cursor past what it returned
   // or skipped. Returns how many it wrote.
   std::size_t read(std::uint32_t reader, std::uint64_t& cursor,
-                   std::span<Record> out) const noexcept {
+                   std::span<Record> out) noexcept override {
     if (next_ > kCapacity && cursor < next_ - kCapacity)
       cursor = next_ - kCapacity;  // overwritten ones are lost
     std::size_t written = 0;
@@ -55,7 +55,7 @@ class SharedRuleBoard {
   // A robot's own arrival estimate (its latest replaces the previous);
   // robots >= kMaxEstimates are ignored.
   static constexpr std::size_t kMaxEstimates = core::SwarmFeasibility::kMaxRobots;
-  void publish_estimate(const core::ArrivalEstimate& estimate) noexcept {
+  void publish_estimate(const core::ArrivalEstimate& estimate) noexcept override {
     if (estimate.robot >= kMaxEstimates)
       return;
     estimates_[estimate.robot] = estimate;
@@ -63,13 +63,14 @@ class SharedRuleBoard {
     estimate_count_ = std::max<std::size_t>(estimate_count_, estimate.robot + 1);
   }
   // A new episode: the estimates of the last one are gone.
-  void clear_estimates() noexcept {
+  void clear_estimates() noexcept override {
     estimate_known_ = {};
     estimate_count_ = 0;
   }
   // Lets `listener` hear every estimate published so far (a robot's own
   // included), stamped with the time it was published.
-  void hear_estimates(core::SwarmFeasibility& listener) const noexcept {
+  void hear_estimates(std::uint32_t /*listener_robot*/,
+                      core::SwarmFeasibility& listener) noexcept override {
     for (std::size_t i = 0; i < estimate_count_; ++i) {
       if (estimate_known_[i])
         listener.hear(estimates_[i]);
