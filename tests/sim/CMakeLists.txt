@@ -23,4 +23,5 @@ swarm_add_test(sim_allocation_test
 add_test(NAME swarm_sim_cli
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/swarm_sim_cli_test.sh $<TARGET_FILE:swarm_sim_cli>
                  ${PROJECT_SOURCE_DIR}/sim/scenarios)
-set_tests_properties(swarm_sim_cli PROPERTIES LABELS "sim:host-only" TIMEOUT 300)
+set_tests_properties(swarm_sim_cli PROPERTIES LABELS "sim:dds:host-only" TIMEOUT 300
+                     ENVIRONMENT "${SWARM_DDS_TEST_ENVIRONMENT}")

@@ -146,6 +146,22 @@ expect_bad_input "unknown controller 'nope'" experiment --scenario "$scenarios/s
 expect_bad_input "listed twice" experiment --scenario "$scenarios/static.yaml" --controllers xcsgd,xcsgd --out "$tmp/x"
 expect_bad_input "empty name" experiment --scenario "$scenarios/static.yaml" --controllers xcsgd, --out "$tmp/x"
 
+# --transport dds: the robots share rules and estimates over Fast DDS (CI
+# runs this test inside a private network namespace; the profile is
+# loopback-only anyway). A build without DDS says so and exits 2.
+if "$sim" run --help | grep -q -- "--transport"; then
+  if "$sim" run --scenario "$scenarios/static.yaml" --controller xcsgd --episodes 2 --robots 3 \
+       --transport dds --out "$tmp/dds" --no-progress > "$tmp/dds.json" 2> "$tmp/dds.err"; then
+    grep -Eq '"transport": ?"dds"' "$tmp/dds/summary.json" || fail "dds run summary: $(cat "$tmp/dds/summary.json")"
+    [ "$(tail -n +2 "$tmp/dds/episodes.csv" | wc -l)" -eq 6 ] || fail "dds run: episodes.csv rows"
+    [ "$failures" -eq 0 ] && echo "ok: run --transport dds"
+  elif grep -q "this build has no DDS" "$tmp/dds.err"; then
+    echo "skip: this build has no DDS"
+  else
+    fail "run --transport dds: $(cat "$tmp/dds.err")"
+  fi
+fi
+
 [ -e "$tmp/x" ] && fail "a rejected run created its output folder"
 if [ "$failures" -ne 0 ]; then
   echo "$failures failure(s)"
