@@ -182,4 +182,10 @@
       </qos>
     </data_reader>
   </profiles>
+  <!-- No intraprocess delivery: several participants in one process (the
+       simulator's robots) deadlock in Fast DDS 2.9's writer-liveliness
+       protocol with it. SwarmNode sets the same in code. -->
+  <library_settings>
+    <intraprocess_delivery>OFF</intraprocess_delivery>
+  </library_settings>
 </dds>

@@ -2,7 +2,9 @@
 
 #include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/common/Locator.h>
+#include <fastrtps/attributes/LibrarySettingsAttributes.h>
 #include <fastrtps/utils/IPLocator.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
 
 #include <algorithm>
 #include <charconv>
@@ -203,6 +205,16 @@ std::string SwarmNode::Implementation::build() {
     const std::lock_guard<std::mutex> lock(load_mutex);
     if (factory->load_XML_profiles_file(config.profiles_file) != ReturnCode_t::RETCODE_OK)
       return "profiles_file: cannot load Fast DDS profiles from '" + config.profiles_file + "'";
+    // No intraprocess delivery: with several participants in one process
+    // (swarm_sim --transport dds, tests), Fast DDS 2.9's writer-liveliness
+    // protocol delivers liveliness assertions into the other participants'
+    // readers under its own lock, and two event threads doing that to each
+    // other deadlock (seen: every thread waiting in
+    // PDP::assert_remote_participant_liveliness / WLPListener). Samples
+    // between participants of one process then go over shared memory.
+    eprosima::fastrtps::LibrarySettingsAttributes library;
+    library.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
+    eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(library);
   }
   dds::DomainParticipantQos participant_qos;
   if (factory->get_participant_qos_from_profile(config.participant_profile, participant_qos) !=
