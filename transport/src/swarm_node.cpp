@@ -304,8 +304,10 @@ void SwarmNode::Implementation::run() {
   wait_set.attach_condition(rules_reader->get_statuscondition());
   wait_set.attach_condition(leader_reader->get_statuscondition());
   wait_set.attach_condition(state_reader->get_statuscondition());
-  const auto period = std::chrono::duration<double>(config.poll_period).count();
-  const eprosima::fastrtps::Duration_t timeout(period);
+  const auto period_us = config.poll_period.count();
+  const eprosima::fastrtps::Duration_t timeout(
+      static_cast<std::int32_t>(period_us / 1'000'000),
+      static_cast<std::uint32_t>(period_us % 1'000'000) * 1000U);
   dds::ConditionSeq active;
   while (running.load(std::memory_order_relaxed)) {
     wait_set.wait(active, timeout);
