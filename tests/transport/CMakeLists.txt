@@ -30,3 +30,12 @@ add_dependencies(swarm_processes_test swarm_test_robot)
 target_compile_definitions(swarm_processes_test PRIVATE
   SWARM_TEST_ROBOT="$<TARGET_FILE:swarm_test_robot>"
   SWARM_PROFILES_FILE="${PROJECT_SOURCE_DIR}/transport/profiles/swarm_profiles.xml")
+
+# swarm_dds end to end: echo and members against swarm_test_robot processes,
+# partitions, a robot joining and leaving, bad usage exit 2, timeout exit 1.
+add_test(NAME swarm_dds_cli
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/swarm_dds_cli_test.sh $<TARGET_FILE:swarm_dds>
+                 $<TARGET_FILE:swarm_test_robot>
+                 ${PROJECT_SOURCE_DIR}/transport/profiles/swarm_profiles.xml)
+set_tests_properties(swarm_dds_cli PROPERTIES LABELS "transport:dds:multiprocess:host-only"
+                     TIMEOUT 120 ENVIRONMENT "${SWARM_DDS_TEST_ENVIRONMENT}")
