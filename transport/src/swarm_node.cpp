@@ -20,6 +20,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 #include "swarm/idl/swarm_messagesPubSubTypes.h"
 #include "swarm/transport/realtime_queue.hpp"
@@ -300,7 +301,8 @@ void SwarmNode::Implementation::run() {
   leader_reader->get_statuscondition().set_enabled_statuses(
       dds::StatusMask::data_available() << dds::StatusMask::requested_deadline_missed());
   state_reader->get_statuscondition().set_enabled_statuses(
-      dds::StatusMask::data_available() << dds::StatusMask::liveliness_changed());
+      dds::StatusMask::data_available()
+      << dds::StatusMask::liveliness_changed() << dds::StatusMask::subscription_matched());
   wait_set.attach_condition(rules_reader->get_statuscondition());
   wait_set.attach_condition(leader_reader->get_statuscondition());
   wait_set.attach_condition(state_reader->get_statuscondition());
@@ -371,12 +373,10 @@ void SwarmNode::Implementation::take_states(double now) {
     if (info.publication_handle == own)
       continue;
     if (!info.valid_data) {
-      // The instance lost its writers or was disposed: that robot left.
-      if (info.instance_state != dds::ALIVE_INSTANCE_STATE) {
-        msg::RobotState key;
-        if (state_reader->get_key_value(&key, info.instance_handle) == ReturnCode_t::RETCODE_OK)
-          leave_member(key.robot());
-      }
+      // A dispose or unregister: that writer's robot left. (Fast DDS 2.9
+      // has no get_key_value; the writer's handle names the robot.)
+      if (info.instance_state != dds::ALIVE_INSTANCE_STATE)
+        leave_member_by_writer(info.publication_handle);
       continue;
     }
     const SampleRejection verdict = validate_state(sample, config.robot_id);
@@ -397,12 +397,32 @@ void SwarmNode::Implementation::follow_statuses() {
         static_cast<std::uint64_t>(deadline.total_count - deadline_missed_seen));
     deadline_missed_seen = deadline.total_count;
   }
+  // A robot whose state writer lost its liveliness (it died, or its network
+  // went away) or is no longer matched (it left: Fast DDS 2.9 writes no
+  // sample for that) leaves now, not at the member timeout. The statuses
+  // merge changes, so every member's writer is checked against the live,
+  // matched ones.
   dds::LivelinessChangedStatus liveliness;
-  if (state_reader->get_liveliness_changed_status(liveliness) == ReturnCode_t::RETCODE_OK &&
-      liveliness.not_alive_count_change > 0) {
-    // A robot's state writer lost its liveliness (the robot died or its
-    // network went away): it leaves now, not at the member timeout.
+  dds::SubscriptionMatchedStatus matched;
+  const bool liveliness_lost =
+      state_reader->get_liveliness_changed_status(liveliness) == ReturnCode_t::RETCODE_OK &&
+      liveliness.not_alive_count_change > 0;
+  const bool unmatched =
+      state_reader->get_subscription_matched_status(matched) == ReturnCode_t::RETCODE_OK &&
+      matched.current_count_change < 0;
+  if (liveliness_lost)
     leave_member_by_writer(liveliness.last_publication_handle);
+  if (unmatched || liveliness_lost) {
+    std::vector<dds::InstanceHandle_t> writers;
+    if (state_reader->get_matched_publications(writers) == ReturnCode_t::RETCODE_OK) {
+      for (std::size_t i = 0; i < member_count;) {
+        if (std::find(writers.begin(), writers.end(), members[i].writer) == writers.end()) {
+          leave_member(members[i].robot);
+        } else {
+          ++i;
+        }
+      }
+    }
   }
 }
 
