@@ -36,9 +36,9 @@ struct LearningControllerOptions {
   bool gradient_descent = true;  // XCS learners: XCS-GD; false: plain XCS
   bool evaluation = false;       // exploit only, no learning
   std::uint64_t seed = 1;
-  std::uint32_t robot = 0;           // id of the robot (origin of its rules and estimates)
+  std::uint32_t robot = 0;        // id of the robot (origin of its rules and estimates)
   SwarmChannel* board = nullptr;  // the swarm's board; null: the robot is alone
-  bool share_rules = true;           // XCS learners: publish and take rules on the board
+  bool share_rules = true;        // XCS learners: publish and take rules on the board
   std::span<const std::uint8_t> initial_population;  // XCS learners: a saved population
   core::RuleSharingSettings sharing;
 };
