@@ -229,7 +229,7 @@ RunResult run_bus(const std::string& directory, std::size_t nodes, std::size_t f
     ReaderReport report;
     if (!read_all(child.results, &report, sizeof report))
       std::abort();
-    std::vector<std::int64_t> samples(report.sample_count);
+    std::vector<std::int64_t> samples(static_cast<std::size_t>(report.sample_count));
     if (!read_all(child.results, samples.data(), samples.size() * sizeof(std::int64_t)))
       std::abort();
     all_samples.insert(all_samples.end(), samples.begin(), samples.end());
@@ -290,7 +290,7 @@ Percentiles run_pipe_baseline(std::size_t readers, std::size_t frames, double ra
   for (Child& child : children) {
     std::uint64_t count = 0;
     read_all(child.results, &count, sizeof count);
-    std::vector<std::int64_t> samples(count);
+    std::vector<std::int64_t> samples(static_cast<std::size_t>(count));
     read_all(child.results, samples.data(), samples.size() * sizeof(std::int64_t));
     all_samples.insert(all_samples.end(), samples.begin(), samples.end());
     ::close(child.results);
@@ -313,14 +313,15 @@ int main(int argc, char** argv) {
     const std::string argument = argv[i];
     const bool has_value = i + 1 < argc;
     if (argument == "--frames" && has_value) {
-      frames = std::strtoull(argv[++i], nullptr, 10);
+      frames = static_cast<std::size_t>(std::strtoull(argv[++i], nullptr, 10));
     } else if (argument == "--rate" && has_value) {
       rate_hz = std::strtod(argv[++i], nullptr);
     } else if (argument == "--nodes" && has_value) {
       node_counts.clear();
       for (std::string list = argv[++i]; !list.empty();) {
         const auto comma = list.find(',');
-        node_counts.push_back(std::strtoull(list.substr(0, comma).c_str(), nullptr, 10));
+        node_counts.push_back(
+            static_cast<std::size_t>(std::strtoull(list.substr(0, comma).c_str(), nullptr, 10)));
         list = comma == std::string::npos ? "" : list.substr(comma + 1);
       }
     } else if (argument == "--json") {

@@ -116,12 +116,13 @@ using IdleHook = std::function<bool()>;
 
 int receive_frames(CanPort& port, const ReceiveOptions& options, const sigset_t& unblocked,
                    const FrameSink& sink, const IdleHook& idle) {
-  const std::optional<std::int64_t> deadline =
-      options.timeout_seconds
-          ? std::optional<std::int64_t>(
-                clock_ns(CLOCK_MONOTONIC) +
-                static_cast<std::int64_t>(std::ceil(*options.timeout_seconds * 1e9)))
-          : std::nullopt;
+  // A flag and a value rather than std::optional: GCC 12 at -O3 for armhf
+  // warns (maybe-uninitialized) on the optional's payload.
+  const bool has_deadline = options.timeout_seconds.has_value();
+  const std::int64_t deadline =
+      has_deadline ? clock_ns(CLOCK_MONOTONIC) +
+                         static_cast<std::int64_t>(std::ceil(*options.timeout_seconds * 1e9))
+                   : 0;
   const auto wanted = options.count.value_or(0);
   std::uint64_t received = 0;
   const auto done = [&] { return options.count && received >= wanted; };
@@ -162,8 +163,8 @@ int receive_frames(CanPort& port, const ReceiveOptions& options, const sigset_t&
       return options.count ? report_short("interrupted") : kExitSuccess;
     timespec wait{};  // zero: only let a pending signal in
     timespec* wait_limit = &wait;
-    if (deadline) {
-      const std::int64_t remaining = *deadline - clock_ns(CLOCK_MONOTONIC);
+    if (has_deadline) {
+      const std::int64_t remaining = deadline - clock_ns(CLOCK_MONOTONIC);
       if (remaining <= 0)
         return options.count ? report_short("timeout") : kExitSuccess;
       if (quiet) {
