@@ -1,14 +1,24 @@
 // A stand-in robot process for the multi-process transport tests and the
-// transport benchmark: one SwarmNode, a 100 Hz loop that publishes rules,
-// its estimate and its state, takes what the others publish, and prints
-// one JSON line per event on stdout (flushed), CLOCK_MONOTONIC seconds in
-// "t":
+// transport benchmark (bench/transport_bench.py): one SwarmNode, a control
+// loop (100 Hz, --loop-hz) that publishes rules, its estimate and its state
+// (every 0.2 s), takes what the others publish, and prints one JSON line
+// per event on stdout (flushed), CLOCK_MONOTONIC seconds in "t":
 //   {"event":"ready","robot":R,"t":...}
 //   {"event":"joined"|"left","robot":R,"member":M,"t":...}
+//   {"event":"publishing","robot":R,"members":M,"t":...}  (first rule due, --rules K > 0)
+//   {"event":"published_all","robot":R,"published":P,"attempted":A,"t":...}  (K attempted)
 //   {"event":"rule","robot":R,"origin":O,"sequence":S,"latency_us":L,"t":...}   (--print-rules)
 //   {"event":"summary","robot":R,"rules_by_origin":{...},"members":[...],...}
-// The rule's latency is its receipt time minus the publisher's stamp, which
-// it carries in policy_parameters[0] (CLOCK_MONOTONIC s; one host only).
+// The rule's latency is its receipt in this control loop (take_rule) minus
+// the publisher's stamp taken just before publish_rule, which the rule
+// carries in policy_parameters[0] (CLOCK_MONOTONIC s; one host only); it
+// includes up to one loop period of this robot. --latency-out FILE writes
+// every received rule's origin, sequence, latency and receipt time as CSV
+// at exit instead of one stdout line each (kept in memory meanwhile).
+// Rules start --start-delay-ms after start-up, or, with --wait-members N,
+// that long after this robot first sees N other members. A rule due while
+// the loop was late is published in that loop (a burst); a full outgoing
+// queue skips it (counted in "attempted", not in "published").
 // Runs until --run-s passes or SIGTERM/SIGINT; exit 0, or 2 on bad flags.
 #include <atomic>
 #include <chrono>
@@ -19,6 +29,7 @@
 #include <map>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "swarm/transport/swarm_node.hpp"
 
@@ -39,7 +50,8 @@ int usage(const char* problem) {
                "swarm_test_robot: %s\n"
                "usage: swarm_test_robot --robot N --domain D --profiles FILE [--partition P]\n"
                "  [--participant-profile NAME] [--discovery-server ADDR:PORT] [--rules K]\n"
-               "  [--rule-period-ms M] [--start-delay-ms M] [--run-s S] [--print-rules]\n",
+               "  [--rule-period-ms M] [--start-delay-ms M] [--wait-members N] [--run-s S]\n"
+               "  [--loop-hz H] [--print-rules] [--latency-out FILE]\n",
                problem);
   return 2;
 }
@@ -55,6 +67,9 @@ int main(int argc, char** argv) {
   double start_delay_s = 0.0;
   double run_s = 10.0;
   bool print_rules = false;
+  double loop_hz = 100.0;
+  std::size_t wait_members = 0;
+  std::string latency_out;
   for (int i = 1; i < argc; ++i) {
     const std::string flag = argv[i];
     const bool has_value = i + 1 < argc;
@@ -79,6 +94,12 @@ int main(int argc, char** argv) {
       start_delay_s = std::strtod(argv[++i], nullptr) / 1000.0;
     } else if (flag == "--run-s" && has_value) {
       run_s = std::strtod(argv[++i], nullptr);
+    } else if (flag == "--wait-members" && has_value) {
+      wait_members = std::strtoul(argv[++i], nullptr, 10);
+    } else if (flag == "--loop-hz" && has_value) {
+      loop_hz = std::strtod(argv[++i], nullptr);
+    } else if (flag == "--latency-out" && has_value) {
+      latency_out = value();
     } else if (flag == "--print-rules") {
       print_rules = true;
     } else {
@@ -87,6 +108,18 @@ int main(int argc, char** argv) {
   }
   if (config.robot_id == 0)
     return usage("--robot must be 1..65535");
+  if (!(loop_hz >= 1.0 && loop_hz <= 10000.0))
+    return usage("--loop-hz must be 1..10000");
+  if (!(rule_period_s > 0.0))
+    return usage("--rule-period-ms must be positive");
+  if (wait_members > swarm::transport::kMaxSwarmMembers)
+    return usage("--wait-members must be 0..64");
+  std::FILE* latency_file = nullptr;
+  if (!latency_out.empty()) {
+    latency_file = std::fopen(latency_out.c_str(), "w");
+    if (latency_file == nullptr)
+      return usage(("cannot write --latency-out " + latency_out).c_str());
+  }
   std::signal(SIGTERM, on_signal);
   std::signal(SIGINT, on_signal);
   auto created = swarm::transport::SwarmNode::create(config);
@@ -99,17 +132,41 @@ int main(int argc, char** argv) {
   std::printf("{\"event\":\"ready\",\"robot\":%u,\"t\":%.6f}\n", robot, monotonic_seconds());
   std::fflush(stdout);
 
+  struct Receipt {
+    std::uint16_t origin;
+    std::uint64_t sequence;
+    double latency_s;
+    double received;
+  };
+  std::vector<Receipt> receipts;
+  if (latency_file != nullptr)
+    receipts.reserve(1U << 20U);  // grows beyond that (a test tool)
   std::map<unsigned, long> rules_by_origin;
   swarm::transport::MembershipSnapshot known;
   const double start = monotonic_seconds();
+  bool rules_scheduled = wait_members == 0;
   double next_rule = start + start_delay_s;
   double next_estimate = start;
   long published = 0;
-  auto period = std::chrono::milliseconds(10);
+  long attempted = 0;
+  bool announced_publishing = false;
+  long long loop_overruns = 0;
+  const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(1.0 / loop_hz));
   auto wake = std::chrono::steady_clock::now();
   while (!stop_requested.load() && monotonic_seconds() - start < run_s) {
     const double now = monotonic_seconds();
-    while (published < rules_to_publish && now >= next_rule) {
+    if (!rules_scheduled && node.members().count >= wait_members) {
+      rules_scheduled = true;
+      next_rule = now + start_delay_s;
+    }
+    if (rules_scheduled && !announced_publishing && attempted < rules_to_publish &&
+        now >= next_rule) {
+      announced_publishing = true;
+      std::printf("{\"event\":\"publishing\",\"robot\":%u,\"members\":%zu,\"t\":%.6f}\n", robot,
+                  node.members().count, now);
+    }
+    while (rules_scheduled && attempted < rules_to_publish && now >= next_rule) {
       swarm::core::SharedRule rule;
       rule.condition_length = 22;
       rule.condition_care[0] = static_cast<std::uint64_t>(published) & 0x3fffffU;
@@ -124,7 +181,14 @@ int main(int argc, char** argv) {
       rule.policy_parameters[0] = monotonic_seconds();
       if (node.publish_rule(rule))
         ++published;
+      ++attempted;
       next_rule += rule_period_s;
+      if (attempted == rules_to_publish) {
+        std::printf(
+            "{\"event\":\"published_all\",\"robot\":%u,\"published\":%ld,\"attempted\":%ld,"
+            "\"t\":%.6f}\n",
+            robot, published, attempted, monotonic_seconds());
+      }
     }
     if (now >= next_estimate) {
       swarm::core::SwarmEstimate estimate;
@@ -140,6 +204,11 @@ int main(int argc, char** argv) {
     swarm::core::SharedRule rule;
     while (node.take_rule(rule)) {
       ++rules_by_origin[rule.origin_robot];
+      if (latency_file != nullptr) {
+        const double received = monotonic_seconds();
+        receipts.push_back({rule.origin_robot, rule.sequence_number,
+                            received - rule.policy_parameters[0], received});
+      }
       if (print_rules) {
         const double received = monotonic_seconds();
         std::printf(
@@ -169,7 +238,18 @@ int main(int argc, char** argv) {
     known = members;
     std::fflush(stdout);
     wake += period;
+    if (std::chrono::steady_clock::now() > wake)
+      ++loop_overruns;  // this loop ran past its deadline: the next one starts late
     std::this_thread::sleep_until(wake);
+  }
+  if (latency_file != nullptr) {
+    std::fprintf(latency_file, "origin,sequence,latency_us,t\n");
+    for (const Receipt& receipt : receipts) {
+      std::fprintf(latency_file, "%u,%llu,%.1f,%.6f\n", static_cast<unsigned>(receipt.origin),
+                   static_cast<unsigned long long>(receipt.sequence), receipt.latency_s * 1e6,
+                   receipt.received);
+    }
+    std::fclose(latency_file);
   }
   const auto counters = node.counters();
   std::printf("{\"event\":\"summary\",\"robot\":%u,\"published\":%ld,\"rules_by_origin\":{", robot,
@@ -184,12 +264,15 @@ int main(int argc, char** argv) {
     std::printf("%s%u", i == 0 ? "" : ",", static_cast<unsigned>(known.robots[i]));
   std::printf(
       "],\"rules_published\":%llu,\"rules_received\":%llu,\"rules_rejected\":%llu,"
-      "\"rules_dropped_incoming\":%llu,\"rules_dropped_outgoing\":%llu,\"t\":%.6f}\n",
+      "\"rules_dropped_incoming\":%llu,\"rules_dropped_outgoing\":%llu,\"rules_attempted\":%ld,"
+      "\"write_failures\":%llu,\"loop_hz\":%.1f,\"loop_overruns\":%lld,\"t\":%.6f}\n",
       static_cast<unsigned long long>(counters.rules_published),
       static_cast<unsigned long long>(counters.rules_received),
       static_cast<unsigned long long>(counters.rules_rejected_total()),
       static_cast<unsigned long long>(counters.rules_dropped_incoming),
-      static_cast<unsigned long long>(counters.rules_dropped_outgoing), monotonic_seconds());
+      static_cast<unsigned long long>(counters.rules_dropped_outgoing), attempted,
+      static_cast<unsigned long long>(counters.write_failures), loop_hz, loop_overruns,
+      monotonic_seconds());
   std::fflush(stdout);
   return 0;
 }
