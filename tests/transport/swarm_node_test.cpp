@@ -314,14 +314,18 @@ TEST(SwarmNode, HostileSamplesAreRejectedByKindAndNeverReachTheRobot) {
     ASSERT_TRUE(rogue.rules_->write(&sample));
   }
   msg::SharedRule fine = good_sample(9);
-  ASSERT_TRUE(rogue.rules_->write(&fine));  // one good rule proves the path works
-  const auto got = take_all_rules(*robot, 1);
+  ASSERT_TRUE(rogue.rules_->write(&fine));  // good rules prove the path works
+  fine.sequence_number(5);                  // 1..4 never sent: counted as lost
+  fine.action(3);
+  ASSERT_TRUE(rogue.rules_->write(&fine));
+  const auto got = take_all_rules(*robot, 2);
   ASSERT_TRUE(wait_until([&] {
     return robot->counters().rules_rejected_total() == hostile.size();
   })) << "rejected "
       << robot->counters().rules_rejected_total() << " of " << hostile.size();
-  ASSERT_EQ(got.size(), 1U);
+  ASSERT_EQ(got.size(), 2U);
   EXPECT_EQ(got[0].origin_robot, 9);
+  EXPECT_EQ(robot->counters().rules_lost_in_transit, 4U);
   const SwarmNodeCounters counters = robot->counters();
   for (const auto& [why, sample] : hostile)
     EXPECT_EQ(counters.rules_rejected[static_cast<std::size_t>(why)], 1U) << describe(why);
@@ -387,6 +391,7 @@ TEST(SwarmNode, ControlLoopSideAllocatesNothingAndFullQueuesDrop) {
   const long after = swarm::testing::heap_operations_on_this_thread();
   EXPECT_EQ(after - before, 0) << "heap operations on the control loop's thread";
   EXPECT_EQ(taken, 30U);
+  EXPECT_EQ(robot->counters().rules_lost_in_transit, 0U);
   EXPECT_GT(seen, 0U);
   // 10,000 rules into a queue of 64 that the communication thread drains
   // every millisecond: most are dropped, and every drop is counted.

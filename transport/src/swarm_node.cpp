@@ -138,6 +138,7 @@ struct SwarmNode::Implementation {
   void take_states(double now);
   void follow_statuses();
   void write_outgoing(double now);
+  void count_sequence_gap(std::uint16_t origin, std::uint64_t sequence) noexcept;
   void join_member(std::uint16_t robot, double now, const dds::InstanceHandle_t& writer);
   void leave_member(std::uint16_t robot);
   void leave_member_by_writer(const dds::InstanceHandle_t& writer);
@@ -177,7 +178,15 @@ struct SwarmNode::Implementation {
     std::array<std::atomic<std::uint64_t>, kSampleRejectionKinds> states_rejected{};
     std::atomic<std::uint64_t> leader_deadlines_missed{0}, write_failures{0};
     std::atomic<std::uint64_t> members_joined{0}, members_left{0};
+    std::atomic<std::uint64_t> rules_lost_in_transit{0};
   } counts;
+
+  struct OriginSequence {
+    std::uint16_t origin = 0;
+    std::uint64_t next = 0;
+  };
+  std::array<OriginSequence, kMaxSwarmMembers> origins{};
+  std::size_t origin_count = 0;
 
   // Membership: the communication thread's table, and the snapshot it
   // publishes to other threads (a sequence lock over atomics).
@@ -341,9 +350,35 @@ void SwarmNode::Implementation::take_rules(double /*now*/) {
     }
     core::SharedRule rule;
     from_message(sample, rule);
+    count_sequence_gap(rule.origin_robot, rule.sequence_number);
     if (in_rules.try_push(rule))
       add(counts.rules_received);
   }
+}
+
+// Each origin numbers its rules 0, 1, 2, ...: a jump forward is rules that
+// never reached this robot (its reader history of 32 per origin overwritten
+// while this thread stalled, or lost on the way). A jump back is a robot
+// that restarted.
+void SwarmNode::Implementation::count_sequence_gap(std::uint16_t origin,
+                                                   std::uint64_t sequence) noexcept {
+  OriginSequence* slot = nullptr;
+  for (std::size_t i = 0; i < origin_count; ++i) {
+    if (origins[i].origin == origin) {
+      slot = &origins[i];
+      break;
+    }
+  }
+  if (slot == nullptr) {
+    if (origin_count == origins.size())
+      return;  // more origins than tracked: no gap count for the rest
+    slot = &origins[origin_count++];
+    slot->origin = origin;
+    slot->next = sequence;  // the first one heard (a late joiner starts anywhere)
+  }
+  if (sequence > slot->next)
+    add(counts.rules_lost_in_transit, sequence - slot->next);
+  slot->next = sequence + 1;
 }
 
 void SwarmNode::Implementation::take_estimates() {
@@ -645,6 +680,7 @@ SwarmNodeCounters SwarmNode::counters() const noexcept {
   out.write_failures = c.write_failures.load();
   out.members_joined = c.members_joined.load();
   out.members_left = c.members_left.load();
+  out.rules_lost_in_transit = c.rules_lost_in_transit.load();
   return out;
 }
 

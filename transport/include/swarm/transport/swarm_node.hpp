@@ -73,6 +73,10 @@ struct SwarmNodeCounters {
   std::array<std::uint64_t, kRuleRejectionKinds> rules_rejected{};  // by RuleRejection
   std::uint64_t rules_dropped_outgoing = 0;                         // control loop's queue was full
   std::uint64_t rules_dropped_incoming = 0;  // control loop did not take them in time
+  // Gaps in an origin's sequence numbers: rules that never reached this
+  // robot (its reader's history of 32 per origin overwritten while the
+  // communication thread stalled, or lost on the way).
+  std::uint64_t rules_lost_in_transit = 0;
   std::uint64_t estimates_published = 0;
   std::uint64_t estimates_received = 0;
   std::array<std::uint64_t, kSampleRejectionKinds> estimates_rejected{};
