@@ -1,13 +1,9 @@
 #include "swarm/transport/swarm_node.hpp"
 
-#include <fastdds/rtps/attributes/ServerAttributes.h>
-#include <fastdds/rtps/common/Locator.h>
 #include <fastrtps/attributes/LibrarySettingsAttributes.h>
-#include <fastrtps/utils/IPLocator.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 
 #include <algorithm>
-#include <charconv>
 #include <fastdds/dds/core/condition/WaitSet.hpp>
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -23,6 +19,7 @@
 #include <vector>
 
 #include "swarm/idl/swarm_messagesPubSubTypes.h"
+#include "swarm/transport/participant_qos.hpp"
 #include "swarm/transport/realtime_queue.hpp"
 #include "swarm/transport/topics.hpp"
 
@@ -33,8 +30,6 @@ namespace rtps = eprosima::fastrtps::rtps;
 
 namespace {
 
-// The GUID prefix of Fast DDS discovery server id 0 (fast-discovery-server -i 0).
-constexpr const char* kDiscoveryServerZeroPrefix = "44.53.00.5f.45.50.52.4f.53.49.4d.41";
 // The communication thread repeats the last state this often when the
 // control loop published none, so that the membership does not depend on
 // the control loop's rate.
@@ -42,25 +37,6 @@ constexpr double kStateRepeatPeriodS = 0.5;
 
 double monotonic_seconds() noexcept {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-// "ADDRESS:PORT" -> a UDPv4 locator; false if malformed.
-bool parse_server(const std::string& text, rtps::Locator_t& locator) {
-  const auto colon = text.rfind(':');
-  if (colon == std::string::npos || colon == 0)
-    return false;
-  const std::string address = text.substr(0, colon);
-  unsigned port = 0;
-  const char* first = text.data() + colon + 1;
-  const char* last = text.data() + text.size();
-  const auto [end, error] = std::from_chars(first, last, port);
-  if (error != std::errc{} || end != last || port == 0 || port > 65535)
-    return false;
-  locator.kind = LOCATOR_KIND_UDPv4;
-  if (!eprosima::fastrtps::rtps::IPLocator::setIPv4(locator, address))
-    return false;
-  locator.port = port;
-  return true;
 }
 
 template <typename Counter>
@@ -88,8 +64,7 @@ std::string validate(const SwarmNodeConfig& config) {
   if (config.participant_profile.empty())
     return "participant_profile: must name a participant profile of the profiles file";
   if (!config.discovery_server.empty()) {
-    rtps::Locator_t locator;
-    if (!parse_server(config.discovery_server, locator))
+    if (!is_discovery_server_address(config.discovery_server))
       return "discovery_server: expected ADDRESS:PORT, got '" + config.discovery_server + "'";
   }
   if (config.queue_depth < 1 || config.queue_depth > 65536)
@@ -233,17 +208,8 @@ std::string SwarmNode::Implementation::build() {
            config.profiles_file;
   }
   participant_qos.name("swarm robot " + std::to_string(config.robot_id));
-  if (!config.discovery_server.empty()) {
-    rtps::Locator_t locator;
-    parse_server(config.discovery_server, locator);
-    eprosima::fastdds::rtps::RemoteServerAttributes server;
-    server.ReadguidPrefix(kDiscoveryServerZeroPrefix);
-    server.metatrafficUnicastLocatorList.push_back(locator);
-    auto& discovery = participant_qos.wire_protocol().builtin.discovery_config;
-    discovery.discoveryProtocol = rtps::DiscoveryProtocol_t::CLIENT;
-    discovery.m_DiscoveryServers.push_back(server);
-    participant_qos.wire_protocol().builtin.initialPeersList.clear();
-  }
+  if (!config.discovery_server.empty())
+    use_discovery_server(participant_qos, config.discovery_server);  // validated above
   participant = factory->create_participant(config.domain_id, participant_qos);
   if (participant == nullptr)
     return "cannot create the DDS participant (domain " + std::to_string(config.domain_id) + ")";

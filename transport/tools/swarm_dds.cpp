@@ -31,15 +31,11 @@
 // unknown profile); 1 a failure while running, or echo --count ending at
 // --timeout before N samples ("timeout: received K of N samples").
 // Fast DDS's own log goes to stderr, so stdout holds the JSON lines only.
-#include <fastdds/rtps/attributes/ServerAttributes.h>
-#include <fastdds/rtps/common/Locator.h>
-#include <fastrtps/utils/IPLocator.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <array>
 #include <cerrno>
-#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -72,6 +68,7 @@
 
 #include "swarm/core/ternary_format.hpp"
 #include "swarm/idl/swarm_messagesPubSubTypes.h"
+#include "swarm/transport/participant_qos.hpp"
 #include "swarm/transport/rule_validation.hpp"
 #include "swarm/transport/sample_conversion.hpp"
 #include "swarm/transport/swarm_node.hpp"
@@ -95,9 +92,6 @@ constexpr int kExitBadInput = 2;
 constexpr std::uint16_t kToolRobotId = 0;
 // How often the tool looks at the clock and the stop signal.
 constexpr std::chrono::milliseconds kPollPeriod{50};
-// The GUID prefix of Fast DDS discovery server id 0 (fast-discovery-server
-// -i 0), as SwarmNode uses it.
-constexpr const char* kDiscoveryServerZeroPrefix = "44.53.00.5f.45.50.52.4f.53.49.4d.41";
 
 // Set by SIGINT/SIGTERM; a signal handler can touch nothing else.
 volatile std::sig_atomic_t stop_signal = 0;
@@ -144,25 +138,6 @@ struct MembersOptions {
   std::optional<double> timeout_s;
   bool watch = false;
 };
-
-// "ADDRESS:PORT" (IPv4) -> a UDPv4 locator; nullopt if malformed.
-std::optional<eprosima::fastrtps::rtps::Locator_t> parse_server(const std::string& text) {
-  const auto colon = text.rfind(':');
-  if (colon == std::string::npos || colon == 0)
-    return std::nullopt;
-  unsigned port = 0;
-  const char* first = text.data() + colon + 1;
-  const char* last = text.data() + text.size();
-  const auto [end, error] = std::from_chars(first, last, port);
-  if (error != std::errc{} || end != last || port == 0 || port > 65535)
-    return std::nullopt;
-  eprosima::fastrtps::rtps::Locator_t locator;
-  locator.kind = LOCATOR_KIND_UDPv4;
-  if (!eprosima::fastrtps::rtps::IPLocator::setIPv4(locator, text.substr(0, colon)))
-    return std::nullopt;
-  locator.port = port;
-  return locator;
-}
 
 SwarmNodeConfig node_config(const NetworkOptions& network) {
   SwarmNodeConfig config;
@@ -424,15 +399,8 @@ Outcome create_reader(const NetworkOptions& network, const std::string& topic_na
   if (std::string problem = load_profiles(network, qos); !problem.empty())
     return {kExitBadInput, problem};
   qos.name("swarm_dds echo");
-  if (!network.discovery_server.empty()) {
-    eprosima::fastdds::rtps::RemoteServerAttributes server;
-    server.ReadguidPrefix(kDiscoveryServerZeroPrefix);
-    server.metatrafficUnicastLocatorList.push_back(*parse_server(network.discovery_server));
-    auto& discovery = qos.wire_protocol().builtin.discovery_config;
-    discovery.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT;
-    discovery.m_DiscoveryServers.push_back(server);
-    qos.wire_protocol().builtin.initialPeersList.clear();
-  }
+  if (!network.discovery_server.empty())
+    swarm::transport::use_discovery_server(qos, network.discovery_server);  // checked by the flag
   auto* factory = dds::DomainParticipantFactory::get_instance();
   out.participant = factory->create_participant(network.domain, qos);
   if (out.participant == nullptr)
@@ -669,7 +637,9 @@ void add_network_options(CLI::App* command, NetworkOptions& o) {
       ->add_option("--discovery-server", o.discovery_server,
                    "be a client of this Fast DDS discovery server (id 0), IPv4 ADDRESS:PORT")
       ->check([](const std::string& text) {
-        return parse_server(text) ? std::string() : std::string("expected IPv4 ADDRESS:PORT");
+        return swarm::transport::is_discovery_server_address(text)
+                   ? std::string()
+                   : std::string("expected IPv4 ADDRESS:PORT");
       });
 }
 

@@ -25,4 +25,13 @@ struct ParticipantOptions {
 eprosima::fastdds::dds::DomainParticipantQos make_participant_qos(
     const ParticipantOptions& options);
 
+// True if `address` is "ADDRESS:PORT" (IPv4, port 1..65535).
+bool is_discovery_server_address(const std::string& address);
+
+// Makes `qos` a client of the Fast DDS discovery server id 0
+// (fast-discovery-server -i 0 -l ADDRESS -p PORT) at `address`, with no
+// other discovery peers; false (and `qos` unchanged) if it is malformed.
+bool use_discovery_server(eprosima::fastdds::dds::DomainParticipantQos& qos,
+                          const std::string& address);
+
 }  // namespace swarm::transport
