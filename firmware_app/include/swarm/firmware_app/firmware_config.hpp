@@ -1,0 +1,135 @@
+// The onboard program's configuration: one YAML file (firmware_app/config/
+// has a commented example for a robot and one for HIL). Loading is a pure
+// function of the file's text: every field is checked, and the first
+// problem is reported as "FILE:LINE: what is wrong" (firmware_app exits 2).
+// Unknown keys are errors too (a misspelt key must not silently fall back to
+// a default). Relative paths in the file are taken relative to the file's
+// folder.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include "swarm/core/learning_navigator.hpp"
+#include "swarm/core/rule_sharing.hpp"
+#include "swarm/drivers/motor_driver.hpp"
+#include "swarm/drivers/range_sensor_array.hpp"
+
+namespace swarm::firmware_app {
+
+// The navigator's population capacity (compile time; population_size <= it).
+inline constexpr std::size_t kPopulationCapacity = 4096;
+
+struct RobotSection {
+  std::uint16_t id = 1;            // robot.id: 1..65535, the swarm's robot id (DDS key)
+  double radius_m = 0.2;           // robot.radius_m: ranges are measured from the rim
+  std::array<double, 2> goal{};    // robot.goal: [x, y] in metres, arena frame
+  double goal_radius_m = 0.3;      // robot.goal_radius_m: at the goal within this
+};
+
+struct CanSection {
+  std::string port = "socketcan:can0";  // can.port: socketcan:IFACE or sim:NAME[?...]
+  std::uint8_t heartbeat_node = 1;      // can.heartbeat_node: 1..127, id 0x700 + node
+  double heartbeat_period_s = 0.1;      // can.heartbeat_period_s: > 0
+};
+
+struct SensorSection {
+  // sensors.count, sensors.max_range_m, sensors.stale_timeout_s,
+  // sensors.pose_stale_timeout_s (RangeSensorArrayConfig)
+  drivers::RangeSensorArrayConfig array;
+  // sensors.angles_deg: one angle per sensor, degrees counter-clockwise from
+  // the heading, each in [-180, 180]; when absent, `count` sensors evenly
+  // spaced from 0 (straight ahead) counter-clockwise.
+  std::array<double, drivers::kMaxRangeSensors> angles_rad{};
+};
+
+struct DdsSection {
+  bool enabled = true;                                   // dds.enabled
+  std::uint32_t domain = 0;                              // dds.domain: 0..232
+  std::string partition = "swarm";                       // dds.partition: non-empty
+  std::string profiles_file;                             // dds.profiles_file: must exist
+  std::string participant_profile = "swarm.participant"; // dds.participant_profile
+  std::string discovery_server;                          // dds.discovery_server: "" or ADDRESS:PORT
+};
+
+enum class ClockSource : std::uint8_t {
+  kMonotonic,  // control.clock: monotonic (a robot): clock_nanosleep on absolute deadlines
+  kSync,       // control.clock: sync (HIL lock-step): one step per SYNC frame
+};
+
+struct ControlSection {
+  double rate_hz = 100.0;                  // control.rate_hz: 1..10000
+  ClockSource clock = ClockSource::kMonotonic;
+  double sync_timeout_s = 1.0;             // control.sync_timeout_s: no SYNC this long -> fault
+  double state_period_s = 0.1;             // control.state_period_s: swarm/state publication
+};
+
+enum class LearnerMethod : std::uint8_t { kXcsGd, kXcs };
+
+struct LearnerSection {
+  LearnerMethod method = LearnerMethod::kXcsGd;  // learner.method: xcsgd | xcs
+  // learner.population_size (<= kPopulationCapacity), learner.seed,
+  // learner.beta, .gamma, .alpha, .epsilon0, .nu, .theta_ga, .p_hash, .mu,
+  // .p_initial; learner.decision_period_s; learner.explore_start,
+  // .explore_min, .explore_decay; learner.swarm_fitness, learner.shield,
+  // learner.evade. Defaults: core::default_navigator_settings().
+  core::NavigatorSettings navigator = core::default_navigator_settings();
+  bool evaluation = false;   // learner.evaluation: exploit only, no learning
+  bool share_rules = true;   // learner.share_rules
+  // learner.sharing.publish_period_s, .rules_per_publication,
+  // .min_experience, .max_error, .max_taken_per_decision, .fitness_scale
+  core::RuleSharingSettings sharing;
+};
+
+struct PersistenceSection {
+  std::string population_file;  // persistence.population_file: "" = do not persist
+  double save_interval_s = 30.0;  // persistence.save_interval_s: >= 1
+};
+
+struct SafetySection {
+  // safety.max_speed_mps, .max_omega_radps, .max_acceleration_mps2,
+  // .max_angular_acceleration_radps2, .max_command_interval_s (MotorLimits)
+  drivers::MotorLimits motor;
+  // safety.resume_after_s: healthy this long after a fault before driving again.
+  double resume_after_s = 0.5;
+  // safety.min_range_m: a reading closer than this (from the rim) is a
+  // proximity fault (safe stop) until it clears; 0 disables.
+  double min_range_m = 0.0;
+};
+
+struct RealtimeSection {
+  bool lock_memory = true;     // realtime.lock_memory: mlockall(MCL_CURRENT | MCL_FUTURE)
+  int fifo_priority = 0;       // realtime.fifo_priority: 0 = SCHED_OTHER, 1..99 SCHED_FIFO
+  int cpu = -1;                // realtime.cpu: -1 = any, else the CPU to pin the control thread to
+  bool require = false;        // realtime.require: fail at start instead of warning and falling back
+};
+
+struct FirmwareConfig {
+  std::string source_path;  // the file it was read from
+  RobotSection robot;
+  CanSection can;
+  SensorSection sensors;
+  DdsSection dds;
+  ControlSection control;
+  LearnerSection learner;
+  PersistenceSection persistence;
+  SafetySection safety;
+  RealtimeSection realtime;
+};
+
+struct ConfigResult {
+  FirmwareConfig config;
+  std::string error;  // "FILE:LINE: what is wrong"; empty on success
+  explicit operator bool() const noexcept { return error.empty(); }
+};
+
+// Parses and validates `text` as read from `path` (path names the file in
+// messages and anchors relative paths).
+ConfigResult parse_firmware_config(std::string_view text, const std::string& path);
+// Reads the file and parses it; an unreadable file is "FILE: cannot read: why".
+ConfigResult load_firmware_config(const std::string& path);
+
+}  // namespace swarm::firmware_app
