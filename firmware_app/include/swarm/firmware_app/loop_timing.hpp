@@ -89,6 +89,6 @@ struct RealtimeOutcome {
 void lock_process_memory(bool wanted, RealtimeOutcome& outcome);
 // SCHED_FIFO and affinity for the calling thread (call on the control thread
 // before its first step). Falls back to what is permitted and says why.
-void apply_thread_realtime(const RealtimeRequest& request, RealtimeOutcome& outcome) noexcept;
+void apply_thread_realtime(const RealtimeRequest& request, RealtimeOutcome& outcome);
 
 }  // namespace swarm::firmware_app
