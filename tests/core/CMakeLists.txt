@@ -41,3 +41,7 @@ swarm_add_test(core_scan_motion_test
   SOURCES scan_motion_test.cpp
   LINKS swarm::core
   LABELS core)
+swarm_add_test(core_robot_controller_test
+  SOURCES robot_controller_test.cpp
+  LINKS swarm::core swarm::test_allocation_counter
+  LABELS core)

@@ -3,7 +3,6 @@
 #include <thread>
 
 #include "swarm/core/navigation_encoding.hpp"
-#include "swarm/core/shared_rule.hpp"
 
 namespace swarm::sim {
 
@@ -33,6 +32,9 @@ DdsSwarmChannel::CreateResult DdsSwarmChannel::create(std::size_t robots,
       return result;
     }
     channel->robots_[i].node = std::move(created.node);
+    channel->robots_[i].link = std::make_unique<transport::SwarmNodeLink<Record>>(
+        *channel->robots_[i].node, static_cast<std::uint16_t>(core::kNavigationConditionBits),
+        transport::EstimateClock::kSender);
   }
   // Wait for discovery: rules published before the others match are kept
   // (transient local), but estimates of the first decisions would be lost.
@@ -56,75 +58,36 @@ DdsSwarmChannel::CreateResult DdsSwarmChannel::create(std::size_t robots,
 }
 
 void DdsSwarmChannel::publish(std::uint32_t origin, std::span<const Record> rules) noexcept {
-  if (origin >= robots_.size())
-    return;
-  Robot& robot = robots_[origin];
-  for (const Record& record : rules) {
-    const core::SharedRule rule = core::to_shared_rule(
-        record, static_cast<std::uint16_t>(origin + 1), robot.published_rules++,
-        static_cast<std::uint16_t>(core::kNavigationConditionBits));
-    robot.node->publish_rule(rule);
-  }
+  if (origin < robots_.size())
+    robots_[origin].link->publish_rules(rules);
 }
 
 std::size_t DdsSwarmChannel::read(std::uint32_t reader, std::uint64_t& /*cursor*/,
                                   std::span<Record> out) noexcept {
-  if (reader >= robots_.size())
-    return 0;
-  transport::SwarmNode& node = *robots_[reader].node;
-  std::size_t written = 0;
-  core::SharedRule rule;
-  while (written < out.size() && node.take_rule(rule)) {
-    if (core::from_shared_rule(rule, static_cast<std::uint16_t>(core::kNavigationConditionBits),
-                               out[written])) {
-      ++written;
-    }
-  }
-  return written;
+  return reader < robots_.size() ? robots_[reader].link->take_rules(out) : 0;
 }
 
 void DdsSwarmChannel::publish_estimate(const core::ArrivalEstimate& estimate) noexcept {
   if (estimate.robot >= robots_.size())
     return;
-  Robot& robot = robots_[estimate.robot];
-  robot.heard[estimate.robot] = estimate;  // a robot hears itself at once
-  robot.known[estimate.robot] = true;
   core::SwarmEstimate sample;
   sample.stamp = estimate.heard_at;
   sample.time_to_target = estimate.time_to_target;
   sample.at_target = estimate.at_target;
-  robot.node->publish_estimate(sample);
+  robots_[estimate.robot].link->publish_estimate(sample);
 }
 
 void DdsSwarmChannel::clear_estimates() noexcept {
-  for (Robot& robot : robots_) {
-    core::SwarmEstimate stale;
-    while (robot.node->take_estimate(stale)) {
-    }
-    robot.known = {};
-  }
+  for (Robot& robot : robots_)
+    robot.link->clear_estimates();
 }
 
 void DdsSwarmChannel::hear_estimates(std::uint32_t listener_robot,
                                      core::SwarmFeasibility& listener) noexcept {
-  if (listener_robot >= robots_.size())
-    return;
-  Robot& robot = robots_[listener_robot];
-  core::SwarmEstimate sample;
-  while (robot.node->take_estimate(sample)) {
-    const std::size_t index = static_cast<std::size_t>(sample.robot) - 1;  // DDS ids are 1-based
-    if (sample.robot == 0 || index >= kMaxRobots)
-      continue;
-    // Stamped with the sender's time: the simulation's clock, shared by
-    // every robot of the run.
-    robot.heard[index] = {static_cast<std::uint32_t>(index), sample.time_to_target,
-                          sample.at_target, sample.stamp};
-    robot.known[index] = true;
-  }
-  for (std::size_t i = 0; i < kMaxRobots; ++i) {
-    if (robot.known[i])
-      listener.hear(robot.heard[i]);
-  }
+  // Stamped with the sender's time: the simulation's clock, shared by every
+  // robot of the run.
+  if (listener_robot < robots_.size())
+    robots_[listener_robot].link->hear_estimates(listener, 0.0);
 }
 
 transport::SwarmNodeCounters DdsSwarmChannel::counters() const noexcept {

@@ -112,6 +112,7 @@ struct NavigationObservation {
   double x = 0.0;
   double y = 0.0;
   double heading = 0.0;  // rad
+  double speed = 0.0;    // m/s, forward (for the arrival estimate, eq. 13)
   double goal_x = 0.0;
   double goal_y = 0.0;
   double time = 0.0;          // s

@@ -1,30 +1,21 @@
-// The learning controllers of swarm_sim: the core's learning navigator
-// (core/learning_navigator.hpp) behind the simulator's controller
-// interface, with XCS-GD, plain XCS, the paper's strength-based LCS or
-// tabular Q-learning as the learner. It decides every decision_period
-// seconds and holds the command in between, deciding at once when the
-// safety shield no longer allows the held primitive (the shield runs at the
-// control rate); in training it learns while it drives (explore mode,
-// online, multistep), in evaluation it only acts (exploit).
-//
-// Swarm side, through the SwarmChannel (in process, or DDS as on the robots):
-// at each decision the robot publishes its arrival estimate (eq. 13: its
-// position, speed and heading against its goal, Sigma = the safety radius
-// R), hears the others', elects the leader and computes P_system (eq. 14)
-// and fit3 (eq. 15). fit3 gates the GA (eq. 16, when the navigator's
-// swarm_fitness is on) and rule publication. The XCS learners also share
-// rules when the run shares (the public rule set); the LCS and Q-learning
-// baselines do not (their rules have no accuracy to vouch for them).
+// The learning controllers of swarm_sim: the core robot controller
+// (core/robot_controller.hpp, the same one the firmware runs) behind the
+// simulator's controller interface, with XCS-GD, plain XCS, the paper's
+// strength-based LCS or tabular Q-learning as the learner. In training it
+// learns while it drives (explore mode, online, multistep), in evaluation it
+// only acts (exploit). The swarm side (arrival estimates, eqs. 13-15, and
+// the public rule set) goes through the SwarmChannel: in process, or DDS as
+// on the robots.
 #pragma once
 
 #include <array>
 #include <cstdint>
 #include <memory>
 #include <span>
-#include <type_traits>
 
 #include "swarm/core/leader_estimate.hpp"
 #include "swarm/core/learning_navigator.hpp"
+#include "swarm/core/robot_controller.hpp"
 #include "swarm/core/rule_sharing.hpp"
 #include "swarm/sim/controller.hpp"
 
@@ -43,18 +34,21 @@ struct LearningControllerOptions {
   core::RuleSharingSettings sharing;
 };
 
-// A robot's side of the public rule set (XCS learners only).
-template <class Learner, bool Shares>
-struct RuleSharingState {
-  explicit RuleSharingState(const core::RuleSharingSettings&) noexcept {}
-};
-template <class Learner>
-struct RuleSharingState<Learner, true> {
-  explicit RuleSharingState(const core::RuleSharingSettings& settings) noexcept
-      : sharer(settings) {}
-  core::RuleSharer<Learner> sharer;
-  std::uint64_t cursor = 0;
-  std::array<typename Learner::Init, core::kMaxRulesPerPublication> buffer{};
+// One robot's view of a SwarmChannel (which serves the whole swarm), as the
+// core robot controller's link.
+class ChannelLink final : public core::RobotSwarmLink {
+ public:
+  ChannelLink(SwarmChannel* channel, std::uint32_t robot) noexcept
+      : channel_(channel), robot_(robot) {}
+  void publish_rules(std::span<const core::SharedRuleRecord> rules) noexcept override;
+  std::size_t take_rules(std::span<core::SharedRuleRecord> out) noexcept override;
+  void publish_estimate(const core::SwarmEstimate& mine) noexcept override;
+  void hear_estimates(core::SwarmFeasibility& listener, double now) noexcept override;
+
+ private:
+  SwarmChannel* channel_;
+  std::uint32_t robot_;
+  std::uint64_t cursor_ = 0;  // the robot's bookmark in the channel's rules
 };
 
 template <class NavigatorType>
@@ -62,8 +56,7 @@ class NavigationController final : public RobotController {
  public:
   using Navigator = NavigatorType;
   using Learner = typename Navigator::Learner;
-  static constexpr bool kSharesRules =
-      std::is_same_v<typename Navigator::LearnerParameters, core::XcsParameters>;
+  using Core = core::RobotController<Navigator>;
 
   explicit NavigationController(const LearningControllerOptions& options);
   ~NavigationController() override;
@@ -72,23 +65,18 @@ class NavigationController final : public RobotController {
   MotionCommand decide(const Observation& observation) override;
   void finish_episode(const Observation& last) override;
 
-  Navigator* navigator() noexcept { return navigator_.get(); }
+  // Null before the first episode.
+  Navigator* navigator() noexcept { return core_ ? &core_->navigator() : nullptr; }
   // fit3 (eq. 15) at the last decision.
-  double feasibility() const noexcept { return fit3_; }
+  double feasibility() const noexcept { return core_ ? core_->feasibility() : 1.0; }
 
  private:
   core::NavigationObservation convert(const Observation& o) const noexcept;
-  void update_feasibility(const Observation& o) noexcept;
-  void share_rules(const Observation& o) noexcept;
 
   LearningControllerOptions options_;
-  std::unique_ptr<Navigator> navigator_;
-  RuleSharingState<Learner, kSharesRules> rules_;
-  core::SwarmFeasibility feasibility_;
-  double fit3_ = 1.0;
-  double next_decision_ = 0.0;
+  ChannelLink link_;
+  std::unique_ptr<Core> core_;
   std::uint32_t contacts_seen_ = 0;
-  MotionCommand command_{};
 };
 
 using XcsNavigationController = NavigationController<core::XcsNavigator<4096>>;

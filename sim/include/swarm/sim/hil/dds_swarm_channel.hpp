@@ -8,7 +8,6 @@
 // expectation, not sample by sample (the run is not bit-reproducible).
 #pragma once
 
-#include <array>
 #include <chrono>
 #include <cstdint>
 #include <memory>
@@ -17,6 +16,7 @@
 
 #include "swarm/sim/swarm_channel.hpp"
 #include "swarm/transport/swarm_node.hpp"
+#include "swarm/transport/swarm_node_link.hpp"
 
 namespace swarm::sim {
 
@@ -55,10 +55,8 @@ class DdsSwarmChannel final : public SwarmChannel {
   static constexpr std::size_t kMaxRobots = core::SwarmFeasibility::kMaxRobots;
   struct Robot {
     std::unique_ptr<transport::SwarmNode> node;
-    // The estimates this robot heard (and its own), by robot.
-    std::array<core::ArrivalEstimate, kMaxRobots> heard{};
-    std::array<bool, kMaxRobots> known{};
-    std::uint64_t published_rules = 0;
+    // The robot's side of the swarm, on the simulation's shared clock.
+    std::unique_ptr<transport::SwarmNodeLink<Record>> link;
   };
   DdsSwarmChannel() = default;
   std::vector<Robot> robots_;

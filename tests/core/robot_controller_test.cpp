@@ -1,0 +1,130 @@
+// The core robot controller: decision timing, the swarm link's traffic
+// (estimates with the DDS robot id, rules behind the gate) and what it
+// leaves alone without a link.
+#include "swarm/core/robot_controller.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "allocation_counter.hpp"
+
+namespace swarm::core {
+namespace {
+
+class RecordingLink final : public RobotSwarmLink {
+ public:
+  void publish_rules(std::span<const SharedRuleRecord> rules) noexcept override {
+    published_rules += rules.size();
+  }
+  std::size_t take_rules(std::span<SharedRuleRecord> out) noexcept override {
+    ++rule_reads;
+    (void)out;
+    return 0;
+  }
+  void publish_estimate(const SwarmEstimate& mine) noexcept override {
+    last_estimate = mine;
+    ++estimates;
+  }
+  void hear_estimates(SwarmFeasibility& listener, double now) noexcept override {
+    last_now = now;
+    listener.hear(last_estimate.arrival(now));
+    for (const ArrivalEstimate& other : others)
+      listener.hear(other);
+  }
+  SwarmEstimate last_estimate;
+  std::size_t estimates = 0;
+  std::size_t published_rules = 0;
+  std::size_t rule_reads = 0;
+  double last_now = -1.0;
+  std::array<ArrivalEstimate, 1> others{};
+};
+
+NavigationObservation open_field(double time, double x) {
+  NavigationObservation o;
+  o.rays = 8;
+  for (std::size_t k = 0; k < o.rays; ++k) {
+    o.range[k] = 2.0;
+    o.angle[k] = -M_PI + 2.0 * M_PI * static_cast<double>(k) / 8.0;
+  }
+  o.max_range = 2.0;
+  o.x = x;
+  o.y = 0.0;
+  o.speed = 0.3;
+  o.goal_x = 10.0;
+  o.time = time;
+  return o;
+}
+
+using Controller = RobotController<XcsNavigator<4096>>;
+
+TEST(RobotController, DecidesEveryDecisionPeriodAndHoldsInBetween) {
+  NavigatorSettings settings = default_navigator_settings();
+  settings.decision_period = 0.5;
+  Controller controller(settings, {}, nullptr);
+  controller.start_episode(open_field(0.0, 0.0));
+  int decided = 0;
+  VelocityCommand held{};
+  for (int k = 0; k < 100; ++k) {  // 10 s at 10 Hz
+    const ControlStep step = controller.step(open_field(0.1 * k, 0.01 * k));
+    if (step.decided) {
+      ++decided;
+      held = step.command;
+    } else {
+      EXPECT_EQ(step.command.v, held.v);
+      EXPECT_EQ(step.command.omega, held.omega);
+    }
+  }
+  EXPECT_EQ(decided, 20);
+  EXPECT_EQ(controller.decisions(), 20U);
+  controller.decide_at_next_step();
+  EXPECT_TRUE(controller.step(open_field(10.01, 1.0)).decided);
+}
+
+TEST(RobotController, PublishesItsEstimateWithTheDdsRobotIdAndHearsOnItsClock) {
+  RecordingLink link;
+  RobotControllerOptions options;
+  options.robot = 4;  // DDS robot id 5
+  Controller controller(default_navigator_settings(), options, &link);
+  controller.start_episode(open_field(0.0, 0.0));
+  NavigationObservation o = open_field(3.0, 1.0);
+  o.heading = 0.0;
+  controller.step(o);
+  ASSERT_EQ(link.estimates, 1U);
+  EXPECT_EQ(link.last_estimate.robot, 5);
+  EXPECT_EQ(link.last_estimate.stamp, 3.0);
+  EXPECT_DOUBLE_EQ(link.last_estimate.motion.position.x(), 1.0);
+  EXPECT_DOUBLE_EQ(link.last_estimate.target.x(), 10.0);
+  // Driving straight at the goal at 0.3 m/s: eq. (13) meets it within R.
+  const double r = default_navigator_settings().encoding.safety_radius;
+  EXPECT_NEAR(link.last_estimate.time_to_target, (9.0 - r) / 0.3, 1e-9);
+  EXPECT_EQ(link.last_now, 3.0);
+  EXPECT_EQ(link.rule_reads, 1U);  // rules are taken at every decision
+}
+
+TEST(RobotController, AnInfeasibleSwarmTurnsFit3Down) {
+  RecordingLink link;
+  // Another robot, far slower to its target than this robot, is not the
+  // leader; this one leads and the other cannot make 2 * t_leader.
+  link.others[0] = {7, 1.0e6, false, 1.0};
+  Controller controller(default_navigator_settings(), {}, &link);
+  controller.start_episode(open_field(0.0, 0.0));
+  controller.step(open_field(1.0, 0.0));
+  EXPECT_DOUBLE_EQ(controller.p_system(), 0.5);  // eq. (14): one of two in time
+  EXPECT_LT(controller.feasibility(), 1.0);      // eq. (15): below the 0.65 threshold
+}
+
+TEST(RobotController, StepsAllocateNothing) {
+  RecordingLink link;
+  Controller controller(default_navigator_settings(), {}, &link);
+  controller.start_episode(open_field(0.0, 0.0));
+  const auto before = swarm::testing::heap_operations();
+  for (int k = 0; k < 2000; ++k)
+    controller.step(open_field(0.05 * k, 0.01 * k));
+  controller.finish_episode(open_field(100.0, 2.0));
+  EXPECT_EQ(swarm::testing::heap_operations(), before);
+}
+
+}  // namespace
+}  // namespace swarm::core
