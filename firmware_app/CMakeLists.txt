@@ -7,6 +7,7 @@ endif()
 swarm_folder_library(firmware
   SOURCES
     src/command_line.cpp
+    src/population_store.cpp
   PUBLIC_LINKS ${firmware_links})
 target_compile_definitions(swarm_firmware PRIVATE SWARM_VERSION="${PROJECT_VERSION}")
 
