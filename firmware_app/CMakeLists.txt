@@ -7,9 +7,19 @@ endif()
 swarm_folder_library(firmware
   SOURCES
     src/command_line.cpp
+    src/control_loop.cpp
+    src/loop_report.cpp
     src/population_store.cpp
   PUBLIC_LINKS ${firmware_links})
 target_compile_definitions(swarm_firmware PRIVATE SWARM_VERSION="${PROJECT_VERSION}")
 
+find_package(nlohmann_json 3.10 REQUIRED)
+target_link_libraries(swarm_firmware PRIVATE nlohmann_json::nlohmann_json)
+
 add_executable(firmware_app src/main.cpp)
 target_link_libraries(firmware_app PRIVATE swarm::firmware swarm::warnings)
+if(SWARM_WITH_DDS)
+  target_compile_definitions(firmware_app PRIVATE SWARM_FIRMWARE_WITH_DDS=1)
+else()
+  target_compile_definitions(firmware_app PRIVATE SWARM_FIRMWARE_WITH_DDS=0)
+endif()

@@ -1,5 +1,7 @@
 #include "swarm/firmware_app/command_line.hpp"
 
+#include <cstdlib>
+
 namespace swarm::firmware_app {
 
 CommandLineResult parse_command_line(std::span<const std::string_view> arguments) {
@@ -30,6 +32,46 @@ CommandLineResult parse_command_line(std::span<const std::string_view> arguments
       }
       continue;
     }
+    if (argument == "--check") {
+      result.command_line.check_only = true;
+      continue;
+    }
+    // --stats FILE and --duration SECONDS take a value, also as --key=value.
+    const auto value_of = [&](std::string_view key, std::string& value) {
+      if (argument == key) {
+        if (i + 1 >= arguments.size() || arguments[i + 1].empty()) {
+          result.error = std::string(key) + " needs a value";
+          return true;
+        }
+        value = std::string(arguments[++i]);
+        return true;
+      }
+      if (argument.starts_with(std::string(key) + "=")) {
+        value = std::string(argument.substr(key.size() + 1));
+        if (value.empty())
+          result.error = std::string(key) + " needs a value";
+        return true;
+      }
+      return false;
+    };
+    std::string duration;
+    if (value_of("--stats", result.command_line.stats_path)) {
+      if (!result.error.empty())
+        return result;
+      continue;
+    }
+    if (value_of("--duration", duration)) {
+      if (!result.error.empty())
+        return result;
+      char* end = nullptr;
+      const double seconds = std::strtod(duration.c_str(), &end);
+      if (end == duration.c_str() || *end != '\0' || !(seconds > 0.0) || seconds > 1e9) {
+        result.error = "--duration: '" + duration + "' is not a number of seconds > 0";
+        return result;
+      }
+      result.command_line.duration_s = seconds;
+      continue;
+    }
     result.error = "unknown argument '" + std::string(argument) + "'";
     return result;
   }
@@ -39,8 +81,15 @@ CommandLineResult parse_command_line(std::span<const std::string_view> arguments
 }
 
 std::string usage() {
-  return "usage: firmware_app --config FILE\n"
-         "       firmware_app --help | --version\n";
+  return "usage: firmware_app --config FILE [--check] [--stats FILE] [--duration SECONDS]\n"
+         "       firmware_app --help | --version\n"
+         "  --config FILE       the robot's YAML configuration (firmware_app/config/robot.yaml)\n"
+         "  --check             validate the configuration and exit (0: usable, 2: not)\n"
+         "  --stats FILE        write the loop statistics as JSON at exit\n"
+         "  --duration SECONDS  stop by itself after this long (as at SIGTERM)\n"
+         "Runs until SIGTERM or SIGINT; saves the population every save interval and at exit.\n"
+         "Exit codes: 0 stopped cleanly, 1 failed at start-up or while running, 2 bad\n"
+         "command line or configuration.\n";
 }
 
 std::string version_text() {

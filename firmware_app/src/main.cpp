@@ -1,34 +1,326 @@
-// The onboard controller program. Today it parses its command line; the
-// control loop, drivers and transport wiring arrive with the firmware_app
-// issue, and until then running with --config reports that plainly.
+// The onboard controller program (firmware_app --help). Start-up allocates
+// everything: configuration, CAN port, DDS node (its own communication
+// thread), the control loop; then three kinds of thread run:
+//   - the control thread: drivers -> core robot controller -> drivers
+//     (control_loop.hpp), real-time set-up first;
+//   - the communication thread, inside transport::SwarmNode;
+//   - the main thread (here): signals, supervision, saving the population.
+#include <pthread.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <string>
 #include <string_view>
+#include <thread>
 #include <vector>
 
+#include "swarm/core/population_codec.hpp"
+#include "swarm/drivers/can_port.hpp"
 #include "swarm/firmware_app/command_line.hpp"
+#include "swarm/firmware_app/control_loop.hpp"
+#include "swarm/firmware_app/firmware_config.hpp"
+#include "swarm/firmware_app/loop_report.hpp"
+#include "swarm/firmware_app/loop_timing.hpp"
+#include "swarm/firmware_app/population_store.hpp"
+
+#if SWARM_FIRMWARE_WITH_DDS
+#include "swarm/transport/swarm_node.hpp"
+#include "swarm/transport/swarm_node_link.hpp"
+#endif
+
+namespace {
+
+using namespace swarm::firmware_app;
+
+// One line on stderr, "firmware_app: WHAT".
+void say(const std::string& what) {
+  std::fprintf(stderr, "firmware_app: %s\n", what.c_str());
+  std::fflush(stderr);
+}
+
+#if SWARM_FIRMWARE_WITH_DDS
+// swarm/state from the loop, through the node's queue.
+class NodeStatePublisher final : public StatePublisher {
+ public:
+  explicit NodeStatePublisher(swarm::transport::SwarmNode& node) noexcept : node_(node) {}
+  void publish_state(const LoopState& s) noexcept override {
+    swarm::transport::RobotStateRecord r;
+    r.stamp = s.stamp_s;
+    r.pose = {s.x_m, s.y_m, s.heading_rad};
+    r.speed = s.speed_mps;
+    r.turn_rate = s.turn_rate_radps;
+    r.status = static_cast<swarm::transport::RobotStatus>(s.status);
+    r.episode = s.episode;
+    r.learning_steps = s.learning_steps;
+    r.macro_classifiers = s.macro_classifiers;
+    r.micro_classifiers = s.micro_classifiers;
+    r.loop_steps = s.loop_steps;
+    r.loop_overruns = s.loop_overruns;
+    r.loop_wakeup_p99_us = s.loop_wakeup_p99_us;
+    (void)node_.publish_state(r);  // a full queue drops and counts
+  }
+
+ private:
+  swarm::transport::SwarmNode& node_;
+};
+static_assert(static_cast<int>(LoopStatus::kFault) ==
+              static_cast<int>(swarm::transport::RobotStatus::kFault));
+#endif
+
+// Loads the saved population, or sets a corrupt file aside. False only when
+// the file exists and cannot be read (nothing is overwritten then).
+bool load_population(const std::string& path, OnboardNavigator::Learner& learner,
+                     std::size_t& loaded) {
+  ReadResult read = read_whole_file(path);
+  if (read.status == ReadResult::Status::kAbsent) {
+    say("no population at " + path + " yet: starting with an empty one");
+    return true;
+  }
+  if (read.status == ReadResult::Status::kFailed) {
+    say(read.error);
+    return false;
+  }
+  const swarm::core::PopulationLoadResult result = swarm::core::load_population(learner, read.bytes);
+  if (result) {
+    loaded = result.macro_classifiers;
+    std::fprintf(stderr, "firmware_app: loaded %zu classifiers (%zu micro) from %s\n",
+                 result.macro_classifiers, result.micro_classifiers, path.c_str());
+    return true;
+  }
+  const SetAsideResult aside = set_aside_corrupt_file(path);
+  if (!aside) {
+    say(path + ": " + result.error + "; cannot set it aside: " + aside.error);
+    return false;
+  }
+  say(path + ": " + result.error + "; set aside as " + aside.moved_to +
+                                "; starting with an empty population");
+  return true;
+}
+
+bool save_population(const std::string& path, const OnboardSnapshot& snapshot) {
+  const std::vector<std::uint8_t> bytes = swarm::core::save_population(snapshot);
+  const SaveResult saved = save_file_atomically(path, bytes);
+  if (!saved)
+    say("saving the population failed: " + saved.error);
+  return static_cast<bool>(saved);
+}
+
+int run(const CommandLine& command_line) {
+  const std::int64_t started_ns = monotonic_now_ns();
+  // Every thread, the DDS ones included, inherits this mask: SIGTERM and
+  // SIGINT reach only the main thread's sigtimedwait.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+
+  const ConfigResult loaded = load_firmware_config(command_line.config_path);
+  if (!loaded) {
+    say(loaded.error);
+    return 2;
+  }
+  const FirmwareConfig& config = loaded.config;
+  if (command_line.check_only) {
+    say(config.source_path + ": configuration is usable");
+    return 0;
+  }
+
+  swarm::drivers::CanPortOpenResult port = swarm::drivers::open_can_port(config.can.port);
+  if (!port) {
+    say("can.port: " + port.error);
+    return 1;
+  }
+
+  swarm::core::RobotSwarmLink* link = nullptr;
+  StatePublisher* state_publisher = nullptr;
+#if SWARM_FIRMWARE_WITH_DDS
+  std::unique_ptr<swarm::transport::SwarmNode> node;
+  std::unique_ptr<swarm::transport::SwarmNodeLink<swarm::core::SharedRuleRecord>> node_link;
+  std::unique_ptr<NodeStatePublisher> node_state;
+  if (config.dds.enabled) {
+    swarm::transport::SwarmNodeConfig node_config;
+    node_config.robot_id = config.robot.id;
+    node_config.domain_id = config.dds.domain;
+    node_config.partition = config.dds.partition;
+    node_config.profiles_file = config.dds.profiles_file;
+    node_config.participant_profile = config.dds.participant_profile;
+    node_config.discovery_server = config.dds.discovery_server;
+    node_config.rule_limits.condition_length =
+        static_cast<std::uint16_t>(swarm::core::kNavigationConditionBits);
+    node_config.rule_limits.actions = static_cast<std::uint16_t>(swarm::core::kMotionPrimitives);
+    auto created = swarm::transport::SwarmNode::create(node_config);
+    if (!created) {
+      say("dds: " + created.error);
+      return 1;
+    }
+    node = std::move(created.node);
+    node_link = std::make_unique<swarm::transport::SwarmNodeLink<swarm::core::SharedRuleRecord>>(
+        *node, static_cast<std::uint16_t>(swarm::core::kNavigationConditionBits),
+        swarm::transport::EstimateClock::kReceiver);
+    node_state = std::make_unique<NodeStatePublisher>(*node);
+    link = node_link.get();
+    state_publisher = node_state.get();
+  }
+#else
+  if (config.dds.enabled)
+    say("dds.enabled, but this build has no DDS: the robot runs alone");
+#endif
+
+  auto loop = std::make_unique<ControlLoop>(config, *port.port, link, state_publisher);
+  RunFacts facts;
+  const std::string& population_path = config.persistence.population_file;
+  if (!population_path.empty() &&
+      !load_population(population_path, loop->learner(), facts.population_loaded))
+    return 1;
+
+  // Everything is allocated: lock it in memory, start the control thread.
+  lock_process_memory(config.realtime.lock_memory, facts.realtime);
+  RealtimeRequest request;
+  request.lock_memory = config.realtime.lock_memory;
+  request.fifo_priority = config.realtime.fifo_priority;
+  request.cpu = config.realtime.cpu;
+  std::atomic<bool> stop{false};
+  std::atomic<bool> thread_ready{false};
+  RealtimeOutcome thread_outcome;
+  std::thread control([&] {
+    apply_thread_realtime(request, thread_outcome);
+    thread_ready.store(true, std::memory_order_release);
+    loop->run(stop);
+  });
+  while (!thread_ready.load(std::memory_order_acquire))
+    std::this_thread::sleep_for(std::chrono::microseconds(100));
+  facts.realtime.fifo = thread_outcome.fifo;
+  facts.realtime.fifo_priority = thread_outcome.fifo_priority;
+  facts.realtime.pinned = thread_outcome.pinned;
+  facts.realtime.cpu = thread_outcome.cpu;
+  facts.realtime.warnings += thread_outcome.warnings;
+  if (!facts.realtime.warnings.empty())
+    std::fputs(facts.realtime.warnings.c_str(), stderr);
+  const bool realtime_short = (config.realtime.lock_memory && !facts.realtime.memory_locked) ||
+                              (config.realtime.fifo_priority > 0 && !facts.realtime.fifo) ||
+                              (config.realtime.cpu >= 0 && !facts.realtime.pinned);
+  if (config.realtime.require && realtime_short) {
+    say("realtime.require is set and the real-time set-up was refused");
+    stop.store(true);
+    control.join();
+    return 1;
+  }
+  std::fprintf(stderr,
+               "firmware_app: robot %u on %s, %.0f Hz (%s), %s, memory %s, population %s\n",
+               static_cast<unsigned>(config.robot.id), config.can.port.c_str(),
+               config.control.rate_hz,
+               config.control.clock == ClockSource::kSync ? "SYNC lock-step" : "monotonic",
+               facts.realtime.fifo
+                   ? ("SCHED_FIFO " + std::to_string(facts.realtime.fifo_priority)).c_str()
+                   : "SCHED_OTHER",
+               facts.realtime.memory_locked ? "locked" : "not locked",
+               population_path.empty() ? "not persisted" : population_path.c_str());
+
+  // Supervision: signals, the first step, periodic saves.
+  const auto interval_ns =
+      static_cast<std::int64_t>(config.persistence.save_interval_s * 1e9);
+  std::int64_t next_save_ns = monotonic_now_ns() + interval_ns;
+  const std::int64_t run_started_ns = monotonic_now_ns();
+  const std::int64_t stop_at_ns =
+      command_line.duration_s > 0.0
+          ? run_started_ns + static_cast<std::int64_t>(command_line.duration_s * 1e9)
+          : 0;
+  bool first_step_seen = false;
+  int stopped_by = 0;
+  for (;;) {
+    timespec wait{0, 20'000'000};  // 20 ms
+    const int signal = sigtimedwait(&stop_signals, nullptr, &wait);
+    if (signal == SIGTERM || signal == SIGINT) {
+      stopped_by = signal;
+      break;
+    }
+    const std::int64_t now = monotonic_now_ns();
+    if (!first_step_seen && loop->first_step_at_ns() != 0) {
+      first_step_seen = true;
+      facts.startup_to_first_step_s =
+          static_cast<double>(loop->first_step_at_ns() - started_ns) * 1e-9;
+      std::fprintf(stderr, "firmware_app: first control step %.3f s after start\n",
+                   facts.startup_to_first_step_s);
+    }
+    if (stop_at_ns != 0 && now >= stop_at_ns)
+      break;
+    if (!population_path.empty() && now >= next_save_ns) {
+      next_save_ns += interval_ns;
+      loop->request_snapshot();
+      // The loop answers at the end of its next step; in lock-step a
+      // paused plant may not step for a while: skip this save then.
+      const std::int64_t give_up = now + 2'000'000'000;
+      while (!loop->snapshot_ready() && monotonic_now_ns() < give_up)
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      if (!loop->snapshot_ready()) {
+        ++facts.skipped_saves;
+      } else if (save_population(population_path, loop->snapshot())) {
+        ++facts.saves;
+      } else {
+        ++facts.save_failures;
+      }
+    }
+  }
+  stop.store(true, std::memory_order_relaxed);
+  control.join();
+  facts.run_seconds = static_cast<double>(monotonic_now_ns() - run_started_ns) * 1e-9;
+  if (stopped_by != 0)
+    std::fprintf(stderr, "firmware_app: %s: stopping\n", strsignal(stopped_by));
+  int exit_code = 0;
+  if (!population_path.empty()) {
+    loop->capture_snapshot_now();
+    if (save_population(population_path, loop->snapshot())) {
+      ++facts.saves;
+    } else {
+      ++facts.save_failures;
+      exit_code = 1;
+    }
+  }
+  std::fputs(loop_summary_text(*loop, facts).c_str(), stdout);
+  std::fflush(stdout);
+  if (!command_line.stats_path.empty()) {
+    std::ofstream stats(command_line.stats_path);
+    stats << loop_statistics_json(*loop, facts);
+    if (!stats) {
+      say("cannot write " + command_line.stats_path);
+      exit_code = 1;
+    }
+  }
+  return exit_code;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   const std::vector<std::string_view> arguments(argv + 1, argv + argc);
-  const auto parsed = swarm::firmware_app::parse_command_line(arguments);
+  const auto parsed = parse_command_line(arguments);
   if (!parsed) {
-    std::fprintf(stderr, "firmware_app: %s\n%s", parsed.error.c_str(),
-                 swarm::firmware_app::usage().c_str());
+    std::fprintf(stderr, "firmware_app: %s\n%s", parsed.error.c_str(), usage().c_str());
     return 2;
   }
-  using Request = swarm::firmware_app::CommandLine::Request;
+  using Request = CommandLine::Request;
   switch (parsed.command_line.request) {
     case Request::kHelp:
-      std::fputs(swarm::firmware_app::usage().c_str(), stdout);
+      std::fputs(usage().c_str(), stdout);
       return 0;
     case Request::kVersion:
-      std::fputs(swarm::firmware_app::version_text().c_str(), stdout);
+      std::fputs(version_text().c_str(), stdout);
       return 0;
     case Request::kRun:
       break;
   }
-  std::fprintf(stderr,
-               "firmware_app: the control loop is not built yet (see the firmware_app issue); "
-               "config '%s' was not read\n",
-               parsed.command_line.config_path.c_str());
-  return 3;
+  try {
+    return run(parsed.command_line);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "firmware_app: %s\n", e.what());
+    return 1;
+  }
 }

@@ -12,6 +12,9 @@ struct CommandLine {
   enum class Request { kRun, kHelp, kVersion };
   Request request = Request::kRun;
   std::string config_path;
+  bool check_only = false;  // --check: validate the configuration and exit
+  std::string stats_path;   // --stats FILE: loop statistics as JSON at exit
+  double duration_s = 0.0;  // --duration SECONDS: stop by itself; 0 = until a signal
 };
 
 struct CommandLineResult {
@@ -20,7 +23,8 @@ struct CommandLineResult {
   explicit operator bool() const noexcept { return error.empty(); }
 };
 
-// Parses argv[1..]: --config FILE (required to run), --help, --version.
+// Parses argv[1..]: --config FILE (required to run), --check, --stats FILE,
+// --duration SECONDS, --help, --version.
 CommandLineResult parse_command_line(std::span<const std::string_view> arguments);
 
 std::string usage();

@@ -1,0 +1,26 @@
+// What the onboard program says about its control loop at exit: a summary
+// for the console and the same figures as JSON (firmware_app --stats FILE),
+// from the loop's counters and histograms. Main thread only (allocates).
+#pragma once
+
+#include <string>
+
+#include "swarm/firmware_app/control_loop.hpp"
+#include "swarm/firmware_app/loop_timing.hpp"
+
+namespace swarm::firmware_app {
+
+struct RunFacts {
+  double run_seconds = 0.0;          // wall-clock time the loop ran
+  double startup_to_first_step_s = 0.0;
+  std::size_t population_loaded = 0;  // macroclassifiers loaded at start
+  std::uint64_t saves = 0;
+  std::uint64_t save_failures = 0;
+  std::uint64_t skipped_saves = 0;  // the loop did not answer a snapshot request in time
+  RealtimeOutcome realtime;
+};
+
+std::string loop_summary_text(const ControlLoop& loop, const RunFacts& facts);
+std::string loop_statistics_json(const ControlLoop& loop, const RunFacts& facts);
+
+}  // namespace swarm::firmware_app
