@@ -72,6 +72,37 @@ std::string format_number(double value) {
   return std::string(buffer.data(), end);
 }
 
+// `text` as a message shows it: control characters as \xNN, at most 64
+// bytes (then "...").
+std::string escaped(std::string_view text) {
+  constexpr std::size_t kMaxShown = 64;
+  std::string out;
+  for (std::size_t i = 0; i < text.size() && i < kMaxShown; ++i) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c < 0x20 || c == 0x7f) {
+      constexpr std::string_view kHex = "0123456789abcdef";
+      out += "\\x";
+      out += kHex[c >> 4U];
+      out += kHex[c & 0xfU];
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  if (text.size() > kMaxShown)
+    out += "...";
+  return out;
+}
+
+// A value as the message quotes it: 'text', escaped.
+std::string shown_text(std::string_view text) {
+  return "'" + escaped(text) + "'";
+}
+
+// A number as the file writes it (checked to be one), at most 64 bytes.
+std::string as_written(std::string_view number) {
+  return number.size() <= 64 ? std::string(number) : std::string(number.substr(0, 64)) + "...";
+}
+
 std::string join(std::initializer_list<std::string_view> names) {
   std::string text;
   for (std::string_view name : names) {
@@ -109,14 +140,15 @@ class Section {
         fail(key_line, where() + "keys must be plain names");
       const std::string& key = it->first.Scalar();
       const std::string full = dotted(key);
+      const std::string shown = name_.empty() ? escaped(key) : name_ + "." + escaped(key);
       // yaml-cpp keeps both entries of a repeated key; one would be ignored.
       for (const Entry& earlier : entries_) {
         if (earlier.name == full)
           fail(key_line,
-               full + ": duplicate key (first on line " + std::to_string(earlier.line) + ")");
+               shown + ": duplicate key (first on line " + std::to_string(earlier.line) + ")");
       }
       if (std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
-        fail(key_line, full + ": unknown key (allowed " +
+        fail(key_line, shown + ": unknown key (allowed " +
                            (name_.empty() ? std::string("at the top level") : "in " + name_) +
                            ": " + allowed_text + ")");
       }
@@ -214,7 +246,7 @@ double finite_number(const YAML::Node& node, int line, const std::string& name) 
   const auto [end, error] = std::from_chars(first, last, value);
   if (first == last || (*first == '-' && first != text.data()) || error != std::errc{} ||
       end != last || !std::isfinite(value))
-    fail(line, name + ": must be a finite number, got '" + text + "'");
+    fail(line, name + ": must be a finite number, got " + shown_text(text));
   return value;
 }
 
@@ -222,7 +254,7 @@ double number_in(const YAML::Node& node, int line, const std::string& name, cons
   const double value = finite_number(node, line, name);
   const bool above_low = range.open_low ? value > range.low : value >= range.low;
   if (!above_low || value > range.high)
-    fail(line, name + ": must be in " + describe(range) + ", got " + node.Scalar());
+    fail(line, name + ": must be in " + describe(range) + ", got " + as_written(node.Scalar()));
   return value;
 }
 
@@ -242,9 +274,10 @@ std::int64_t whole_number(const Entry& entry, std::int64_t low, std::int64_t hig
   const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
   if (text.empty() || end != text.data() + text.size() ||
       (error != std::errc{} && error != std::errc::result_out_of_range))
-    fail(entry.line, entry.name + ": must be a whole number in " + range + ", got '" + text + "'");
+    fail(entry.line,
+         entry.name + ": must be a whole number in " + range + ", got " + shown_text(text));
   if (error == std::errc::result_out_of_range || value < low || value > high)
-    fail(entry.line, entry.name + ": must be in " + range + ", got " + text);
+    fail(entry.line, entry.name + ": must be in " + range + ", got " + as_written(text));
   return value;
 }
 
@@ -253,8 +286,8 @@ std::uint64_t unsigned_whole_number(const Entry& entry) {
   std::uint64_t value = 0;
   const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
   if (text.empty() || error != std::errc{} || end != text.data() + text.size())
-    fail(entry.line,
-         entry.name + ": must be a whole number in [0, 18446744073709551615], got '" + text + "'");
+    fail(entry.line, entry.name + ": must be a whole number in [0, 18446744073709551615], got " +
+                         shown_text(text));
   return value;
 }
 
@@ -264,7 +297,7 @@ bool boolean(const Entry& entry) {
     return true;
   if (text == "false" || text == "False" || text == "FALSE")
     return false;
-  fail(entry.line, entry.name + ": must be true or false, got '" + text + "'");
+  fail(entry.line, entry.name + ": must be true or false, got " + shown_text(text));
 }
 
 std::string text(const Entry& entry) {
@@ -293,7 +326,7 @@ std::string choice(const Entry& entry, std::initializer_list<std::string_view> c
         allowed += " | ";
       allowed += c;
     }
-    fail(entry.line, entry.name + ": must be " + allowed + ", got '" + value + "'");
+    fail(entry.line, entry.name + ": must be " + allowed + ", got " + shown_text(value));
   }
   return value;
 }
@@ -336,7 +369,7 @@ struct FieldKey {
     if (const auto got = rule.find(", got "); got != std::string::npos)
       rule.erase(got);
     if (entry->value.IsScalar())
-      rule += ", got " + entry->value.Scalar();
+      rule += ", got " + as_written(entry->value.Scalar());
     fail(entry->line, name + ": " + rule);
   }
   fail(at != nullptr ? at->line() : fallback_line, std::string(section_name) + ": " + message);
@@ -358,7 +391,7 @@ void read_robot(const Section& root, RobotSection& robot) {
   if (!goal.value.IsSequence() || goal.value.size() != 2) {
     const std::string got = goal.value.IsSequence()
                                 ? "a list of " + std::to_string(goal.value.size())
-                            : goal.value.IsScalar() ? "'" + goal.value.Scalar() + "'"
+                            : goal.value.IsScalar() ? shown_text(goal.value.Scalar())
                                                     : std::string(kind_of(goal.value));
     fail(goal.line, goal.name + ": must be a point [x, y] in metres, got " + got);
   }
@@ -384,8 +417,9 @@ void check_can_port(const Entry& entry, const std::string& port) {
                          return c == '/' || c == ':' || c == ' ' || c == '\t';
                        });
     if (!valid)
-      fail(entry.line, entry.name + ": '" + port + "': the interface name must have 1 to " +
-                           std::to_string(IFNAMSIZ - 1) + " characters, none of / : or blanks");
+      fail(entry.line, entry.name + ": " + shown_text(port) +
+                           ": the interface name must have 1 to " + std::to_string(IFNAMSIZ - 1) +
+                           " characters, none of / : or blanks");
     return;
   }
   if (port.starts_with(kSim)) {
@@ -394,13 +428,12 @@ void check_can_port(const Entry& entry, const std::string& port) {
     const std::string error =
         drivers::SimCanPort::parse_uri(std::string_view(port).substr(kSim.size()), name, settings);
     if (!error.empty())
-      fail(entry.line, entry.name + ": '" + port + "': " + error);
+      fail(entry.line, entry.name + ": " + shown_text(port) + ": " + error);
     return;
   }
   fail(entry.line,
-       entry.name +
-           ": must start with socketcan: or sim: (socketcan:IFACE, sim:NAME[?...]), got '" + port +
-           "'");
+       entry.name + ": must start with socketcan: or sim: (socketcan:IFACE, sim:NAME[?...]), got " +
+           shown_text(port));
 }
 
 void read_can(const Section& root, CanSection& can) {
@@ -500,8 +533,8 @@ void read_dds(const Section& root, DdsSection& dds, const std::string& config_pa
     if (const Entry* e = s->find("discovery_server")) {
       dds.discovery_server = text(*e);
       if (!dds.discovery_server.empty() && !is_server_address(dds.discovery_server))
-        fail(e->line, e->name + ": must be \"\" or IPV4-ADDRESS:PORT (port 1..65535), got '" +
-                          dds.discovery_server + "'");
+        fail(e->line, e->name + ": must be \"\" or IPV4-ADDRESS:PORT (port 1..65535), got " +
+                          shown_text(dds.discovery_server));
     }
     profiles = s->find("profiles_file");
     if (profiles != nullptr) {
@@ -574,7 +607,7 @@ void read_safety(const Section& root, SafetySection& safety, const SensorSection
     safety.min_range_m = number_in(*e, {0.0, 10.0, false, "m"});
     if (!(safety.min_range_m < max_range))
       fail(e->line, e->name + ": must be below sensors.max_range_m (" + format_number(max_range) +
-                        " m), got " + e->value.Scalar());
+                        " m), got " + as_written(e->value.Scalar()));
   }
 }
 
@@ -657,7 +690,8 @@ void read_learner(const Section& root, LearnerSection& learner, const ControlSec
       const double control_period = 1.0 / control.rate_hz;
       if (nav.decision_period < control_period)
         fail(e->line, e->name + ": must be at least one control period (1 / control.rate_hz = " +
-                          format_number(control_period) + " s), got " + e->value.Scalar());
+                          format_number(control_period) + " s), got " +
+                          as_written(e->value.Scalar()));
     }
     if (const Entry* e = s->find("explore_start"))
       nav.explore_start = number_in(*e, {0.0, 1.0});

@@ -583,6 +583,14 @@ TEST(FirmwareConfigRejects, ControlCharactersInText) {
                           {"persistence.population_file: must not contain control characters"}));
 }
 
+TEST(FirmwareConfigRejects, EchoedTextIsEscapedAndShortened) {
+  EXPECT_TRUE(rejected_at(kBase + "can:\n  \"po\\x01rt\": 1\n", 7, {"can.po\\x01rt: unknown key"}));
+  const ConfigResult result = parse(kBase + "control:\n  rate_hz: " + std::string(500, 'x') + "\n");
+  ASSERT_FALSE(result);
+  EXPECT_NE(result.error.find("got '" + std::string(64, 'x') + "...'"), std::string::npos)
+      << result.error;
+}
+
 TEST(FirmwareConfigRejects, GarbageWithoutThrowing) {
   // Whatever the text, a located error and never an exception.
   const std::string inputs[] = {
