@@ -19,3 +19,4 @@ swarm_add_fuzzer(fuzz_heartbeat_frame SOURCES heartbeat_frame_fuzz.cpp LINKS swa
 swarm_add_fuzzer(fuzz_bus_error_frame SOURCES bus_error_frame_fuzz.cpp LINKS swarm::drivers)
 swarm_add_fuzzer(fuzz_candump_log SOURCES candump_log_fuzz.cpp LINKS swarm::drivers)
 swarm_add_fuzzer(fuzz_sim_can_uri SOURCES sim_can_uri_fuzz.cpp LINKS swarm::drivers)
+swarm_add_fuzzer(fuzz_firmware_config SOURCES firmware_config_fuzz.cpp LINKS swarm::firmware)
