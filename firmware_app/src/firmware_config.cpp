@@ -559,12 +559,16 @@ void read_dds(const Section& root, DdsSection& dds, const std::string& config_pa
                   : " ('" + profiles_as_written + "' from the config's folder)"));
 }
 
-void read_control(const Section& root, ControlSection& control) {
+// Returns the line of control.rate_hz (0 when the file leaves it out).
+int read_control(const Section& root, ControlSection& control) {
   const auto s = section(root, "control", {"rate_hz", "clock", "sync_timeout_s", "state_period_s"});
   if (!s)
-    return;
-  if (const Entry* e = s->find("rate_hz"))
+    return 0;
+  int rate_line = 0;
+  if (const Entry* e = s->find("rate_hz")) {
     control.rate_hz = number_in(*e, {1.0, 10000.0, false, "Hz"});
+    rate_line = e->line;
+  }
   if (const Entry* e = s->find("clock"))
     control.clock =
         choice(*e, {"monotonic", "sync"}) == "sync" ? ClockSource::kSync : ClockSource::kMonotonic;
@@ -572,6 +576,7 @@ void read_control(const Section& root, ControlSection& control) {
     control.sync_timeout_s = number_in(*e, {0.0, 60.0, true, "s"});
   if (const Entry* e = s->find("state_period_s"))
     control.state_period_s = number_in(*e, {0.0, 60.0, true, "s"});
+  return rate_line;
 }
 
 void read_safety(const Section& root, SafetySection& safety, const SensorSection& sensors) {
@@ -634,7 +639,7 @@ void read_sharing(const Section& learner, core::RuleSharingSettings& sharing) {
 }
 
 void read_learner(const Section& root, LearnerSection& learner, const ControlSection& control,
-                  const SafetySection& safety) {
+                  int rate_line, const SafetySection& safety) {
   const auto s = section(root, "learner",
                          {"method",
                           "population_size",
@@ -685,14 +690,8 @@ void read_learner(const Section& root, LearnerSection& learner, const ControlSec
       if (const Entry* e = s->find(key))
         *field = finite_number(*e);
     }
-    if (const Entry* e = s->find("decision_period_s")) {
+    if (const Entry* e = s->find("decision_period_s"))
       nav.decision_period = number_in(*e, {0.0, 60.0, true, "s"});
-      const double control_period = 1.0 / control.rate_hz;
-      if (nav.decision_period < control_period)
-        fail(e->line, e->name + ": must be at least one control period (1 / control.rate_hz = " +
-                          format_number(control_period) + " s), got " +
-                          as_written(e->value.Scalar()));
-    }
     if (const Entry* e = s->find("explore_start"))
       nav.explore_start = number_in(*e, {0.0, 1.0});
     if (const Entry* e = s->find("explore_min"))
@@ -710,6 +709,20 @@ void read_learner(const Section& root, LearnerSection& learner, const ControlSec
     if (const Entry* e = s->find("share_rules"))
       learner.share_rules = boolean(*e);
     read_sharing(*s, learner.sharing);
+  }
+  // A decision takes at least one control step.
+  const double control_period = 1.0 / control.rate_hz;
+  if (nav.decision_period < control_period) {
+    if (const Entry* e = s ? s->find("decision_period_s") : nullptr) {
+      fail(e->line, e->name + ": must be at least one control period (1 / control.rate_hz = " +
+                        format_number(control_period) + " s), got " +
+                        as_written(e->value.Scalar()));
+    }
+    fail(rate_line, "control.rate_hz: must be at least 1 / learner.decision_period_s = " +
+                        format_number(1.0 / nav.decision_period) +
+                        " Hz (one control step per decision; the default decision period is " +
+                        format_number(nav.decision_period) + " s), got " +
+                        format_number(control.rate_hz));
   }
   xcs.gradient_descent = learner.method == LearnerMethod::kXcsGd;
   xcs.p_explr = nav.explore_start;
@@ -767,9 +780,9 @@ FirmwareConfig config_from(const YAML::Node& root_node, const std::string& path)
   read_can(root, config.can);
   read_sensors(root, config.sensors);
   read_dds(root, config.dds, path);
-  read_control(root, config.control);
+  const int rate_line = read_control(root, config.control);
   read_safety(root, config.safety, config.sensors);
-  read_learner(root, config.learner, config.control, config.safety);
+  read_learner(root, config.learner, config.control, rate_line, config.safety);
   read_persistence(root, config.persistence, path);
   read_realtime(root, config.realtime);
   return config;

@@ -562,6 +562,11 @@ TEST(FirmwareConfigRejects, LearnerParametersFromTheNavigator) {
   EXPECT_TRUE(rejected_at(
       kBase + "control:\n  rate_hz: 10\nlearner:\n  decision_period_s: 0.05\n", 9,
       {"learner.decision_period_s: must be at least one control period", "0.1 s", "got 0.05"}));
+  // With the default decision period (0.5 s) the rate must allow one step per decision.
+  EXPECT_TRUE(rejected_at(
+      kBase + "control:\n  rate_hz: 1.5\n", 7,
+      {"control.rate_hz: must be at least 1 / learner.decision_period_s = 2 Hz", "got 1.5"}));
+  EXPECT_TRUE(parse(kBase + "control:\n  rate_hz: 1\nlearner:\n  decision_period_s: 1\n"));
   EXPECT_TRUE(rejected_at(kBase + "learner:\n  sharing:\n    fitness_scale: 0\n", 8,
                           {"learner.sharing.fitness_scale: must be in (0, 1], got 0"}));
 }

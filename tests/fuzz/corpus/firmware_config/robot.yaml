@@ -41,7 +41,7 @@ dds:
   discovery_server: ""     # "" (multicast discovery, the default) or IPV4-ADDRESS:PORT of a Fast DDS discovery server
 
 control:
-  rate_hz: 100             # [1, 10000] Hz, default 100: the control loop's rate
+  rate_hz: 100             # [1, 10000] Hz and at least 1 / learner.decision_period_s, default 100: the control loop's rate
   clock: monotonic         # monotonic (a robot, the default) | sync (HIL lock-step: one step per SYNC frame)
   sync_timeout_s: 1.0      # (0, 60] s, default 1: clock sync only, no SYNC this long is a fault
   state_period_s: 0.1      # (0, 60] s, default 0.1: period of the swarm/state publication
