@@ -8,9 +8,11 @@ swarm_folder_library(firmware
   SOURCES
     src/command_line.cpp
     src/control_loop.cpp
+    src/firmware_config.cpp
     src/loop_report.cpp
     src/population_store.cpp
-  PUBLIC_LINKS ${firmware_links})
+  PUBLIC_LINKS ${firmware_links}
+  PRIVATE_LINKS swarm::yaml_cpp)
 target_compile_definitions(swarm_firmware PRIVATE SWARM_VERSION="${PROJECT_VERSION}")
 
 find_package(nlohmann_json 3.10 REQUIRED)

@@ -1,9 +1,14 @@
 swarm_add_test(firmware_app_test
-  SOURCES command_line_test.cpp
+  SOURCES command_line_test.cpp firmware_config_test.cpp
   LINKS swarm::firmware
   LABELS firmware_app)
-# Own executable: it links the counting operator new/delete of tests/support.
+target_compile_definitions(firmware_app_test PRIVATE SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Own executables: they link the counting operator new/delete of tests/support.
 swarm_add_test(firmware_app_store_test
   SOURCES population_store_test.cpp population_snapshot_test.cpp
+  LINKS swarm::firmware swarm::test_allocation_counter
+  LABELS firmware_app)
+swarm_add_test(firmware_app_loop_test
+  SOURCES control_loop_test.cpp
   LINKS swarm::firmware swarm::test_allocation_counter
   LABELS firmware_app)
