@@ -12,3 +12,12 @@ target_link_libraries(sim_bench PRIVATE swarm::sim benchmark::benchmark_main swa
 # program: it forks the nodes, which Google Benchmark's loop does not suit).
 add_executable(sim_can_bench sim_can_bench.cpp)
 target_link_libraries(sim_can_bench PRIVATE swarm::drivers swarm::warnings)
+
+# Control-loop wake-up latency on absolute deadlines (PeriodicWakeup), with
+# and without SCHED_FIFO; scripts/bench_loop_timing.sh compares it with
+# cyclictest in the same session.
+add_executable(loop_timing_bench loop_timing_bench.cpp)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+target_link_libraries(loop_timing_bench PRIVATE swarm::firmware CLI11::CLI11 nlohmann_json::nlohmann_json
+                      Threads::Threads swarm::warnings)

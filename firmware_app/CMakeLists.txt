@@ -7,7 +7,9 @@ endif()
 swarm_folder_library(firmware
   SOURCES
     src/command_line.cpp
-  PUBLIC_LINKS ${firmware_links})
+    src/loop_timing.cpp
+  PUBLIC_LINKS ${firmware_links}
+  PRIVATE_LINKS Threads::Threads)
 target_compile_definitions(swarm_firmware PRIVATE SWARM_VERSION="${PROJECT_VERSION}")
 
 add_executable(firmware_app src/main.cpp)
