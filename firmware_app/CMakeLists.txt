@@ -10,9 +10,10 @@ swarm_folder_library(firmware
     src/control_loop.cpp
     src/firmware_config.cpp
     src/loop_report.cpp
+    src/loop_timing.cpp
     src/population_store.cpp
   PUBLIC_LINKS ${firmware_links}
-  PRIVATE_LINKS swarm::yaml_cpp)
+  PRIVATE_LINKS swarm::yaml_cpp Threads::Threads)
 target_compile_definitions(swarm_firmware PRIVATE SWARM_VERSION="${PROJECT_VERSION}")
 
 find_package(nlohmann_json 3.10 REQUIRED)

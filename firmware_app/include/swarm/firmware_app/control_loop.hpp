@@ -44,7 +44,7 @@
 
 namespace swarm::firmware_app {
 
-using OnboardNavigator = core::XcsNavigator<kPopulationCapacity>;
+using OnboardNavigator = FirmwareNavigator;
 using OnboardController = core::RobotController<OnboardNavigator>;
 using OnboardSnapshot = PopulationSnapshot<OnboardNavigator::Learner>;
 
