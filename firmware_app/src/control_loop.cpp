@@ -89,7 +89,7 @@ ControlLoop::Drain ControlLoop::drain_port(std::int64_t now_ns, bool stop_at_syn
       case drivers::ReadStatus::kEmpty:
         return Drain::kDone;
       case drivers::ReadStatus::kFailed:
-        faults_ |= kFaultPortFailed;
+        io_faults_ |= kFaultPortFailed;
         return Drain::kDone;
       case drivers::ReadStatus::kMalformed:
       case drivers::ReadStatus::kErrorFrame:  // the port keeps bus_state() from these
@@ -191,10 +191,10 @@ void ControlLoop::write_frame(const can_frame& frame, bool motor) noexcept {
     return;
   }
   if (written == drivers::WriteStatus::kFailed)
-    faults_ |= kFaultPortFailed;
+    io_faults_ |= kFaultPortFailed;
   if (motor) {
     ++counters_.motor_write_failures;
-    faults_ |= kFaultMotorWrite;
+    io_faults_ |= kFaultMotorWrite;
   }
 }
 
@@ -210,9 +210,10 @@ void ControlLoop::step(std::int64_t now_ns) noexcept {
   }
   if (config_.control.clock == ClockSource::kMonotonic)
     (void)drain_port(now_ns, false);
-  // The faults seen while reading and writing last step stay for one check.
-  const std::uint16_t io_faults = faults_ & (kFaultPortFailed | kFaultMotorWrite);
-  faults_ = static_cast<std::uint16_t>(check_health(now_ns) | io_faults);
+  // The port and motor-write faults of the last step (and of this step's
+  // reads) count in this step's check, once.
+  faults_ = static_cast<std::uint16_t>(check_health(now_ns) | io_faults_);
+  io_faults_ = 0;
   // At start-up nothing has been heard yet: idle, not a fault, for one stale
   // timeout.
   const bool booting =

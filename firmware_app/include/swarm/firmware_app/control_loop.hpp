@@ -201,6 +201,7 @@ class ControlLoop {
   bool finished_ = false;          // at the goal, episode over
   LoopStatus status_ = LoopStatus::kIdle;
   std::uint16_t faults_ = 0;
+  std::uint16_t io_faults_ = 0;  // port and motor-write faults for the next check
   bool faulted_ = false;           // a fault since the last resume
   std::int64_t healthy_since_ns_ = 0;
   std::int64_t last_sync_ns_ = 0;  // the loop time of the last SYNC (lock-step)
