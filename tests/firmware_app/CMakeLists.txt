@@ -18,3 +18,14 @@ swarm_add_test(firmware_app_timing_test
   SOURCES loop_timing_test.cpp
   LINKS swarm::firmware swarm::test_allocation_counter Threads::Threads
   LABELS firmware_app)
+# firmware_app as a process (through the emulator in cross builds).
+swarm_add_test(firmware_app_process_test
+  SOURCES firmware_process_test.cpp
+  LINKS swarm::firmware
+  LABELS firmware_app:multiprocess
+  TIMEOUT 300)
+add_dependencies(firmware_app_process_test firmware_app)
+string(REPLACE ";" "\\;" swarm_test_emulator "${CMAKE_CROSSCOMPILING_EMULATOR}")
+target_compile_definitions(firmware_app_process_test PRIVATE
+  FIRMWARE_APP_PATH="$<TARGET_FILE:firmware_app>"
+  SWARM_TEST_EMULATOR="${swarm_test_emulator}")

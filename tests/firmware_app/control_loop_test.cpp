@@ -19,16 +19,12 @@
 #include <thread>
 
 #include "allocation_counter.hpp"
-#include "swarm/drivers/motor_frame.hpp"
-#include "swarm/drivers/pose_frame.hpp"
-#include "swarm/drivers/range_frame.hpp"
+#include "sim_plant.hpp"
 #include "swarm/drivers/sim_can_bus.hpp"
-#include "swarm/drivers/sync_frame.hpp"
 
 namespace swarm::firmware_app {
 namespace {
 
-constexpr std::uint8_t kSensors = 8;
 constexpr std::int64_t kMs = 1'000'000;
 
 class RecordingLink final : public core::RobotSwarmLink {
@@ -58,10 +54,10 @@ FirmwareConfig test_config(const std::string& bus, ClockSource clock) {
   config.robot.id = 3;
   config.robot.goal = {50.0, 0.0};  // far: the robot drives the whole test
   config.can.port = "sim:" + bus + "?node=robot";
-  config.sensors.array.sensor_count = kSensors;
+  config.sensors.array.sensor_count = testing::kPlantSensors;
   config.sensors.array.max_range_m = 2.0;
-  for (std::size_t k = 0; k < kSensors; ++k)
-    config.sensors.angles_rad[k] = 2.0 * std::numbers::pi * static_cast<double>(k) / kSensors;
+  for (std::size_t k = 0; k < testing::kPlantSensors; ++k)
+    config.sensors.angles_rad[k] = 2.0 * std::numbers::pi * static_cast<double>(k) / testing::kPlantSensors;
   config.dds.enabled = false;
   config.control.clock = clock;
   config.control.rate_hz = 100.0;
@@ -71,57 +67,6 @@ FirmwareConfig test_config(const std::string& bus, ClockSource clock) {
   config.safety.resume_after_s = 0.1;
   return config;
 }
-
-// The plant's side of the bus: range, pose and SYNC frames out, motor
-// commands in, a unicycle in between.
-class Plant {
- public:
-  explicit Plant(const std::string& bus) {
-    auto opened = drivers::open_can_port("sim:" + bus + "?node=plant");
-    if (!opened)
-      throw std::runtime_error(opened.error);
-    port = std::move(opened.port);
-  }
-  void send_readings(double range_m = 1.5, std::uint8_t skip_sensor = 255) {
-    for (std::uint8_t k = 0; k < kSensors; ++k) {
-      if (k == skip_sensor)
-        continue;
-      drivers::RangeReading r;
-      r.sensor = k;
-      r.distance_mm = static_cast<std::uint16_t>(range_m * 1000.0);
-      r.sequence = sequence[k]++;
-      ASSERT_EQ(port->write(drivers::encode_range(r)), drivers::WriteStatus::kSent);
-    }
-    ASSERT_EQ(port->write(drivers::encode_pose({x, y, heading})), drivers::WriteStatus::kSent);
-  }
-  void send_sync(std::uint32_t tick, std::uint32_t period_us = 10'000) {
-    ASSERT_EQ(port->write(drivers::encode_sync({tick, period_us})), drivers::WriteStatus::kSent);
-  }
-  // Waits for the next motor frame (skipping heartbeats); integrates it.
-  std::optional<drivers::MotorCommand> next_motor(double dt = 0.01,
-                                                  std::chrono::milliseconds timeout =
-                                                      std::chrono::milliseconds(2000)) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    drivers::ReceivedFrame received;
-    while (std::chrono::steady_clock::now() < deadline) {
-      if (port->read(received) != drivers::ReadStatus::kFrame) {
-        std::this_thread::sleep_for(std::chrono::microseconds(20));
-        continue;
-      }
-      const drivers::MotorDecodeResult m = drivers::decode_motor(received.frame);
-      if (!m)
-        continue;
-      x += m.command.v_mps * dt * std::cos(heading);
-      y += m.command.v_mps * dt * std::sin(heading);
-      heading += m.command.omega_radps * dt;
-      return m.command;
-    }
-    return std::nullopt;
-  }
-  std::unique_ptr<drivers::CanPort> port;
-  std::array<std::uint8_t, kSensors> sequence{};
-  double x = 0.0, y = 0.0, heading = 0.0;
-};
 
 class ControlLoopTest : public ::testing::Test {
  protected:
@@ -149,7 +94,7 @@ class ControlLoopTest : public ::testing::Test {
 TEST_F(ControlLoopTest, LockStepTenThousandStepsWithoutAHeapOperationOnTheControlThread) {
   const FirmwareConfig config = test_config(bus_, ClockSource::kSync);
   auto port = open_robot_port(config);
-  Plant plant(bus_);
+  testing::Plant plant(bus_);
   RecordingLink link;
   CountingStatePublisher states;
   ControlLoop loop(config, *port, &link, &states);
@@ -194,7 +139,7 @@ TEST_F(ControlLoopTest, PeriodicLoopWakesOnAbsoluteDeadlinesWithoutAllocating) {
   FirmwareConfig config = test_config(bus_, ClockSource::kMonotonic);
   config.control.rate_hz = 1000.0;
   auto port = open_robot_port(config);
-  Plant plant(bus_);
+  testing::Plant plant(bus_);
   ControlLoop loop(config, *port, nullptr, nullptr);
   std::atomic<bool> stop{false};
   std::atomic<long> heap_operations{-1};
@@ -226,7 +171,7 @@ TEST_F(ControlLoopTest, PeriodicLoopWakesOnAbsoluteDeadlinesWithoutAllocating) {
 class SteppedLoop {
  public:
   SteppedLoop(ControlLoopTest&, const FirmwareConfig& config, drivers::CanPort& port,
-              Plant& plant)
+              testing::Plant& plant)
       : plant_(plant), loop(config, port, nullptr, nullptr) {}
   // One 10 ms step: the plant sends (unless told not to), the loop steps,
   // and the motor frame it wrote is returned.
@@ -240,7 +185,7 @@ class SteppedLoop {
     EXPECT_TRUE(command);
     return command.value_or(drivers::MotorCommand{});
   }
-  Plant& plant_;
+  testing::Plant& plant_;
   ControlLoop loop;
   std::int64_t now_ns = 1'000 * kMs;
 };
@@ -248,7 +193,7 @@ class SteppedLoop {
 TEST_F(ControlLoopTest, AStaleSensorSafeStopsAndTheRobotResumesWhenHealthy) {
   const FirmwareConfig config = test_config(bus_, ClockSource::kMonotonic);
   auto port = open_robot_port(config);
-  Plant plant(bus_);
+  testing::Plant plant(bus_);
   SteppedLoop s(*this, config, *port, plant);
   for (int k = 0; k < 50; ++k)
     EXPECT_EQ(s.step().mode, drivers::MotorMode::kDrive);
@@ -281,7 +226,7 @@ TEST_F(ControlLoopTest, AStaleSensorSafeStopsAndTheRobotResumesWhenHealthy) {
 TEST_F(ControlLoopTest, NothingHeardIsIdleAtStartAndAFaultAfterTheStaleTimeout) {
   const FirmwareConfig config = test_config(bus_, ClockSource::kMonotonic);
   auto port = open_robot_port(config);
-  Plant plant(bus_);
+  testing::Plant plant(bus_);
   SteppedLoop s(*this, config, *port, plant);
   EXPECT_EQ(s.step(false).mode, drivers::MotorMode::kSafeStop);
   EXPECT_EQ(s.loop.status(), LoopStatus::kIdle);
@@ -295,7 +240,7 @@ TEST_F(ControlLoopTest, NothingHeardIsIdleAtStartAndAFaultAfterTheStaleTimeout) 
 TEST_F(ControlLoopTest, BusOffSafeStopsUntilTheControllerRestarts) {
   const FirmwareConfig config = test_config(bus_, ClockSource::kMonotonic);
   auto port = open_robot_port(config);
-  Plant plant(bus_);
+  testing::Plant plant(bus_);
   SteppedLoop s(*this, config, *port, plant);
   for (int k = 0; k < 30; ++k)
     s.step();
@@ -330,7 +275,7 @@ TEST_F(ControlLoopTest, MotorCommandsAreClampedToTheConfiguredLimits) {
   config.safety.motor.max_speed_mps = 0.2;
   config.safety.motor.max_omega_radps = 0.5;
   auto port = open_robot_port(config);
-  Plant plant(bus_);
+  testing::Plant plant(bus_);
   SteppedLoop s(*this, config, *port, plant);
   double fastest = 0.0;
   double fastest_turn = 0.0;
@@ -349,7 +294,7 @@ TEST_F(ControlLoopTest, AnObstacleInsideTheMinimumRangeIsAProximityFault) {
   FirmwareConfig config = test_config(bus_, ClockSource::kMonotonic);
   config.safety.min_range_m = 0.1;
   auto port = open_robot_port(config);
-  Plant plant(bus_);
+  testing::Plant plant(bus_);
   SteppedLoop s(*this, config, *port, plant);
   for (int k = 0; k < 10; ++k)
     s.step();
@@ -360,7 +305,7 @@ TEST_F(ControlLoopTest, AnObstacleInsideTheMinimumRangeIsAProximityFault) {
 TEST_F(ControlLoopTest, LostSyncStopsTheRobot) {
   const FirmwareConfig config = test_config(bus_, ClockSource::kSync);
   auto port = open_robot_port(config);
-  Plant plant(bus_);
+  testing::Plant plant(bus_);
   ControlLoop loop(config, *port, nullptr, nullptr);
   std::atomic<bool> stop{false};
   std::thread control([&] { loop.run(stop, 30); });
@@ -383,7 +328,7 @@ TEST_F(ControlLoopTest, LostSyncStopsTheRobot) {
 TEST_F(ControlLoopTest, ASnapshotIsTakenAtTheEndOfTheNextStep) {
   const FirmwareConfig config = test_config(bus_, ClockSource::kMonotonic);
   auto port = open_robot_port(config);
-  Plant plant(bus_);
+  testing::Plant plant(bus_);
   SteppedLoop s(*this, config, *port, plant);
   for (int k = 0; k < 200; ++k)
     s.step();
