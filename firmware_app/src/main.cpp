@@ -272,6 +272,19 @@ int run(const CommandLine& command_line) {
   stop.store(true, std::memory_order_relaxed);
   control.join();
   facts.run_seconds = static_cast<double>(monotonic_now_ns() - run_started_ns) * 1e-9;
+#if SWARM_FIRMWARE_WITH_DDS
+  if (node) {
+    const swarm::transport::SwarmNodeCounters c = node->counters();
+    facts.dds = true;
+    facts.dds_rules_written = c.rules_published;
+    facts.dds_rules_received = c.rules_received;
+    facts.dds_rules_rejected = c.rules_rejected_total();
+    facts.dds_rules_lost_in_transit = c.rules_lost_in_transit;
+    facts.dds_estimates_received = c.estimates_received;
+    facts.dds_states_published = c.states_published;
+    facts.dds_members = node->members().count;
+  }
+#endif
   if (stopped_by != 0)
     std::fprintf(stderr, "firmware_app: %s: stopping\n", strsignal(stopped_by));
   int exit_code = 0;

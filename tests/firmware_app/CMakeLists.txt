@@ -29,3 +29,19 @@ string(REPLACE ";" "\\;" swarm_test_emulator "${CMAKE_CROSSCOMPILING_EMULATOR}")
 target_compile_definitions(firmware_app_process_test PRIVATE
   FIRMWARE_APP_PATH="$<TARGET_FILE:firmware_app>"
   SWARM_TEST_EMULATOR="${swarm_test_emulator}")
+# Two firmware_app processes in one swarm over Fast DDS (swarm/state, rules).
+if(SWARM_WITH_DDS)
+  find_package(nlohmann_json 3.10 REQUIRED)
+  swarm_add_test(firmware_app_swarm_test
+    SOURCES firmware_swarm_test.cpp
+    LINKS swarm::firmware nlohmann_json::nlohmann_json
+    LABELS "firmware_app;dds;multiprocess;host-only"
+    ENVIRONMENT ${SWARM_DDS_TEST_ENVIRONMENT}
+    TIMEOUT 180)
+  add_dependencies(firmware_app_swarm_test firmware_app swarm_dds)
+  target_compile_definitions(firmware_app_swarm_test PRIVATE
+    FIRMWARE_APP_PATH="$<TARGET_FILE:firmware_app>"
+    SWARM_DDS_PATH="$<TARGET_FILE:swarm_dds>"
+    SWARM_TEST_EMULATOR="${swarm_test_emulator}"
+    SWARM_PROFILES_FILE="${PROJECT_SOURCE_DIR}/transport/profiles/swarm_profiles.xml")
+endif()

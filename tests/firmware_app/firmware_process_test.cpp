@@ -3,12 +3,9 @@
 // its population saved and reloaded, a corrupt population set aside, and
 // SIGKILL at an arbitrary moment losing at most one save interval. Under a
 // cross build the program runs through the same emulator as the tests.
-#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -21,80 +18,16 @@
 #include <thread>
 #include <vector>
 
+#include "firmware_process.hpp"
 #include "sim_plant.hpp"
 #include "swarm/core/population_codec.hpp"
 #include "swarm/firmware_app/firmware_config.hpp"
-
-extern char** environ;
 
 namespace swarm::firmware_app {
 namespace {
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
-
-std::string read_text(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// A started firmware_app; its output goes to files in the test's folder.
-class FirmwareProcess {
- public:
-  FirmwareProcess(const fs::path& folder, const fs::path& config, const std::string& tag)
-      : out_(folder / (tag + ".out")), err_(folder / (tag + ".err")),
-        stats_(folder / (tag + ".json")) {
-    std::vector<std::string> args;
-    std::stringstream emulator(SWARM_TEST_EMULATOR);
-    for (std::string part; std::getline(emulator, part, ';');) {
-      if (!part.empty())
-        args.push_back(part);
-    }
-    args.insert(args.end(), {FIRMWARE_APP_PATH, "--config", config.string(), "--stats",
-                             stats_.string()});
-    std::vector<char*> argv;
-    for (std::string& a : args)
-      argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 1, out_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&actions, 2, err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int spawned = posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&actions);
-    if (spawned != 0)
-      throw std::runtime_error("cannot start firmware_app");
-  }
-  ~FirmwareProcess() {
-    if (pid_ > 0) {
-      ::kill(pid_, SIGKILL);
-      ::waitpid(pid_, nullptr, 0);
-    }
-  }
-  void signal(int number) const { ::kill(pid_, number); }
-  // The exit code, or -signal; nullopt on timeout.
-  std::optional<int> wait(std::chrono::milliseconds timeout = 60s) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (std::chrono::steady_clock::now() < deadline) {
-      int status = 0;
-      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-        pid_ = -1;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
-      }
-      std::this_thread::sleep_for(5ms);
-    }
-    return std::nullopt;
-  }
-  std::string out() const { return read_text(out_); }
-  std::string err() const { return read_text(err_); }
-  std::string stats() const { return read_text(stats_); }
-
- private:
-  fs::path out_, err_, stats_;
-  pid_t pid_ = -1;
-};
 
 class FirmwareProcessTest : public ::testing::Test {
  protected:
@@ -157,14 +90,14 @@ class FirmwareProcessTest : public ::testing::Test {
 
 TEST_F(FirmwareProcessTest, ABadConfigurationIsNamedWithItsLineAndExitCode2) {
   const fs::path config = write_config("control:\n  rate_hz: 0\n");
-  FirmwareProcess bad(folder_, config, "bad");
+  testing::FirmwareProcess bad(folder_, config, "bad");
   EXPECT_EQ(bad.wait(), 2);
   EXPECT_NE(bad.err().find("robot.yaml:"), std::string::npos) << bad.err();
 }
 
 TEST_F(FirmwareProcessTest, AMisspeltKeyIsAnErrorNotADefault) {
   std::ofstream(folder_ / "typo.yaml") << "robot:\n  id: 2\n  goal: [1, 2]\n  speeed: 3\n";
-  FirmwareProcess typo(folder_, folder_ / "typo.yaml", "typo");
+  testing::FirmwareProcess typo(folder_, folder_ / "typo.yaml", "typo");
   EXPECT_EQ(typo.wait(), 2);
   EXPECT_NE(typo.err().find("typo.yaml:4:"), std::string::npos) << typo.err();
 }
@@ -174,7 +107,7 @@ TEST_F(FirmwareProcessTest, SigtermSavesThePopulationAndTheNextStartLoadsIt) {
   const fs::path config = write_config();
   std::uint32_t tick = 0;
   {
-    FirmwareProcess first(folder_, config, "first");
+    testing::FirmwareProcess first(folder_, config, "first");
     drive(plant, tick, 600);  // 6 s of plant time: a dozen decisions
     first.signal(SIGTERM);
     ASSERT_EQ(first.wait(), 0) << first.err();
@@ -187,7 +120,7 @@ TEST_F(FirmwareProcessTest, SigtermSavesThePopulationAndTheNextStartLoadsIt) {
   EXPECT_GT(saved->macro_classifiers, 0U);
   EXPECT_FALSE(fs::exists(folder_ / "robot.pop.tmp"));
 
-  FirmwareProcess second(folder_, config, "second");
+  testing::FirmwareProcess second(folder_, config, "second");
   drive(plant, tick, 50);
   second.signal(SIGINT);
   ASSERT_EQ(second.wait(), 0) << second.err();
@@ -200,7 +133,7 @@ TEST_F(FirmwareProcessTest, SigtermSavesThePopulationAndTheNextStartLoadsIt) {
 TEST_F(FirmwareProcessTest, ACorruptPopulationIsSetAsideNotOverwritten) {
   std::ofstream(folder_ / "robot.pop") << "this is not a population";
   testing::Plant plant(bus_);
-  FirmwareProcess robot(folder_, write_config(), "corrupt");
+  testing::FirmwareProcess robot(folder_, write_config(), "corrupt");
   std::uint32_t tick = 0;
   drive(plant, tick, 100);
   robot.signal(SIGTERM);
@@ -210,7 +143,7 @@ TEST_F(FirmwareProcessTest, ACorruptPopulationIsSetAsideNotOverwritten) {
   for (const auto& entry : fs::directory_iterator(folder_)) {
     if (entry.path().filename().string().starts_with("robot.pop.corrupt-")) {
       ++aside;
-      EXPECT_EQ(read_text(entry.path()), "this is not a population");
+      EXPECT_EQ(testing::read_text(entry.path()), "this is not a population");
     }
   }
   EXPECT_EQ(aside, 1U);
@@ -219,7 +152,7 @@ TEST_F(FirmwareProcessTest, ACorruptPopulationIsSetAsideNotOverwritten) {
 
 TEST_F(FirmwareProcessTest, SigkillLosesAtMostOneSaveInterval) {
   testing::Plant plant(bus_);
-  FirmwareProcess robot(folder_, write_config("", 1.0), "killed");
+  testing::FirmwareProcess robot(folder_, write_config("", 1.0), "killed");
   std::uint32_t tick = 0;
   // Drive for about 3.5 s of wall time: three periodic saves.
   const auto start = std::chrono::steady_clock::now();

@@ -18,6 +18,15 @@ struct RunFacts {
   std::uint64_t save_failures = 0;
   std::uint64_t skipped_saves = 0;  // the loop did not answer a snapshot request in time
   RealtimeOutcome realtime;
+  // The swarm over DDS (from the node's counters at exit; zero without DDS).
+  bool dds = false;
+  std::uint64_t dds_rules_written = 0;
+  std::uint64_t dds_rules_received = 0;
+  std::uint64_t dds_rules_rejected = 0;
+  std::uint64_t dds_rules_lost_in_transit = 0;
+  std::uint64_t dds_estimates_received = 0;
+  std::uint64_t dds_states_published = 0;
+  std::size_t dds_members = 0;  // other robots in the swarm at exit
 };
 
 std::string loop_summary_text(const ControlLoop& loop, const RunFacts& facts);
