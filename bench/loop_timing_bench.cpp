@@ -51,6 +51,8 @@ struct LoopResult {
   std::uint64_t overruns = 0;
   std::uint64_t skipped_deadlines = 0;
   std::int64_t elapsed_ns = 0;
+  std::int64_t worst_latency_ns = -1;
+  std::int64_t worst_at_ns = 0;  // its deadline, from the start
 };
 
 void run_loop(const Options& options, const RealtimeRequest& request, RealtimeOutcome& outcome,
@@ -64,7 +66,13 @@ void run_loop(const Options& options, const RealtimeRequest& request, RealtimeOu
   const std::int64_t end = start + run_ns;
   PeriodicWakeup wakeup(period_ns, start);
   while (wakeup.next_deadline_ns() <= end) {
-    result.latency.record(wakeup.wait());
+    const std::int64_t deadline = wakeup.next_deadline_ns();
+    const std::int64_t latency = wakeup.wait();
+    result.latency.record(latency);
+    if (latency > result.worst_latency_ns) {
+      result.worst_latency_ns = latency;
+      result.worst_at_ns = deadline - start;
+    }
     // The synthetic step: busy until step_ns after the deadline's wake-up.
     const std::int64_t step_end = monotonic_now_ns() + step_ns;
     std::int64_t now = monotonic_now_ns();
@@ -148,6 +156,7 @@ int main(int argc, char** argv) {
   out["overruns"] = result->overruns;
   out["skipped_deadlines"] = result->skipped_deadlines;
   out["elapsed_s"] = static_cast<double>(result->elapsed_ns) / 1e9;
+  out["max_at_s"] = static_cast<double>(result->worst_at_ns) / 1e9;
   out["latency_us"] = {
       {"min", us(h.min_ns())},          {"p50", us(h.quantile_ns(0.50))},
       {"p99", us(h.quantile_ns(0.99))}, {"p999", us(h.quantile_ns(0.999))},
