@@ -99,7 +99,8 @@ ControlLoop::Drain ControlLoop::drain_port(std::int64_t now_ns, bool stop_at_syn
     }
     ++counters_.frames_read;
     const can_frame& frame = received.frame;
-    if ((frame.can_id & CAN_EFF_FLAG) == 0 && (frame.can_id & CAN_SFF_MASK) == drivers::kSyncFrameId) {
+    if ((frame.can_id & CAN_EFF_FLAG) == 0 &&
+        (frame.can_id & CAN_SFF_MASK) == drivers::kSyncFrameId) {
       const drivers::SyncDecodeResult sync = drivers::decode_sync(frame);
       if (!sync) {
         ++counters_.bad_sync_frames;
@@ -112,7 +113,8 @@ ControlLoop::Drain ControlLoop::drain_port(std::int64_t now_ns, bool stop_at_syn
       ++counters_.sync_frames;
       // The plant's clock: tick * period. A first SYNC, or one after the
       // plant restarted, starts from its tick.
-      const std::int64_t plant_ns = static_cast<std::int64_t>(sync.sync.tick) * sync.sync.period_ns();
+      const std::int64_t plant_ns =
+          static_cast<std::int64_t>(sync.sync.tick) * sync.sync.period_ns();
       last_sync_ns_ = plant_ns;
       sync_seen_ = true;
       if (stop_at_sync) {
@@ -216,10 +218,9 @@ void ControlLoop::step(std::int64_t now_ns) noexcept {
   io_faults_ = 0;
   // At start-up nothing has been heard yet: idle, not a fault, for one stale
   // timeout.
-  const bool booting =
-      !faulted_ && status_ == LoopStatus::kIdle &&
-      now_ns - origin_ns_ < config_.sensors.array.range_stale_timeout_ns &&
-      (faults_ & ~(kFaultSensorMissing | kFaultPoseStale)) == 0;
+  const bool booting = !faulted_ && status_ == LoopStatus::kIdle &&
+                       now_ns - origin_ns_ < config_.sensors.array.range_stale_timeout_ns &&
+                       (faults_ & ~(kFaultSensorMissing | kFaultPoseStale)) == 0;
   if (faults_ != 0) {
     for (std::size_t bit = 0; bit < kFaultKinds; ++bit) {
       if ((faults_ >> bit) & 1U)
@@ -231,8 +232,8 @@ void ControlLoop::step(std::int64_t now_ns) noexcept {
     }
     healthy_since_ns_ = now_ns;
   }
-  const bool resuming = faulted_ && faults_ == 0 &&
-                        now_ns - healthy_since_ns_ < to_ns(config_.safety.resume_after_s);
+  const bool resuming =
+      faulted_ && faults_ == 0 && now_ns - healthy_since_ns_ < to_ns(config_.safety.resume_after_s);
   if (faulted_ && faults_ == 0 && !resuming) {
     faulted_ = false;
     ++counters_.resumes;
@@ -240,7 +241,9 @@ void ControlLoop::step(std::int64_t now_ns) noexcept {
   }
 
   if (faults_ != 0 || resuming) {
-    status_ = booting ? LoopStatus::kIdle : faults_ != 0 ? LoopStatus::kFault : LoopStatus::kSafeStop;
+    status_ = booting        ? LoopStatus::kIdle
+              : faults_ != 0 ? LoopStatus::kFault
+                             : LoopStatus::kSafeStop;
     last_command_ = {};
     ++counters_.safe_stop_steps;
     write_frame(motor_.safe_stop(now_ns), true);

@@ -1,13 +1,14 @@
 #include "swarm/firmware_app/loop_report.hpp"
 
-#include <nlohmann/json.hpp>
-
 #include <cstdio>
+#include <nlohmann/json.hpp>
 
 namespace swarm::firmware_app {
 namespace {
 
-double us(std::int64_t ns) { return static_cast<double>(ns) * 1e-3; }
+double us(std::int64_t ns) {
+  return static_cast<double>(ns) * 1e-3;
+}
 
 nlohmann::json histogram_json(const LatencyHistogram& h) {
   return {{"count", h.count()},
@@ -116,11 +117,10 @@ std::string loop_summary_text(const ControlLoop& loop, const RunFacts& facts) {
                 us(w.max_ns()), us(s.quantile_ns(0.5)), us(s.quantile_ns(0.99)),
                 us(s.quantile_ns(0.999)), us(s.max_ns()));
   out += buffer;
-  std::snprintf(buffer, sizeof buffer,
-                "  safety: %llu fault entries, %llu resumes, %llu safe-stop steps;",
-                static_cast<unsigned long long>(c.fault_entries),
-                static_cast<unsigned long long>(c.resumes),
-                static_cast<unsigned long long>(c.safe_stop_steps));
+  std::snprintf(
+      buffer, sizeof buffer, "  safety: %llu fault entries, %llu resumes, %llu safe-stop steps;",
+      static_cast<unsigned long long>(c.fault_entries), static_cast<unsigned long long>(c.resumes),
+      static_cast<unsigned long long>(c.safe_stop_steps));
   out += buffer;
   bool any = false;
   for (std::size_t bit = 0; bit < kFaultKinds; ++bit) {

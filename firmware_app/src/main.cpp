@@ -87,7 +87,8 @@ bool load_population(const std::string& path, OnboardNavigator::Learner& learner
     say(read.error);
     return false;
   }
-  const swarm::core::PopulationLoadResult result = swarm::core::load_population(learner, read.bytes);
+  const swarm::core::PopulationLoadResult result =
+      swarm::core::load_population(learner, read.bytes);
   if (result) {
     loaded = result.macro_classifiers;
     std::fprintf(stderr, "firmware_app: loaded %zu classifiers (%zu micro) from %s\n",
@@ -100,7 +101,7 @@ bool load_population(const std::string& path, OnboardNavigator::Learner& learner
     return false;
   }
   say(path + ": " + result.error + "; set aside as " + aside.moved_to +
-                                "; starting with an empty population");
+      "; starting with an empty population");
   return true;
 }
 
@@ -213,20 +214,17 @@ int run(const CommandLine& command_line) {
     control.join();
     return 1;
   }
-  std::fprintf(stderr,
-               "firmware_app: robot %u on %s, %.0f Hz (%s), %s, memory %s, population %s\n",
-               static_cast<unsigned>(config.robot.id), config.can.port.c_str(),
-               config.control.rate_hz,
-               config.control.clock == ClockSource::kSync ? "SYNC lock-step" : "monotonic",
-               facts.realtime.fifo
-                   ? ("SCHED_FIFO " + std::to_string(facts.realtime.fifo_priority)).c_str()
-                   : "SCHED_OTHER",
-               facts.realtime.memory_locked ? "locked" : "not locked",
-               population_path.empty() ? "not persisted" : population_path.c_str());
+  std::fprintf(
+      stderr, "firmware_app: robot %u on %s, %.0f Hz (%s), %s, memory %s, population %s\n",
+      static_cast<unsigned>(config.robot.id), config.can.port.c_str(), config.control.rate_hz,
+      config.control.clock == ClockSource::kSync ? "SYNC lock-step" : "monotonic",
+      facts.realtime.fifo ? ("SCHED_FIFO " + std::to_string(facts.realtime.fifo_priority)).c_str()
+                          : "SCHED_OTHER",
+      facts.realtime.memory_locked ? "locked" : "not locked",
+      population_path.empty() ? "not persisted" : population_path.c_str());
 
   // Supervision: signals, the first step, periodic saves.
-  const auto interval_ns =
-      static_cast<std::int64_t>(config.persistence.save_interval_s * 1e9);
+  const auto interval_ns = static_cast<std::int64_t>(config.persistence.save_interval_s * 1e9);
   std::int64_t next_save_ns = monotonic_now_ns() + interval_ns;
   const std::int64_t run_started_ns = monotonic_now_ns();
   const std::int64_t stop_at_ns =

@@ -57,7 +57,8 @@ FirmwareConfig test_config(const std::string& bus, ClockSource clock) {
   config.sensors.array.sensor_count = testing::kPlantSensors;
   config.sensors.array.max_range_m = 2.0;
   for (std::size_t k = 0; k < testing::kPlantSensors; ++k)
-    config.sensors.angles_rad[k] = 2.0 * std::numbers::pi * static_cast<double>(k) / testing::kPlantSensors;
+    config.sensors.angles_rad[k] =
+        2.0 * std::numbers::pi * static_cast<double>(k) / testing::kPlantSensors;
   config.dds.enabled = false;
   config.control.clock = clock;
   config.control.rate_hz = 100.0;
@@ -75,7 +76,8 @@ class ControlLoopTest : public ::testing::Test {
                  ("swarm-firmware-test-" + std::to_string(::getpid()));
     std::filesystem::create_directories(directory_);
     ::setenv("SWARM_CAN_SIM_DIR", directory_.c_str(), 1);
-    bus_ = std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()).substr(0, 40);
+    bus_ =
+        std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()).substr(0, 40);
   }
   void TearDown() override {
     ::unsetenv("SWARM_CAN_SIM_DIR");

@@ -45,7 +45,8 @@ class FirmwareProcess {
   // Any program; `emulated`: prefixed with the cross build's emulator.
   FirmwareProcess(const fs::path& folder, const std::string& tag, bool emulated,
                   std::vector<std::string> program)
-      : out_(folder / (tag + ".out")), err_(folder / (tag + ".err")),
+      : out_(folder / (tag + ".out")),
+        err_(folder / (tag + ".err")),
         stats_(folder / (tag + ".json")) {
     std::vector<std::string> args;
     std::stringstream emulator(SWARM_TEST_EMULATOR);

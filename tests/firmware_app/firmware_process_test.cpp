@@ -3,6 +3,8 @@
 // its population saved and reloaded, a corrupt population set aside, and
 // SIGKILL at an arbitrary moment losing at most one save interval. Under a
 // cross build the program runs through the same emulator as the tests.
+#include "firmware_process.hpp"
+
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/stat.h>
@@ -18,7 +20,6 @@
 #include <thread>
 #include <vector>
 
-#include "firmware_process.hpp"
 #include "sim_plant.hpp"
 #include "swarm/core/population_codec.hpp"
 #include "swarm/firmware_app/firmware_config.hpp"
@@ -36,7 +37,8 @@ class FirmwareProcessTest : public ::testing::Test {
     fs::remove_all(folder_);
     fs::create_directories(folder_);
     ::setenv("SWARM_CAN_SIM_DIR", folder_.c_str(), 1);
-    bus_ = std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()).substr(0, 40);
+    bus_ =
+        std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()).substr(0, 40);
   }
   void TearDown() override {
     ::unsetenv("SWARM_CAN_SIM_DIR");
@@ -124,9 +126,9 @@ TEST_F(FirmwareProcessTest, SigtermSavesThePopulationAndTheNextStartLoadsIt) {
   drive(plant, tick, 50);
   second.signal(SIGINT);
   ASSERT_EQ(second.wait(), 0) << second.err();
-  EXPECT_NE(second.err().find("loaded " + std::to_string(saved->macro_classifiers) +
-                              " classifiers"),
-            std::string::npos)
+  EXPECT_NE(
+      second.err().find("loaded " + std::to_string(saved->macro_classifiers) + " classifiers"),
+      std::string::npos)
       << second.err();
 }
 

@@ -49,9 +49,8 @@ class Plant {
     expect_sent(port->write(drivers::encode_sync({tick, period_us})));
   }
   // Waits for the next motor frame (skipping heartbeats); integrates it.
-  std::optional<drivers::MotorCommand> next_motor(double dt = 0.01,
-                                                  std::chrono::milliseconds timeout =
-                                                      std::chrono::milliseconds(2000)) {
+  std::optional<drivers::MotorCommand> next_motor(
+      double dt = 0.01, std::chrono::milliseconds timeout = std::chrono::milliseconds(2000)) {
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     drivers::ReceivedFrame received;
     while (std::chrono::steady_clock::now() < deadline) {
@@ -77,6 +76,5 @@ class Plant {
   std::array<std::uint8_t, kPlantSensors> sequence{};
   double x = 0.0, y = 0.0, heading = 0.0;
 };
-
 
 }  // namespace swarm::firmware_app::testing

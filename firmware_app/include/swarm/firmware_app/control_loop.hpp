@@ -95,17 +95,17 @@ struct LoopCounters {
   std::uint64_t decisions = 0;
   std::uint64_t frames_read = 0;
   std::uint64_t sync_frames = 0;
-  std::uint64_t sync_missed = 0;         // ticks skipped by the plant's SYNC sequence
-  std::uint64_t sync_timeouts = 0;       // waits that ended without SYNC
-  std::uint64_t bad_sync_frames = 0;     // SYNC id, malformed
-  std::uint64_t rx_backlog_steps = 0;    // steps that left frames unread (read limit)
+  std::uint64_t sync_missed = 0;       // ticks skipped by the plant's SYNC sequence
+  std::uint64_t sync_timeouts = 0;     // waits that ended without SYNC
+  std::uint64_t bad_sync_frames = 0;   // SYNC id, malformed
+  std::uint64_t rx_backlog_steps = 0;  // steps that left frames unread (read limit)
   std::uint64_t motor_frames = 0;
   std::uint64_t motor_write_failures = 0;
   std::uint64_t heartbeats = 0;
   std::uint64_t states_published = 0;
-  std::uint64_t safe_stop_steps = 0;     // steps that commanded a safe stop
-  std::uint64_t fault_entries = 0;       // healthy -> fault transitions
-  std::uint64_t resumes = 0;             // safe stop -> driving transitions
+  std::uint64_t safe_stop_steps = 0;                     // steps that commanded a safe stop
+  std::uint64_t fault_entries = 0;                       // healthy -> fault transitions
+  std::uint64_t resumes = 0;                             // safe stop -> driving transitions
   std::array<std::uint64_t, kFaultKinds> fault_steps{};  // steps with each flag set
   std::uint64_t episodes_finished = 0;
   std::uint64_t snapshots = 0;
@@ -195,14 +195,14 @@ class ControlLoop {
   LoopCounters counters_{};
   std::uint64_t overruns_ = 0;
 
-  bool started_ = false;           // the first step ran (time origin set)
-  std::int64_t origin_ns_ = 0;     // the loop's time 0
+  bool started_ = false;        // the first step ran (time origin set)
+  std::int64_t origin_ns_ = 0;  // the loop's time 0
   bool episode_running_ = false;
-  bool finished_ = false;          // at the goal, episode over
+  bool finished_ = false;  // at the goal, episode over
   LoopStatus status_ = LoopStatus::kIdle;
   std::uint16_t faults_ = 0;
   std::uint16_t io_faults_ = 0;  // port and motor-write faults for the next check
-  bool faulted_ = false;           // a fault since the last resume
+  bool faulted_ = false;         // a fault since the last resume
   std::int64_t healthy_since_ns_ = 0;
   std::int64_t last_sync_ns_ = 0;  // the loop time of the last SYNC (lock-step)
   bool sync_seen_ = false;

@@ -11,7 +11,7 @@
 namespace swarm::firmware_app {
 
 struct RunFacts {
-  double run_seconds = 0.0;          // wall-clock time the loop ran
+  double run_seconds = 0.0;  // wall-clock time the loop ran
   double startup_to_first_step_s = 0.0;
   std::size_t population_loaded = 0;  // macroclassifiers loaded at start
   std::uint64_t saves = 0;
