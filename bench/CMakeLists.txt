@@ -21,3 +21,11 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 target_link_libraries(loop_timing_bench PRIVATE swarm::firmware CLI11::CLI11 nlohmann_json::nlohmann_json
                       Threads::Threads swarm::warnings)
+
+# firmware_app itself against a simulated plant: start-up with a saved
+# population of N classifiers, and the control loop's timing from its
+# --stats (scripts/bench_loop_timing.sh runs it next to cyclictest).
+add_executable(firmware_bench firmware_bench.cpp)
+target_link_libraries(firmware_bench PRIVATE swarm::firmware swarm::drivers CLI11::CLI11
+                      nlohmann_json::nlohmann_json swarm::warnings)
+add_dependencies(firmware_bench firmware_app)

@@ -1,27 +1,31 @@
 #!/usr/bin/env bash
-# Control-loop wake-up latency: the firmware's PeriodicWakeup
-# (bench/loop_timing_bench) against cyclictest (rt-tests), the machine's
-# floor, in the same session: 100 Hz and 1000 Hz, SCHED_OTHER and SCHED_FIFO
-# priority 80, one after the other (never two at once). Both lock memory
-# (mlockall) and sleep with clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME).
-# Writes runs/bench_loop_timing/ (raw outputs, results.jsonl, table.md) and
-# prints a Markdown table with the load average before each run.
-#   scripts/bench_loop_timing.sh [--seconds S (default 60)] [--bench PATH]
-#     --bench: a built loop_timing_bench; default: Release build in build/rel
+# Control-loop wake-up latency of firmware_app itself (bench/firmware_bench:
+# the program on a simulated CAN bus with a plant, a saved population of
+# 2,000 classifiers, its loop statistics from --stats) against cyclictest
+# (rt-tests), the machine's floor, in the same session: 100 Hz and 1000 Hz,
+# SCHED_OTHER and SCHED_FIFO priority 80, one after the other (never two at
+# once). Both lock memory (mlockall) and sleep with
+# clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME). Then firmware_app's
+# start-up with that population, 10 times. Writes runs/bench_loop_timing/
+# (raw outputs, results.jsonl, table.md) and prints a Markdown table with the
+# load average before each run.
+#   scripts/bench_loop_timing.sh [--seconds S (default 60)] [--build DIR]
+#     --build: a build tree with bench/firmware_bench and firmware_app/firmware_app;
+#              default: a Release build in build/rel (made if missing)
 # Run as root (or with CAP_SYS_NICE and CAP_IPC_LOCK) for the FIFO rows;
-# without them loop_timing_bench falls back to SCHED_OTHER and says so.
+# without them firmware_app falls back to SCHED_OTHER and says so.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 seconds=60
-bench=""
+build=""
 while [ "$#" -gt 0 ]; do
   case "$1" in
     --seconds) seconds=$2; shift 2 ;;
     --seconds=*) seconds=${1#*=}; shift ;;
-    --bench) bench=$2; shift 2 ;;
-    --bench=*) bench=${1#*=}; shift ;;
-    -h|--help) sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --build) build=$2; shift 2 ;;
+    --build=*) build=${1#*=}; shift ;;
+    -h|--help) sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "bench_loop_timing.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -31,12 +35,14 @@ if ! [[ "$seconds" =~ ^[0-9]+$ ]] || [ "$seconds" -lt 1 ]; then
 fi
 command -v cyclictest > /dev/null || { echo "bench_loop_timing.sh: cyclictest not found (apt-get install rt-tests)" >&2; exit 1; }
 
-if [ -z "$bench" ]; then
+if [ -z "$build" ]; then
   cmake -S . -B build/rel -G Ninja -DCMAKE_BUILD_TYPE=Release -DSWARM_WITH_DDS=OFF \
     -DSWARM_BUILD_TESTS=OFF > /dev/null
-  ninja -C build/rel -j1 loop_timing_bench > /dev/null
-  bench=build/rel/bench/loop_timing_bench
+  ninja -C build/rel -j2 firmware_bench firmware_app > /dev/null
+  build=build/rel
 fi
+bench=$build/bench/firmware_bench
+firmware=$build/firmware_app/firmware_app
 
 # rt-tests 2.x always uses clock_nanosleep and dropped -n; 1.x needs -n.
 cyclic_sleep=()
@@ -53,7 +59,7 @@ echo "# uptime before: $(uptime)" | tee -a "$out/session.txt"
 for rate in 100 1000; do
   interval_us=$((1000000 / rate))
   for policy in other fifo; do
-    ours=("$bench" --rate-hz "$rate" --seconds "$seconds")
+    ours=("$bench" --firmware "$firmware" --rate-hz "$rate" --seconds "$seconds")
     cyclic=(cyclictest -m "${cyclic_sleep[@]}" -t1 -i "$interval_us" -D "$seconds" -q -h "$hist_us")
     if [ "$policy" = fifo ]; then
       ours+=(--fifo 80)
@@ -70,6 +76,8 @@ for rate in 100 1000; do
     printf '%s\t%s\t%s\tcyclictest\t%s\n' "$rate" "$policy" "$load" "$out/cyclictest_$name.txt" >> "$out/runs.tsv"
   done
 done
+echo "## start-up with a saved population of 2000 classifiers, 10 starts (load $(load1))" >&2
+"$bench" --firmware "$firmware" --starts 10 --population 2000 > "$out/startup.json"
 echo "# uptime after: $(uptime)" | tee -a "$out/session.txt"
 
 python3 - "$out" "$seconds" <<'PY'
@@ -144,7 +152,7 @@ for r in rows:
     policy = "SCHED_FIFO 80" if r["policy"] == "fifo" else "SCHED_OTHER"
     if r["granted"] != ("SCHED_FIFO" if r["policy"] == "fifo" else "SCHED_OTHER"):
         policy += f" (got {r['granted']})"
-    tool = "firmware loop" if r["tool"] == "ours" else "cyclictest"
+    tool = "firmware_app" if r["tool"] == "ours" else "cyclictest"
     if r["overruns"] is None:
         overruns = f"n/a (~{r['missed_periods_approx']} missed)"
     else:
@@ -156,6 +164,13 @@ for r in rows:
 lines.append("")
 lines.append("Overruns: steps that ended past the next deadline (deadlines skipped). cyclictest "
              "skips missed periods without counting them; ~missed = rate x seconds - its cycles.")
+startup = json.loads(open(f"{out}/startup.json").read())
+o, i = startup["spawn_to_first_motor_frame_s"], startup["main_to_first_step_s"]
+lines.append("")
+lines.append(f"Start-up with a saved population of {startup['population']} classifiers, "
+             f"{startup['starts']} starts: spawn to the first motor frame on the bus median "
+             f"{o['median']*1e3:.0f} ms (max {o['max']*1e3:.0f} ms); main() to the first control "
+             f"step median {i['median']*1e3:.0f} ms (max {i['max']*1e3:.0f} ms).")
 text = "\n".join(lines)
 open(f"{out}/table.md", "w").write(text + "\n")
 print()

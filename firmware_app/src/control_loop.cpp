@@ -338,6 +338,7 @@ void ControlLoop::run_monotonic(const std::atomic<bool>& stop, std::uint64_t max
     step(wakeup.next_deadline_ns());
     wakeup.step_done(monotonic_now_ns());
     overruns_ = wakeup.overruns();
+    skipped_deadlines_ = wakeup.skipped_deadlines();
     ++steps;
   }
 }

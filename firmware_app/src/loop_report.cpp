@@ -50,6 +50,7 @@ std::string loop_statistics_json(const ControlLoop& loop, const RunFacts& facts)
       {"startup_to_first_step_s", facts.startup_to_first_step_s},
       {"steps", c.steps},
       {"overruns", loop.overruns()},
+      {"skipped_deadlines", loop.skipped_deadlines()},
       {"wakeup_latency", histogram_json(loop.wakeup_latency())},
       {"step_time", histogram_json(loop.step_time())},
       {"decisions", c.decisions},
@@ -93,7 +94,8 @@ std::string loop_statistics_json(const ControlLoop& loop, const RunFacts& facts)
         {"fifo", facts.realtime.fifo},
         {"fifo_priority", facts.realtime.fifo_priority},
         {"pinned", facts.realtime.pinned},
-        {"cpu", facts.realtime.cpu}}},
+        {"cpu", facts.realtime.cpu},
+        {"warnings", facts.realtime.warnings}}},
   };
   return j.dump(2) + "\n";
 }

@@ -152,6 +152,8 @@ class ControlLoop {
   [[nodiscard]] const LatencyHistogram& wakeup_latency() const noexcept { return *wakeup_; }
   [[nodiscard]] const LatencyHistogram& step_time() const noexcept { return *step_time_; }
   [[nodiscard]] std::uint64_t overruns() const noexcept { return overruns_; }
+  // Deadlines skipped after overruns (kMonotonic).
+  [[nodiscard]] std::uint64_t skipped_deadlines() const noexcept { return skipped_deadlines_; }
   [[nodiscard]] LoopStatus status() const noexcept { return status_; }
   [[nodiscard]] std::uint16_t fault_flags() const noexcept { return faults_; }
   [[nodiscard]] const OnboardController& controller() const noexcept { return *controller_; }
@@ -194,6 +196,7 @@ class ControlLoop {
   drivers::Pose pose_{};
   LoopCounters counters_{};
   std::uint64_t overruns_ = 0;
+  std::uint64_t skipped_deadlines_ = 0;
 
   bool started_ = false;        // the first step ran (time origin set)
   std::int64_t origin_ns_ = 0;  // the loop's time 0
