@@ -95,7 +95,12 @@ std::string escaped(std::string_view text) {
 
 // A value as the message quotes it: 'text', escaped.
 std::string shown_text(std::string_view text) {
-  return "'" + escaped(text) + "'";
+  // Appended, not "'" + ...: GCC 12 at -O3 warns (-Wrestrict, a false
+  // positive) on a literal plus a temporary string.
+  std::string out(1, '\'');
+  out += escaped(text);
+  out += '\'';
+  return out;
 }
 
 // A number as the file writes it (checked to be one), at most 64 bytes.
@@ -209,8 +214,11 @@ struct Range {
 };
 
 std::string describe(const Range& range) {
-  std::string text = (range.open_low ? "(" : "[") + format_number(range.low) + ", " +
-                     format_number(range.high) + "]";
+  std::string text(1, range.open_low ? '(' : '[');
+  text += format_number(range.low);
+  text += ", ";
+  text += format_number(range.high);
+  text += ']';
   if (!range.unit.empty()) {
     text += ' ';
     text += range.unit;
@@ -268,7 +276,11 @@ double finite_number(const Entry& entry) {
 
 // A whole number in [low, high] (decimal digits, '-' allowed for negatives).
 std::int64_t whole_number(const Entry& entry, std::int64_t low, std::int64_t high) {
-  const std::string range = "[" + std::to_string(low) + ", " + std::to_string(high) + "]";
+  std::string range(1, '[');  // appended: see shown_text
+  range += std::to_string(low);
+  range += ", ";
+  range += std::to_string(high);
+  range += ']';
   const std::string& text = scalar(entry.value, entry.line, entry.name, "a whole number");
   std::int64_t value = 0;
   const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
