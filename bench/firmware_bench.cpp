@@ -51,7 +51,8 @@ constexpr int kSensors = 24;
 
 // N distinct random classifiers (numerosity 1) saved as firmware_app saves.
 std::vector<std::uint8_t> make_population(std::size_t n, std::uint64_t seed) {
-  swarm::core::NavigatorSettings settings = swarm::firmware_app::default_firmware_navigator_settings();
+  swarm::core::NavigatorSettings settings =
+      swarm::firmware_app::default_firmware_navigator_settings();
   settings.xcs.population_size = n;
   auto navigator = std::make_unique<FirmwareNavigator>(settings);
   auto& learner = navigator->learner();
@@ -92,7 +93,7 @@ Run run_firmware(const std::string& firmware, const fs::path& folder, const fs::
   auto plant_port = swarm::drivers::open_can_port("sim:" + bus + "?node=plant");
   if (!plant_port)
     throw std::runtime_error(plant_port.error);
-  std::vector<std::string> args = {firmware,  "--config", config.string(), "--stats",
+  std::vector<std::string> args = {firmware,       "--config",   config.string(),        "--stats",
                                    stats.string(), "--duration", std::to_string(seconds)};
   std::vector<char*> argv;
   for (auto& a : args)
@@ -124,12 +125,18 @@ Run run_firmware(const std::string& firmware, const fs::path& folder, const fs::
     }
     (void)plant_port.port->write(swarm::drivers::encode_pose({x, y, heading}));
     swarm::drivers::ReceivedFrame f;
-    while (plant_port.port->read(f) == swarm::drivers::ReadStatus::kFrame) {
+    for (;;) {
+      const swarm::drivers::ReadStatus got = plant_port.port->read(f);
+      if (got == swarm::drivers::ReadStatus::kEmpty || got == swarm::drivers::ReadStatus::kFailed)
+        break;
+      if (got != swarm::drivers::ReadStatus::kFrame)
+        continue;  // error frames, malformed ones
       const auto m = swarm::drivers::decode_motor(f.frame);
       if (!m)
         continue;
       if (run.spawn_to_first_motor_s < 0)
-        run.spawn_to_first_motor_s = std::chrono::duration<double>(Clock::now() - spawned_at).count();
+        run.spawn_to_first_motor_s =
+            std::chrono::duration<double>(Clock::now() - spawned_at).count();
       v = m.command.v_mps;
       omega = m.command.omega_radps;
     }
@@ -138,6 +145,12 @@ Run run_firmware(const std::string& firmware, const fs::path& folder, const fs::
     heading += omega * 0.01;
     if (::waitpid(pid, &status, WNOHANG) == pid)
       break;
+    if (Clock::now() - spawned_at > std::chrono::duration<double>(seconds + 30.0)) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &status, 0);
+      throw std::runtime_error("firmware_app did not stop after --duration " +
+                               std::to_string(seconds));
+    }
     next += std::chrono::milliseconds(10);
     std::this_thread::sleep_until(next);
   }
@@ -173,8 +186,9 @@ int main(int argc, char** argv) {
   app.add_option("--starts", starts, "only measure start-up, this many times")
       ->check(CLI::Range(0, 1000));
   CLI11_PARSE(app, argc, argv);
+  const fs::path folder =
+      fs::temp_directory_path() / ("firmware-bench-" + std::to_string(::getpid()));
   try {
-    const fs::path folder = fs::temp_directory_path() / ("firmware-bench-" + std::to_string(::getpid()));
     fs::create_directories(folder);
     ::setenv("SWARM_CAN_SIM_DIR", folder.c_str(), 1);
     const std::vector<std::uint8_t> bytes = make_population(population, 1);
@@ -192,7 +206,8 @@ int main(int argc, char** argv) {
     nlohmann::json out;
     const auto write_population = [&] {
       std::ofstream(population_file, std::ios::binary)
-          .write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+          .write(reinterpret_cast<const char*>(bytes.data()),
+                 static_cast<std::streamsize>(bytes.size()));
     };
     if (starts > 0) {
       std::vector<double> outside, inside;
@@ -211,9 +226,13 @@ int main(int argc, char** argv) {
       out = {{"population", population},
              {"starts", starts},
              {"spawn_to_first_motor_frame_s",
-              {{"median", outside[outside.size() / 2]}, {"max", outside.back()}, {"min", outside.front()}}},
+              {{"median", outside[outside.size() / 2]},
+               {"max", outside.back()},
+               {"min", outside.front()}}},
              {"main_to_first_step_s",
-              {{"median", inside[inside.size() / 2]}, {"max", inside.back()}, {"min", inside.front()}}}};
+              {{"median", inside[inside.size() / 2]},
+               {"max", inside.back()},
+               {"min", inside.front()}}}};
     } else {
       write_population();
       const Run run = run_firmware(firmware, folder, config, seconds, "bench");
@@ -229,8 +248,12 @@ int main(int argc, char** argv) {
              {"rate_hz", rate_hz},
              {"seconds", seconds},
              {"latency_us",
-              {{"p50", w["p50_us"]}, {"p99", w["p99_us"]}, {"p999", w["p999_us"]},
-               {"max", w["max_us"]}, {"mean", w["mean_us"]}, {"min", 0.0}}},
+              {{"p50", w["p50_us"]},
+               {"p99", w["p99_us"]},
+               {"p999", w["p999_us"]},
+               {"max", w["max_us"]},
+               {"mean", w["mean_us"]},
+               {"min", w["min_us"]}}},
              {"step_time_us", run.stats["step_time"]},
              {"steps", run.stats["steps"]},
              {"overruns", run.stats["overruns"]},
@@ -249,6 +272,8 @@ int main(int argc, char** argv) {
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "firmware_bench: %s\n", e.what());
+    std::error_code ignored;
+    fs::remove_all(folder, ignored);
     return 1;
   }
 }

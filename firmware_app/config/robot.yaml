@@ -6,7 +6,7 @@
 # Relative paths are taken relative to this file's folder.
 
 robot:
-  id: 1                    # 1..65535, required: the robot's id in the swarm (the DDS key)
+  id: 1                    # 1..256, required: the robot's id in the swarm (the DDS key)
   radius_m: 0.2            # (0, 10] m, default 0.2: ranges are measured from the rim
   goal: [4.0, 3.0]         # [x, y] in metres in the arena frame, required
   goal_radius_m: 0.3       # (0, 100] m, default 0.3: at the goal within this distance

@@ -58,6 +58,7 @@ ControlLoop::ControlLoop(const FirmwareConfig& config, drivers::CanPort& port,
                          core::RobotSwarmLink* link, StatePublisher* state_publisher)
     : config_(config),
       port_(port),
+      link_(link),
       state_publisher_(state_publisher),
       snapshot_(std::make_unique<OnboardSnapshot>()),
       wakeup_(std::make_unique<LatencyHistogram>()),
@@ -106,24 +107,45 @@ ControlLoop::Drain ControlLoop::drain_port(std::int64_t now_ns, bool stop_at_syn
         ++counters_.bad_sync_frames;
         continue;
       }
-      const std::uint64_t missed_before = sync_sequence_.counters().missed;
+      const drivers::SequenceCounters before = sync_sequence_.counters();
       if (sync_sequence_.check(sync.sync.tick) != drivers::DecodeError::kNone)
         continue;  // a repeated or stale SYNC is not a step
-      counters_.sync_missed += sync_sequence_.counters().missed - missed_before;
+      const drivers::SequenceCounters& after = sync_sequence_.counters();
+      const std::uint64_t missed = after.missed - before.missed;
+      counters_.sync_missed += missed;
       ++counters_.sync_frames;
-      // The plant's clock: tick * period. A first SYNC, or one after the
-      // plant restarted, starts from its tick.
-      const std::int64_t plant_ns =
-          static_cast<std::int64_t>(sync.sync.tick) * sync.sync.period_ns();
-      last_sync_ns_ = plant_ns;
+      sync_period_ns_ = sync.sync.period_ns();
+      // The loop's clock in lock-step: the plant's time at the first SYNC
+      // (tick * period), then one period per tick, the skipped ones
+      // included. A plant that restarts (its ticks jump back; the sequence
+      // check resyncs) moves it on by one period: the clock never goes back.
+      if (!sync_seen_) {
+        sync_time_ns_ = static_cast<std::int64_t>(sync.sync.tick) * sync_period_ns_;
+      } else if (after.resyncs != before.resyncs) {
+        sync_time_ns_ += sync_period_ns_;
+      } else {
+        sync_time_ns_ += static_cast<std::int64_t>(missed + 1) * sync_period_ns_;
+      }
       sync_seen_ = true;
+      last_sync_wall_ns_ = monotonic_now_ns();
       if (stop_at_sync) {
+        // The frames that came before this SYNC are this step's readings.
+        for (std::size_t i = 0; i < pending_count_; ++i)
+          (void)sensors_.accept(pending_[i], sync_time_ns_);
+        pending_count_ = 0;
         // The wake-up latency of a SYNC step: the frame's receive stamp
         // (CLOCK_REALTIME, as the kernel stamps) to now.
         wakeup_->record(realtime_now_ns() - received.timestamp_ns);
         return Drain::kSync;
       }
       continue;
+    }
+    if (stop_at_sync) {
+      if (pending_count_ < pending_.size()) {
+        pending_[pending_count_++] = frame;
+        continue;
+      }
+      ++counters_.sync_buffer_overflows;  // taken now, on the last step's time
     }
     (void)sensors_.accept(frame, now_ns);
   }
@@ -212,17 +234,23 @@ void ControlLoop::step(std::int64_t now_ns) noexcept {
   }
   if (config_.control.clock == ClockSource::kMonotonic)
     (void)drain_port(now_ns, false);
+  // The swarm's estimates are stamped as they arrive, not when a decision
+  // next looks (the robot may stand still for long).
+  if (link_ != nullptr)
+    link_->receive(seconds(now_ns));
   // The port and motor-write faults of the last step (and of this step's
   // reads) count in this step's check, once.
   faults_ = static_cast<std::uint16_t>(check_health(now_ns) | io_faults_);
   io_faults_ = 0;
-  // At start-up nothing has been heard yet: idle, not a fault, for one stale
-  // timeout.
+  // At start-up nothing has been heard yet: idle, not a fault, for the
+  // longer of the two stale timeouts.
+  const std::int64_t grace_ns = std::max(config_.sensors.array.range_stale_timeout_ns,
+                                         config_.sensors.array.pose_stale_timeout_ns);
   const bool booting = !faulted_ && status_ == LoopStatus::kIdle &&
-                       now_ns - origin_ns_ < config_.sensors.array.range_stale_timeout_ns &&
+                       now_ns - origin_ns_ < grace_ns &&
                        (faults_ & ~(kFaultSensorMissing | kFaultPoseStale)) == 0;
   if (faults_ != 0) {
-    for (std::size_t bit = 0; bit < kFaultKinds; ++bit) {
+    for (std::size_t bit = 0; !booting && bit < kFaultKinds; ++bit) {
       if ((faults_ >> bit) & 1U)
         ++counters_.fault_steps[bit];
     }
@@ -273,15 +301,11 @@ void ControlLoop::step(std::int64_t now_ns) noexcept {
   }
   publish(now_ns);
 
-  if (snapshot_requested_.load(std::memory_order_acquire)) {
-    snapshot_->capture(controller_->navigator().learner());
-    ++counters_.snapshots;
-    snapshot_requested_.store(false, std::memory_order_relaxed);
-    snapshot_ready_.store(true, std::memory_order_release);
-  }
+  take_requested_snapshot();
   ++counters_.steps;
   steps_published_.store(counters_.steps, std::memory_order_relaxed);
   status_published_.store(static_cast<std::uint8_t>(status_), std::memory_order_relaxed);
+  faults_published_.store(faults_, std::memory_order_relaxed);
   step_time_->record(monotonic_now_ns() - step_start);
 }
 
@@ -327,6 +351,20 @@ void ControlLoop::run(const std::atomic<bool>& stop, std::uint64_t max_steps) no
   } else {
     run_sync(stop, max_steps);
   }
+  stop_motors();
+}
+
+void ControlLoop::stop_motors() noexcept {
+  // The loop no longer drives: stop the motors now rather than leave the
+  // last command until the motor controller's receive timeout.
+  const std::int64_t now_ns =
+      config_.control.clock == ClockSource::kMonotonic ? monotonic_now_ns() : sync_time_ns_;
+  status_ = LoopStatus::kSafeStop;
+  last_command_ = {};
+  write_frame(motor_.safe_stop(now_ns), true);
+  next_heartbeat_ns_ = now_ns;  // say so at once
+  publish(now_ns);
+  status_published_.store(static_cast<std::uint8_t>(status_), std::memory_order_relaxed);
 }
 
 void ControlLoop::run_monotonic(const std::atomic<bool>& stop, std::uint64_t max_steps) noexcept {
@@ -334,8 +372,9 @@ void ControlLoop::run_monotonic(const std::atomic<bool>& stop, std::uint64_t max
   PeriodicWakeup wakeup(period_ns, monotonic_now_ns() + period_ns);
   std::uint64_t steps = 0;
   while (!stop.load(std::memory_order_relaxed) && (max_steps == 0 || steps < max_steps)) {
+    const std::int64_t deadline = wakeup.next_deadline_ns();  // this step's time
     wakeup_->record(wakeup.wait());
-    step(wakeup.next_deadline_ns());
+    step(deadline);
     wakeup.step_done(monotonic_now_ns());
     overruns_ = wakeup.overruns();
     skipped_deadlines_ = wakeup.skipped_deadlines();
@@ -344,53 +383,104 @@ void ControlLoop::run_monotonic(const std::atomic<bool>& stop, std::uint64_t max
 }
 
 void ControlLoop::run_sync(const std::atomic<bool>& stop, std::uint64_t max_steps) noexcept {
-  const int timeout_ms = std::max(1, static_cast<int>(config_.control.sync_timeout_s * 1000.0));
+  const std::int64_t timeout_ns = to_ns(config_.control.sync_timeout_s);
+  // While SYNC is lost the loop steps at the nominal rate on the monotonic
+  // clock, so that the safe stop, the heartbeat and swarm/state go on.
+  const auto nominal_ns = static_cast<std::int64_t>(1e9 / config_.control.rate_hz);
   // The stop flag is looked at at least this often while waiting.
-  constexpr int kStopCheckMs = 50;
+  constexpr std::int64_t kStopCheckNs = 50'000'000;
   std::uint64_t steps = 0;
-  std::int64_t waited_ms = 0;
+  std::int64_t last_lost_step_ns = 0;
   while (!stop.load(std::memory_order_relaxed) && (max_steps == 0 || steps < max_steps)) {
-    // Read everything up to the next SYNC; the frames before it are this
-    // step's readings, stamped with the last SYNC's time.
-    if (drain_port(last_sync_ns_, true) == Drain::kSync) {
-      waited_ms = 0;
+    if (drain_port(sync_time_ns_, true) == Drain::kSync) {
+      if (sync_lost_)
+        ++counters_.sync_recoveries;
       sync_lost_ = false;
-      step(last_sync_ns_);
+      const std::int64_t started = monotonic_now_ns();
+      step(sync_time_ns_);
+      // An overrun in lock-step: a step longer than the plant's period.
+      if (monotonic_now_ns() - started > sync_period_ns_)
+        ++overruns_;
       ++steps;
       continue;
     }
-    pollfd fd{port_.poll_fd(), POLLIN, 0};
-    const int ready = ::poll(&fd, 1, std::min(kStopCheckMs, timeout_ms));
-    if (ready > 0)
+    const std::int64_t now = monotonic_now_ns();
+    // Waiting for the plant's first SYNC is not a fault (nothing to drive yet).
+    if (sync_seen_ && now - last_sync_wall_ns_ >= timeout_ns &&
+        now - last_lost_step_ns >= nominal_ns) {
+      const bool was_lost = sync_lost_;
+      if (!was_lost)
+        ++counters_.sync_timeouts;
+      sync_lost_ = true;
+      // The clock moves on with the wall clock while the plant is silent.
+      sync_time_ns_ += now - (was_lost ? last_lost_step_ns : last_sync_wall_ns_);
+      last_lost_step_ns = now;
+      step(sync_time_ns_);
+      ++steps;
       continue;
-    waited_ms += std::min(kStopCheckMs, timeout_ms);
-    if (waited_ms >= timeout_ms) {
-      // The plant went quiet: stop the robot (once per timeout), and say so.
-      waited_ms = 0;
-      ++counters_.sync_timeouts;
-      if (sync_seen_ || started_) {
-        sync_lost_ = true;
-        step(last_sync_ns_);
-        ++steps;
-      }
+    }
+    // Sleep until a frame comes, the SYNC timeout or the next lost step is
+    // due, or the stop flag is to be looked at.
+    std::int64_t wait_ns = kStopCheckNs;
+    if (sync_seen_) {
+      const std::int64_t due =
+          sync_lost_ ? last_lost_step_ns + nominal_ns : last_sync_wall_ns_ + timeout_ns;
+      wait_ns = std::clamp<std::int64_t>(due - now, 0, kStopCheckNs);
+    }
+    pollfd fd{port_.poll_fd(), POLLIN, 0};
+    const int ready = ::poll(&fd, 1, static_cast<int>((wait_ns + 999'999) / 1'000'000));
+    if (ready > 0 && (fd.revents & (POLLERR | POLLHUP | POLLNVAL)) != 0) {
+      // A failed descriptor polls ready for ever: do not spin on it.
+      io_faults_ |= kFaultPortFailed;
+      const timespec pause{0, 10'000'000};
+      clock_nanosleep(CLOCK_MONOTONIC, 0, &pause, nullptr);
     }
   }
 }
 
+// The snapshot hand-over: the main thread moves kIdle/kReady -> kRequested
+// and kReady -> kIdle; the loop moves kRequested -> kCapturing -> kReady.
+// Whoever wins the compare-and-swap owns the snapshot, so a capture never
+// runs while the main thread reads it.
 void ControlLoop::request_snapshot() noexcept {
-  snapshot_ready_.store(false, std::memory_order_relaxed);
-  snapshot_requested_.store(true, std::memory_order_release);
+  std::uint8_t expected = kSnapshotIdle;
+  if (!snapshot_state_.compare_exchange_strong(expected, kSnapshotRequested,
+                                               std::memory_order_acq_rel)) {
+    if (expected == kSnapshotReady)
+      snapshot_state_.store(kSnapshotRequested, std::memory_order_release);
+  }
 }
 
 bool ControlLoop::snapshot_ready() const noexcept {
-  return snapshot_ready_.load(std::memory_order_acquire);
+  return snapshot_state_.load(std::memory_order_acquire) == kSnapshotReady;
+}
+
+bool ControlLoop::withdraw_snapshot_request() noexcept {
+  std::uint8_t expected = kSnapshotRequested;
+  return snapshot_state_.compare_exchange_strong(expected, kSnapshotIdle,
+                                                 std::memory_order_acq_rel) ||
+         expected == kSnapshotIdle;
+}
+
+void ControlLoop::release_snapshot() noexcept {
+  std::uint8_t expected = kSnapshotReady;
+  snapshot_state_.compare_exchange_strong(expected, kSnapshotIdle, std::memory_order_acq_rel);
+}
+
+void ControlLoop::take_requested_snapshot() noexcept {
+  std::uint8_t expected = kSnapshotRequested;
+  if (!snapshot_state_.compare_exchange_strong(expected, kSnapshotCapturing,
+                                               std::memory_order_acquire))
+    return;
+  snapshot_->capture(controller_->navigator().learner());
+  ++counters_.snapshots;
+  snapshot_state_.store(kSnapshotReady, std::memory_order_release);
 }
 
 void ControlLoop::capture_snapshot_now() noexcept {
   snapshot_->capture(controller_->navigator().learner());
   ++counters_.snapshots;
-  snapshot_requested_.store(false, std::memory_order_relaxed);
-  snapshot_ready_.store(true, std::memory_order_release);
+  snapshot_state_.store(kSnapshotReady, std::memory_order_release);
 }
 
 }  // namespace swarm::firmware_app

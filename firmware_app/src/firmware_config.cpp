@@ -25,6 +25,7 @@
 #include <utility>
 #include <vector>
 
+#include "swarm/core/leader_estimate.hpp"
 #include "swarm/drivers/sim_can_bus.hpp"
 
 namespace swarm::firmware_app {
@@ -396,7 +397,8 @@ void read_robot(const Section& root, RobotSection& robot) {
   const Section s(entry->value, entry->name, entry->line,
                   {"id", "radius_m", "goal", "goal_radius_m"});
   robot.id = static_cast<std::uint16_t>(
-      whole_number(s.required("id", "the swarm's robot id, 1..65535"), 1, 65535));
+      whole_number(s.required("id", "the swarm's robot id, 1..256"), 1,
+                   static_cast<std::int64_t>(core::SwarmFeasibility::kMaxRobots)));
   if (const Entry* e = s.find("radius_m"))
     robot.radius_m = number_in(*e, {0.0, 10.0, true, "m"});
   const Entry& goal = s.required("goal", "[x, y] in metres");
@@ -735,6 +737,15 @@ void read_learner(const Section& root, LearnerSection& learner, const ControlSec
                         " Hz (one control step per decision; the default decision period is " +
                         format_number(nav.decision_period) + " s), got " +
                         format_number(control.rate_hz));
+  }
+  // Motor commands closer together than the motor driver's ramp interval:
+  // at a slower rate every command would start again from standstill.
+  if (!(control_period < safety.motor.max_command_interval_s)) {
+    fail(rate_line != 0 ? rate_line : root.line(),
+         "control.rate_hz: one control period (" + format_number(control_period) +
+             " s) must be shorter than safety.max_command_interval_s (" +
+             format_number(safety.motor.max_command_interval_s) +
+             " s), or every motor command ramps from standstill");
   }
   xcs.gradient_descent = learner.method == LearnerMethod::kXcsGd;
   xcs.p_explr = nav.explore_start;

@@ -16,6 +16,7 @@ nlohmann::json histogram_json(const LatencyHistogram& h) {
           {"p99_us", us(h.quantile_ns(0.99))},
           {"p999_us", us(h.quantile_ns(0.999))},
           {"max_us", us(h.max_ns())},
+          {"min_us", us(h.min_ns())},
           {"mean_us", h.mean_ns() * 1e-3}};
 }
 

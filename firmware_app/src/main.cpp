@@ -9,11 +9,13 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <string>
@@ -105,6 +107,20 @@ bool load_population(const std::string& path, OnboardNavigator::Learner& learner
   return true;
 }
 
+// The population's folder must take new files (FILE.tmp): found at start,
+// not at the first save an interval later.
+bool population_path_writable(const std::string& path) {
+  if (path.empty())
+    return true;
+  const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+  const std::string where = folder.empty() ? "." : folder.string();
+  if (::access(where.c_str(), W_OK | X_OK) != 0) {
+    say("persistence.population_file: cannot write in " + where + ": " + std::strerror(errno));
+    return false;
+  }
+  return true;
+}
+
 bool save_population(const std::string& path, const OnboardSnapshot& snapshot) {
   const std::vector<std::uint8_t> bytes = swarm::core::save_population(snapshot);
   const SaveResult saved = save_file_atomically(path, bytes);
@@ -175,6 +191,8 @@ int run(const CommandLine& command_line) {
     say("dds.enabled, but this build has no DDS: the robot runs alone");
 #endif
 
+  if (!population_path_writable(config.persistence.population_file))
+    return 1;
   auto loop = std::make_unique<ControlLoop>(config, *port.port, link, state_publisher);
   RunFacts facts;
   const std::string& population_path = config.persistence.population_file;
@@ -190,12 +208,28 @@ int run(const CommandLine& command_line) {
   request.cpu = config.realtime.cpu;
   std::atomic<bool> stop{false};
   std::atomic<bool> thread_ready{false};
+  std::atomic<bool> go{false};
   RealtimeOutcome thread_outcome;
+  // The loop starts only once main has checked the real-time outcome.
   std::thread control([&] {
     apply_thread_realtime(request, thread_outcome);
     thread_ready.store(true, std::memory_order_release);
-    loop->run(stop);
+    while (!go.load(std::memory_order_acquire) && !stop.load(std::memory_order_acquire))
+      std::this_thread::sleep_for(std::chrono::microseconds(100));
+    if (!stop.load(std::memory_order_acquire))
+      loop->run(stop);
   });
+  // From here on every way out stops and joins the control thread first
+  // (a joinable std::thread would terminate the process unsaved).
+  struct JoinOnExit {
+    std::atomic<bool>& stop;
+    std::thread& thread;
+    ~JoinOnExit() {
+      stop.store(true, std::memory_order_release);
+      if (thread.joinable())
+        thread.join();
+    }
+  } join_on_exit{stop, control};
   while (!thread_ready.load(std::memory_order_acquire))
     std::this_thread::sleep_for(std::chrono::microseconds(100));
   facts.realtime.fifo = thread_outcome.fifo;
@@ -210,10 +244,9 @@ int run(const CommandLine& command_line) {
                               (config.realtime.cpu >= 0 && !facts.realtime.pinned);
   if (config.realtime.require && realtime_short) {
     say("realtime.require is set and the real-time set-up was refused");
-    stop.store(true);
-    control.join();
-    return 1;
+    return 1;  // the loop never ran: nothing to save
   }
+  go.store(true, std::memory_order_release);
   std::fprintf(
       stderr, "firmware_app: robot %u on %s, %.0f Hz (%s), %s, memory %s, population %s\n",
       static_cast<unsigned>(config.robot.id), config.can.port.c_str(), config.control.rate_hz,
@@ -233,6 +266,8 @@ int run(const CommandLine& command_line) {
           : 0;
   bool first_step_seen = false;
   int stopped_by = 0;
+  int exit_code = 0;
+  std::int64_t port_failed_since = 0;
   for (;;) {
     timespec wait{0, 20'000'000};  // 20 ms
     const int signal = sigtimedwait(&stop_signals, nullptr, &wait);
@@ -250,24 +285,48 @@ int run(const CommandLine& command_line) {
     }
     if (stop_at_ns != 0 && now >= stop_at_ns)
       break;
+    // A port that keeps failing (an adapter unplugged) does not come back by
+    // itself: exit non-zero so that the service manager restarts us.
+    if ((loop->faults_so_far() & kFaultPortFailed) != 0) {
+      if (port_failed_since == 0)
+        port_failed_since = now;
+      if (now - port_failed_since > 2'000'000'000) {
+        say("can.port " + config.can.port + " keeps failing: stopping (exit 1)");
+        exit_code = 1;
+        break;
+      }
+    } else {
+      port_failed_since = 0;
+    }
     if (!population_path.empty() && now >= next_save_ns) {
-      next_save_ns += interval_ns;
+      // Never two saves back to back after a long wait.
+      next_save_ns = std::max(next_save_ns + interval_ns, now + interval_ns / 2);
       loop->request_snapshot();
       // The loop answers at the end of its next step; in lock-step a
       // paused plant may not step for a while: skip this save then.
       const std::int64_t give_up = now + 2'000'000'000;
       while (!loop->snapshot_ready() && monotonic_now_ns() < give_up)
         std::this_thread::sleep_for(std::chrono::milliseconds(1));
-      if (!loop->snapshot_ready()) {
+      if (!loop->snapshot_ready() && loop->withdraw_snapshot_request()) {
         ++facts.skipped_saves;
-      } else if (save_population(population_path, loop->snapshot())) {
-        ++facts.saves;
-      } else {
+        continue;
+      }
+      while (!loop->snapshot_ready())  // the loop is capturing right now
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      try {
+        if (save_population(population_path, loop->snapshot())) {
+          ++facts.saves;
+        } else {
+          ++facts.save_failures;
+        }
+      } catch (const std::exception& e) {  // bad_alloc under a memory lock limit
+        say(std::string("saving the population failed: ") + e.what());
         ++facts.save_failures;
       }
+      loop->release_snapshot();
     }
   }
-  stop.store(true, std::memory_order_relaxed);
+  stop.store(true, std::memory_order_release);
   control.join();
   facts.run_seconds = static_cast<double>(monotonic_now_ns() - run_started_ns) * 1e-9;
 #if SWARM_FIRMWARE_WITH_DDS
@@ -285,7 +344,6 @@ int run(const CommandLine& command_line) {
 #endif
   if (stopped_by != 0)
     std::fprintf(stderr, "firmware_app: %s: stopping\n", strsignal(stopped_by));
-  int exit_code = 0;
   if (!population_path.empty()) {
     loop->capture_snapshot_now();
     if (save_population(population_path, loop->snapshot())) {

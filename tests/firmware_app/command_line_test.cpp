@@ -35,5 +35,19 @@ TEST(CommandLine, NamesWhatIsWrong) {
   EXPECT_EQ(parse({"--config", "a.yaml", "--rate", "100"}).error, "unknown argument '--rate'");
 }
 
+TEST(CommandLine, ReadsCheckStatsAndDuration) {
+  const auto parsed =
+      parse({"--config", "a.yaml", "--check", "--stats=s.json", "--duration", "2.5"});
+  ASSERT_TRUE(parsed) << parsed.error;
+  EXPECT_TRUE(parsed.command_line.check_only);
+  EXPECT_EQ(parsed.command_line.stats_path, "s.json");
+  EXPECT_DOUBLE_EQ(parsed.command_line.duration_s, 2.5);
+  EXPECT_EQ(parse({"--config", "a.yaml", "--stats"}).error, "--stats needs a value");
+  EXPECT_EQ(parse({"--config", "a.yaml", "--duration", "0"}).error,
+            "--duration: '0' is not a number of seconds > 0");
+  EXPECT_EQ(parse({"--config", "a.yaml", "--duration=1s"}).error,
+            "--duration: '1s' is not a number of seconds > 0");
+}
+
 }  // namespace
 }  // namespace swarm::firmware_app

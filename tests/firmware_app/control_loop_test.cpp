@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 #include <stdlib.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -20,7 +21,10 @@
 
 #include "allocation_counter.hpp"
 #include "sim_plant.hpp"
+#include "swarm/drivers/bus_error.hpp"
+#include "swarm/drivers/heartbeat_frame.hpp"
 #include "swarm/drivers/sim_can_bus.hpp"
+#include "swarm/drivers/socketcan_port.hpp"
 
 namespace swarm::firmware_app {
 namespace {
@@ -110,22 +114,37 @@ TEST_F(ControlLoopTest, LockStepTenThousandStepsWithoutAHeapOperationOnTheContro
     control_thread_heap_operations = swarm::testing::heap_operations_on_this_thread() - before;
   });
   std::size_t driving = 0;
+  std::size_t snapshots = 0;
   for (std::uint32_t tick = 1; tick <= kSteps; ++tick) {
+    // As the main thread does at each save interval: ask for a snapshot,
+    // which the control thread takes at the end of a step.
+    if (tick % 1000 == 500)
+      loop.request_snapshot();
     plant.send_readings();
     plant.send_sync(tick);
     const auto command = plant.next_motor();
     ASSERT_TRUE(command) << "no motor command for tick " << tick;
     driving += command->mode == drivers::MotorMode::kDrive ? 1U : 0U;
+    if (tick % 1000 == 510) {
+      EXPECT_TRUE(loop.snapshot_ready()) << tick;
+      snapshots += loop.snapshot_ready() ? 1U : 0U;
+    }
   }
   control.join();
+  EXPECT_EQ(snapshots, 10U);
+  EXPECT_EQ(loop.counters().snapshots, 10U);
 
   EXPECT_EQ(control_thread_heap_operations.load(), 0);
   EXPECT_EQ(loop.counters().steps, kSteps);
   EXPECT_EQ(loop.counters().sync_frames, kSteps);
-  EXPECT_EQ(loop.counters().motor_frames, kSteps);
+  // One motor frame per step, and the stop when the loop ends.
+  EXPECT_EQ(loop.counters().motor_frames, kSteps + 1);
   EXPECT_EQ(loop.counters().fault_entries, 0U);
   EXPECT_EQ(driving, kSteps);
-  EXPECT_EQ(loop.status(), LoopStatus::kDriving);
+  EXPECT_EQ(loop.status(), LoopStatus::kSafeStop);
+  const auto last = plant.next_motor();
+  ASSERT_TRUE(last);
+  EXPECT_EQ(last->mode, drivers::MotorMode::kSafeStop);
   // 100 s of plant time, a decision every 0.5 s (and when the shield asks).
   EXPECT_GE(loop.counters().decisions, 200U);
   EXPECT_GE(link.estimates, 200U);
@@ -165,7 +184,8 @@ TEST_F(ControlLoopTest, PeriodicLoopWakesOnAbsoluteDeadlinesWithoutAllocating) {
   // 1000 periods of 1 ms on absolute deadlines: about 1 s, skipped deadlines
   // (overruns) aside.
   EXPECT_GE(elapsed, std::chrono::milliseconds(990));
-  EXPECT_EQ(loop.status(), LoopStatus::kDriving);
+  EXPECT_EQ(loop.status(), LoopStatus::kSafeStop);  // stopped when the loop ended
+  EXPECT_GT(loop.counters().decisions, 0U);
 }
 
 // Drives step() by hand on a clock of its own (monotonic mode reads the
@@ -304,27 +324,111 @@ TEST_F(ControlLoopTest, AnObstacleInsideTheMinimumRangeIsAProximityFault) {
   EXPECT_TRUE(s.loop.fault_flags() & kFaultProximity);
 }
 
-TEST_F(ControlLoopTest, LostSyncStopsTheRobot) {
+TEST_F(ControlLoopTest, LostSyncStopsTheRobotAndKeepsReportingUntilItReturns) {
   const FirmwareConfig config = test_config(bus_, ClockSource::kSync);
   auto port = open_robot_port(config);
   testing::Plant plant(bus_);
   ControlLoop loop(config, *port, nullptr, nullptr);
   std::atomic<bool> stop{false};
-  std::thread control([&] { loop.run(stop, 30); });
-  for (std::uint32_t tick = 1; tick <= 20; ++tick) {
+  std::thread control([&] { loop.run(stop); });
+  std::uint32_t tick = 0;
+  for (int k = 0; k < 20; ++k) {
     plant.send_readings();
-    plant.send_sync(tick);
+    plant.send_sync(++tick);
     ASSERT_TRUE(plant.next_motor());
   }
-  // The plant stops: after sync_timeout_s (0.2 s) the loop commands a stop.
-  const auto command = plant.next_motor(0.01, std::chrono::milliseconds(1500));
-  ASSERT_TRUE(command);
-  EXPECT_EQ(command->mode, drivers::MotorMode::kSafeStop);
+  // The plant goes quiet, but keeps sending sensor frames (other traffic
+  // must not hide the loss): after sync_timeout_s (0.2 s) the loop stops
+  // the robot and goes on stepping on the wall clock, heartbeat included.
+  std::size_t safe_stops = 0;
+  std::size_t fault_heartbeats = 0;
+  const auto quiet_until = std::chrono::steady_clock::now() + std::chrono::milliseconds(600);
+  drivers::ReceivedFrame received;
+  while (std::chrono::steady_clock::now() < quiet_until) {
+    plant.send_readings();
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    while (plant.port->read(received) == drivers::ReadStatus::kFrame) {
+      if (const auto m = drivers::decode_motor(received.frame))
+        safe_stops += m.command.mode == drivers::MotorMode::kSafeStop ? 1U : 0U;
+      if (const auto h = drivers::decode_heartbeat(received.frame))
+        fault_heartbeats += h.heartbeat.state == drivers::NodeState::kFault ? 1U : 0U;
+    }
+  }
+  EXPECT_GE(safe_stops, 10U);       // at the nominal 100 Hz for about 0.4 s
+  EXPECT_GE(fault_heartbeats, 2U);  // every 0.1 s
+  EXPECT_EQ(loop.status_so_far(), LoopStatus::kFault);
+  EXPECT_TRUE(loop.faults_so_far() & kFaultSyncLost);
+  // SYNC returns: stopped for resume_after_s (10 ticks), then driving.
+  int driving_from = -1;
+  for (int k = 0; k < 30; ++k) {
+    plant.send_readings();
+    plant.send_sync(++tick);
+    const auto m = plant.next_motor();
+    ASSERT_TRUE(m);
+    if (m->mode == drivers::MotorMode::kDrive && driving_from < 0)
+      driving_from = k;
+  }
+  EXPECT_GE(driving_from, 9);
+  EXPECT_LE(driving_from, 12);
   stop = true;
   control.join();
-  EXPECT_GE(loop.counters().sync_timeouts, 1U);
-  EXPECT_GE(loop.counters().fault_steps[5], 1U);  // sync_lost
+  EXPECT_EQ(loop.counters().sync_timeouts, 1U);
+  EXPECT_EQ(loop.counters().sync_recoveries, 1U);
+  EXPECT_GE(loop.counters().fault_steps[5], 10U);  // sync_lost
   EXPECT_STREQ(fault_name(5), "sync_lost");
+}
+
+TEST_F(ControlLoopTest, LockStepJoinsARunningPlantAndSurvivesItsRestart) {
+  FirmwareConfig config = test_config(bus_, ClockSource::kSync);
+  config.control.sync_timeout_s = 2.0;
+  auto port = open_robot_port(config);
+  testing::Plant plant(bus_);
+  ControlLoop loop(config, *port, nullptr, nullptr);
+  std::atomic<bool> stop{false};
+  std::thread control([&] { loop.run(stop); });
+  // The plant is 100 s into its run when the robot joins: the readings
+  // before each SYNC belong to that SYNC's step, so nothing is stale.
+  const auto drive = [&](std::uint32_t first, int ticks) {
+    for (int k = 0; k < ticks; ++k) {
+      plant.send_readings();
+      plant.send_sync(first + static_cast<std::uint32_t>(k));
+      const auto m = plant.next_motor(0.01, std::chrono::milliseconds(100));
+      // A restarted plant's first ticks are taken for stale ones (the
+      // sequence check needs a few to accept the restart): no step, no command.
+      if (m) {
+        EXPECT_EQ(m->mode, drivers::MotorMode::kDrive) << "tick " << first << " + " << k;
+      }
+    }
+  };
+  drive(10'000, 50);
+  // The plant restarts from tick 1: the loop's clock does not go back.
+  drive(1, 50);
+  stop = true;
+  control.join();
+  EXPECT_EQ(loop.counters().fault_entries, 0U);
+  EXPECT_GE(loop.counters().steps, 95U);
+  EXPECT_EQ(loop.counters().sync_timeouts, 0U);
+}
+
+TEST_F(ControlLoopTest, AWithdrawnSnapshotRequestIsNotCaptured) {
+  const FirmwareConfig config = test_config(bus_, ClockSource::kMonotonic);
+  auto port = open_robot_port(config);
+  testing::Plant plant(bus_);
+  SteppedLoop s(*this, config, *port, plant);
+  s.loop.request_snapshot();
+  EXPECT_TRUE(s.loop.withdraw_snapshot_request());
+  s.step();
+  EXPECT_FALSE(s.loop.snapshot_ready());
+  EXPECT_EQ(s.loop.counters().snapshots, 0U);
+  // Ready, released, requested again: one capture per request.
+  s.loop.request_snapshot();
+  s.step();
+  ASSERT_TRUE(s.loop.snapshot_ready());
+  EXPECT_FALSE(s.loop.withdraw_snapshot_request());  // already answered: read it
+  s.loop.release_snapshot();
+  EXPECT_FALSE(s.loop.snapshot_ready());
+  s.step();
+  EXPECT_EQ(s.loop.counters().snapshots, 1U);
 }
 
 TEST_F(ControlLoopTest, ASnapshotIsTakenAtTheEndOfTheNextStep) {
@@ -341,6 +445,54 @@ TEST_F(ControlLoopTest, ASnapshotIsTakenAtTheEndOfTheNextStep) {
   const auto live = s.loop.controller().navigator().learner().counters().macro_classifiers;
   EXPECT_GT(live, 0U);
   EXPECT_EQ(s.loop.snapshot().size(), live);
+}
+
+// The same loop over the SocketCAN port (what a robot's can0 gives), here on
+// a SOCK_SEQPACKET socketpair standing in for the kernel's CAN_RAW socket:
+// it drives, and the kernel's bus-off and restarted error frames stop and
+// release it.
+TEST(ControlLoopOverSocketCan, DrivesAndSafeStopsOnTheKernelsBusOffErrorFrame) {
+  std::array<int, 2> fds{};
+  ASSERT_EQ(::socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_NONBLOCK | SOCK_CLOEXEC, 0, fds.data()), 0);
+  auto port = drivers::SocketCanPort::adopt(fds[0], "can0");
+  ASSERT_NE(port, nullptr);
+  FirmwareConfig config = test_config("unused", ClockSource::kMonotonic);
+  config.can.port = "socketcan:can0";
+  ControlLoop loop(config, *port, nullptr, nullptr);
+  std::array<std::uint8_t, testing::kPlantSensors> sequence{};
+  const auto send = [&](const can_frame& frame) {
+    ASSERT_EQ(::write(fds[1], &frame, sizeof frame), static_cast<ssize_t>(sizeof frame));
+  };
+  // One 10 ms step; returns the mode of the motor frame the loop wrote.
+  std::int64_t now = 1'000 * kMs;
+  const auto step = [&]() -> std::optional<drivers::MotorMode> {
+    for (std::uint8_t k = 0; k < testing::kPlantSensors; ++k)
+      send(drivers::encode_range({k, 1500, drivers::RangeStatus::kOk, sequence[k]++}));
+    send(drivers::encode_pose({0.0, 0.0, 0.0}));
+    now += 10 * kMs;
+    loop.step(now);
+    std::optional<drivers::MotorMode> mode;
+    can_frame frame{};
+    while (::read(fds[1], &frame, sizeof frame) == static_cast<ssize_t>(sizeof frame)) {
+      const drivers::MotorDecodeResult m = drivers::decode_motor(frame);
+      if (m)
+        mode = m.command.mode;
+    }
+    return mode;
+  };
+  for (int k = 0; k < 20; ++k)
+    EXPECT_EQ(step(), drivers::MotorMode::kDrive);
+  send(drivers::make_bus_off_frame());
+  EXPECT_EQ(step(), drivers::MotorMode::kSafeStop);
+  EXPECT_EQ(loop.status(), LoopStatus::kFault);
+  EXPECT_TRUE(loop.fault_flags() & kFaultBusErrorState);
+  send(drivers::make_restarted_frame());
+  int driving = 0;
+  for (int k = 0; k < 30; ++k)
+    driving += step() == drivers::MotorMode::kDrive ? 1 : 0;
+  EXPECT_GE(driving, 15);
+  EXPECT_EQ(loop.status(), LoopStatus::kDriving);
+  ::close(fds[1]);
 }
 
 }  // namespace

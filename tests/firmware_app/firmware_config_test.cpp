@@ -52,7 +52,7 @@ ConfigResult parse(const std::string& text) {
 
 TEST(FirmwareConfig, ReadsEveryKey) {
   const std::string text = R"(robot:
-  id: 65535
+  id: 256
   radius_m: 0.25
   goal: [-3.5, 7]
   goal_radius_m: 0.4
@@ -128,7 +128,7 @@ realtime:
   ASSERT_TRUE(result) << result.error;
   const FirmwareConfig& c = result.config;
   EXPECT_EQ(c.source_path, kConfigPath);
-  EXPECT_EQ(c.robot.id, 65535);
+  EXPECT_EQ(c.robot.id, 256);
   EXPECT_DOUBLE_EQ(c.robot.radius_m, 0.25);
   EXPECT_DOUBLE_EQ(c.robot.goal[0], -3.5);
   EXPECT_DOUBLE_EQ(c.robot.goal[1], 7.0);
@@ -375,7 +375,7 @@ TEST(FirmwareConfigRejects, MissingRobotIdOrGoal) {
   EXPECT_TRUE(
       rejected_at("can:\n  port: sim:a\n", 1, {"robot: missing", "robot.id and robot.goal"}));
   EXPECT_TRUE(rejected_at("can: {port: sim:a}\nrobot:\n  goal: [1, 2]\n", 2,
-                          {"robot.id: missing", "1..65535"}));
+                          {"robot.id: missing", "1..256"}));
   EXPECT_TRUE(rejected_at("robot:\n  id: 4\n", 1, {"robot.goal: missing", "[x, y]"}));
   EXPECT_TRUE(rejected_at("robot:\n  id: 4\n  goal: [1, 2, 3]\n", 3,
                           {"robot.goal: must be a point [x, y] in metres, got a list of 3"}));
@@ -387,7 +387,7 @@ TEST(FirmwareConfigRejects, WrongTypes) {
   EXPECT_TRUE(rejected_at("robot:\n  id: 1\n  goal: [1, 2]\n  radius_m: wide\n", 4,
                           {"robot.radius_m: must be a finite number, got 'wide'"}));
   EXPECT_TRUE(rejected_at("robot:\n  id: one\n  goal: [1, 2]\n", 2,
-                          {"robot.id: must be a whole number in [1, 65535], got 'one'"}));
+                          {"robot.id: must be a whole number in [1, 256], got 'one'"}));
   EXPECT_TRUE(rejected_at("robot:\n  id: 1.5\n  goal: [1, 2]\n", 2,
                           {"robot.id: must be a whole number", "got '1.5'"}));
   EXPECT_TRUE(rejected_at("robot:\n  id: 1\n  goal: [1, north]\n", 3,
@@ -416,11 +416,13 @@ TEST(FirmwareConfigRejects, NanAndInfinity) {
 
 TEST(FirmwareConfigRejects, OutOfRangeIntegers) {
   EXPECT_TRUE(rejected_at("robot:\n  id: 70000\n  goal: [1, 2]\n", 2,
-                          {"robot.id: must be in [1, 65535], got 70000"}));
+                          {"robot.id: must be in [1, 256], got 70000"}));
+  EXPECT_TRUE(rejected_at("robot:\n  id: 257\n  goal: [1, 2]\n", 2,
+                          {"robot.id: must be in [1, 256], got 257"}));
   EXPECT_TRUE(rejected_at("robot:\n  id: 0\n  goal: [1, 2]\n", 2,
-                          {"robot.id: must be in [1, 65535], got 0"}));
+                          {"robot.id: must be in [1, 256], got 0"}));
   EXPECT_TRUE(rejected_at("robot:\n  id: 99999999999999999999999\n  goal: [1, 2]\n", 2,
-                          {"robot.id: must be in [1, 65535]"}));
+                          {"robot.id: must be in [1, 256]"}));
   EXPECT_TRUE(rejected_at(kBase + "can:\n  heartbeat_node: 0\n", 7,
                           {"can.heartbeat_node: must be in [1, 127], got 0"}));
   EXPECT_TRUE(rejected_at(kBase + "can:\n  heartbeat_node: 128\n", 7,
@@ -566,7 +568,13 @@ TEST(FirmwareConfigRejects, LearnerParametersFromTheNavigator) {
   EXPECT_TRUE(rejected_at(
       kBase + "control:\n  rate_hz: 1.5\n", 7,
       {"control.rate_hz: must be at least 1 / learner.decision_period_s = 2 Hz", "got 1.5"}));
-  EXPECT_TRUE(parse(kBase + "control:\n  rate_hz: 1\nlearner:\n  decision_period_s: 1\n"));
+  EXPECT_TRUE(parse(kBase + "control:\n  rate_hz: 1\nlearner:\n  decision_period_s: 1\n"
+                            "safety:\n  max_command_interval_s: 2.5\n"));
+  // A control period as long as the motor driver's ramp interval: every
+  // command would ramp from standstill.
+  EXPECT_TRUE(rejected_at(kBase + "control:\n  rate_hz: 5\n", 7,
+                          {"control.rate_hz: one control period (0.2 s) must be shorter than "
+                           "safety.max_command_interval_s (0.1 s)"}));
   EXPECT_TRUE(rejected_at(kBase + "learner:\n  sharing:\n    fitness_scale: 0\n", 8,
                           {"learner.sharing.fitness_scale: must be in (0, 1], got 0"}));
 }

@@ -20,3 +20,4 @@ swarm_add_fuzzer(fuzz_bus_error_frame SOURCES bus_error_frame_fuzz.cpp LINKS swa
 swarm_add_fuzzer(fuzz_candump_log SOURCES candump_log_fuzz.cpp LINKS swarm::drivers)
 swarm_add_fuzzer(fuzz_sim_can_uri SOURCES sim_can_uri_fuzz.cpp LINKS swarm::drivers)
 swarm_add_fuzzer(fuzz_firmware_config SOURCES firmware_config_fuzz.cpp LINKS swarm::firmware)
+swarm_add_fuzzer(fuzz_firmware_command_line SOURCES firmware_command_line_fuzz.cpp LINKS swarm::firmware)

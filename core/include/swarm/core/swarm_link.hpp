@@ -36,6 +36,11 @@ class SwarmLink {
   // no clock (real robots) stamps what it receives with it; one on a shared
   // clock (the simulator) keeps the sender's stamp.
   virtual void hear_estimates(SwarmFeasibility& listener, double now) noexcept = 0;
+  // Takes in what arrived since the last call, stamping it with `now`; a
+  // controller that does not decide at every step (a robot standing still)
+  // calls it every step so that what it hears later is not taken as fresh.
+  // Links that keep the sender's clock need nothing here.
+  virtual void receive(double /*now*/) noexcept {}
 };
 
 }  // namespace swarm::core

@@ -95,10 +95,12 @@ struct LoopCounters {
   std::uint64_t decisions = 0;
   std::uint64_t frames_read = 0;
   std::uint64_t sync_frames = 0;
-  std::uint64_t sync_missed = 0;       // ticks skipped by the plant's SYNC sequence
-  std::uint64_t sync_timeouts = 0;     // waits that ended without SYNC
-  std::uint64_t bad_sync_frames = 0;   // SYNC id, malformed
-  std::uint64_t rx_backlog_steps = 0;  // steps that left frames unread (read limit)
+  std::uint64_t sync_missed = 0;            // ticks skipped by the plant's SYNC sequence
+  std::uint64_t sync_timeouts = 0;          // times SYNC was lost (none for sync_timeout_s)
+  std::uint64_t sync_recoveries = 0;        // times SYNC came back after a loss
+  std::uint64_t sync_buffer_overflows = 0;  // frames before a SYNC beyond the buffer
+  std::uint64_t bad_sync_frames = 0;        // SYNC id, malformed
+  std::uint64_t rx_backlog_steps = 0;       // steps that left frames unread (read limit)
   std::uint64_t motor_frames = 0;
   std::uint64_t motor_write_failures = 0;
   std::uint64_t heartbeats = 0;
@@ -132,17 +134,23 @@ class ControlLoop {
   void step(std::int64_t now_ns) noexcept;
 
   // The control thread's body, after its real-time set-up: steps until
-  // `stop` is set or `max_steps` steps ran (0: no limit). kMonotonic wakes
-  // on absolute deadlines; kSync waits for SYNC frames (poll on the port),
-  // and a wait longer than control.sync_timeout_s is a safe-stop step with
-  // kFaultSyncLost.
+  // `stop` is set or `max_steps` steps ran (0: no limit), then commands a
+  // safe stop and says so in a heartbeat. kMonotonic wakes on absolute
+  // deadlines; kSync waits for SYNC frames (poll on the port); once the
+  // plant has sent SYNC, none for control.sync_timeout_s is a fault
+  // (kFaultSyncLost) and the loop steps at the nominal rate on the wall
+  // clock (safe stop, heartbeat, swarm/state) until SYNC returns.
   void run(const std::atomic<bool>& stop, std::uint64_t max_steps = 0) noexcept;
 
   // Main thread: ask for a snapshot of the population; the loop takes it at
   // the end of its next step. snapshot_ready() then turns true and the
-  // snapshot may be read until the next request.
+  // snapshot may be read until release_snapshot(). A request the loop has
+  // not answered in time is withdrawn with withdraw_snapshot_request():
+  // false when the loop is capturing right now (wait for snapshot_ready()).
   void request_snapshot() noexcept;
   [[nodiscard]] bool snapshot_ready() const noexcept;
+  bool withdraw_snapshot_request() noexcept;
+  void release_snapshot() noexcept;
   // With the loop stopped (run() returned, or never started): take it now.
   void capture_snapshot_now() noexcept;
   [[nodiscard]] const OnboardSnapshot& snapshot() const noexcept { return *snapshot_; }
@@ -167,6 +175,9 @@ class ControlLoop {
   [[nodiscard]] std::int64_t first_step_at_ns() const noexcept {
     return first_step_ns_.load(std::memory_order_acquire);
   }
+  [[nodiscard]] std::uint16_t faults_so_far() const noexcept {
+    return faults_published_.load(std::memory_order_relaxed);
+  }
   [[nodiscard]] LoopStatus status_so_far() const noexcept {
     return static_cast<LoopStatus>(status_published_.load(std::memory_order_relaxed));
   }
@@ -180,10 +191,13 @@ class ControlLoop {
   void publish(std::int64_t now_ns) noexcept;
   void run_monotonic(const std::atomic<bool>& stop, std::uint64_t max_steps) noexcept;
   void run_sync(const std::atomic<bool>& stop, std::uint64_t max_steps) noexcept;
+  void stop_motors() noexcept;
+  void take_requested_snapshot() noexcept;
   [[nodiscard]] double seconds(std::int64_t now_ns) const noexcept;
 
   FirmwareConfig config_;
   drivers::CanPort& port_;
+  core::RobotSwarmLink* link_;
   StatePublisher* state_publisher_;
   std::unique_ptr<OnboardController> controller_;
   std::unique_ptr<OnboardSnapshot> snapshot_;
@@ -207,17 +221,24 @@ class ControlLoop {
   std::uint16_t io_faults_ = 0;  // port and motor-write faults for the next check
   bool faulted_ = false;         // a fault since the last resume
   std::int64_t healthy_since_ns_ = 0;
-  std::int64_t last_sync_ns_ = 0;  // the loop time of the last SYNC (lock-step)
+  // Lock-step: the loop's clock (see drain_port), the plant's period, the
+  // wall time of the last SYNC, and the frames read before the next SYNC.
+  std::int64_t sync_time_ns_ = 0;
+  std::int64_t sync_period_ns_ = 10'000'000;
+  std::int64_t last_sync_wall_ns_ = 0;
   bool sync_seen_ = false;
   bool sync_lost_ = false;
+  std::array<can_frame, 256> pending_{};
+  std::size_t pending_count_ = 0;
   std::uint8_t heartbeat_sequence_ = 0;
   std::int64_t next_heartbeat_ns_ = 0;
   std::int64_t next_state_ns_ = 0;
   core::VelocityCommand last_command_{};
   std::uint32_t episode_ = 0;
 
-  std::atomic<bool> snapshot_requested_{false};
-  std::atomic<bool> snapshot_ready_{false};
+  enum : std::uint8_t { kSnapshotIdle, kSnapshotRequested, kSnapshotCapturing, kSnapshotReady };
+  std::atomic<std::uint8_t> snapshot_state_{kSnapshotIdle};
+  std::atomic<std::uint16_t> faults_published_{0};
   std::atomic<std::uint64_t> steps_published_{0};
   std::atomic<std::int64_t> first_step_ns_{0};
   std::atomic<std::uint8_t> status_published_{0};

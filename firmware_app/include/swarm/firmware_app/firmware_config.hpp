@@ -48,7 +48,7 @@ inline core::NavigatorSettings default_firmware_navigator_settings() {
 std::array<double, drivers::kMaxRangeSensors> evenly_spaced_angles_rad(std::size_t count);
 
 struct RobotSection {
-  std::uint16_t id = 1;          // robot.id: 1..65535, the swarm's robot id (DDS key)
+  std::uint16_t id = 1;          // robot.id: 1..256, the swarm's robot id (DDS key)
   double radius_m = 0.2;         // robot.radius_m: (0, 10]; ranges are measured from the rim
   std::array<double, 2> goal{};  // robot.goal: [x, y] in metres, arena frame (required)
   double goal_radius_m = 0.3;    // robot.goal_radius_m: (0, 100]; at the goal within this

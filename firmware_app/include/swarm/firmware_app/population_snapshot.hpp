@@ -32,6 +32,9 @@ class PopulationSnapshot {
   // owned memory (a std::string, a vector) would allocate there.
   static_assert(std::is_trivially_copyable_v<Parameters>,
                 "the learner's parameters must copy without allocating");
+  // Record (core::ClassifierRecord) holds fixed arrays and numbers only, so
+  // copying it does not allocate either (its condition type has a
+  // user-written copy, so it is not formally trivially copyable).
 
   // Copies every live macroclassifier of `learner` (deleted slots not yet
   // compacted are skipped, as save_population skips them), its parameters

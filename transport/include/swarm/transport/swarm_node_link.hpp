@@ -62,7 +62,7 @@ class SwarmNodeLink final : public core::SwarmLink<Record> {
     node_.publish_estimate(mine);
   }
 
-  void hear_estimates(core::SwarmFeasibility& listener, double now) noexcept override {
+  void receive(double now) noexcept override {
     core::SwarmEstimate sample;
     while (node_.take_estimate(sample)) {
       if (sample.robot == 0 || sample.robot > kMaxRobots)
@@ -71,6 +71,10 @@ class SwarmNodeLink final : public core::SwarmLink<Record> {
       remember(sample.robot, sample.arrival(heard_at));
       ++estimates_heard_;
     }
+  }
+
+  void hear_estimates(core::SwarmFeasibility& listener, double now) noexcept override {
+    receive(now);
     for (std::size_t i = 0; i < known_count_; ++i) {
       if (known_[i])
         listener.hear(heard_[i]);
