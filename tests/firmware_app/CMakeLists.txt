@@ -25,7 +25,8 @@ swarm_add_test(firmware_app_process_test
   LABELS firmware_app:multiprocess
   TIMEOUT 300)
 add_dependencies(firmware_app_process_test firmware_app)
-string(REPLACE ";" "\\;" swarm_test_emulator "${CMAKE_CROSSCOMPILING_EMULATOR}")
+# The emulator command (a list) joined with "|": a ";" would split the definition.
+string(REPLACE ";" "|" swarm_test_emulator "${CMAKE_CROSSCOMPILING_EMULATOR}")
 target_compile_definitions(firmware_app_process_test PRIVATE
   FIRMWARE_APP_PATH="$<TARGET_FILE:firmware_app>"
   SWARM_TEST_EMULATOR="${swarm_test_emulator}")

@@ -1,6 +1,7 @@
 // A program started by a firmware test (firmware_app, swarm_dds), its
 // output in files; killed when the object goes. FIRMWARE_APP_PATH and
-// SWARM_TEST_EMULATOR come from tests/firmware_app/CMakeLists.txt.
+// SWARM_TEST_EMULATOR (the emulator command, words joined by "|") come from
+// tests/firmware_app/CMakeLists.txt.
 #pragma once
 
 #include <fcntl.h>
@@ -50,7 +51,7 @@ class FirmwareProcess {
         stats_(folder / (tag + ".json")) {
     std::vector<std::string> args;
     std::stringstream emulator(SWARM_TEST_EMULATOR);
-    for (std::string part; emulated && std::getline(emulator, part, ';');) {
+    for (std::string part; emulated && std::getline(emulator, part, '|');) {
       if (!part.empty())
         args.push_back(part);
     }

@@ -23,6 +23,7 @@
 #include "sim_plant.hpp"
 #include "swarm/core/population_codec.hpp"
 #include "swarm/firmware_app/firmware_config.hpp"
+#include "swarm/firmware_app/population_store.hpp"
 
 namespace swarm::firmware_app {
 namespace {
@@ -75,9 +76,7 @@ class FirmwareProcessTest : public ::testing::Test {
   // The saved population, loaded as firmware_app would; nullopt with the
   // error printed if it does not load.
   static std::optional<core::PopulationLoadResult> load(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
-                                          std::istreambuf_iterator<char>());
+    const std::vector<std::uint8_t> bytes = read_whole_file(path.string()).bytes;
     auto navigator = std::make_unique<FirmwareNavigator>(FirmwareConfig{}.learner.navigator);
     core::PopulationLoadResult result = core::load_population(navigator->learner(), bytes);
     if (!result) {

@@ -42,7 +42,7 @@ class FirmwareSwarmTest : public ::testing::Test {
                         << "dds:\n  enabled: true\n  domain: " << kDomain
                         << "\n  partition: firmware-test\n  profiles_file: " << SWARM_PROFILES_FILE
                         << "\n  participant_profile: swarm.participant.loopback\n"
-                        << "control:\n  clock: sync\n  sync_timeout_s: 5.0\n"
+                        << "control:\n  clock: sync\n  sync_timeout_s: 30.0\n"
                         // Share early: rules with little experience, often.
                         << "learner:\n  sharing:\n    publish_period_s: 0.5\n"
                         << "    min_experience: 2\n    max_error: 1000\n"
@@ -72,7 +72,7 @@ TEST_F(FirmwareSwarmTest, TwoRobotsPublishTheirLoopStateAndTakeEachOthersRules) 
     return out.find("\"robot\":1") != std::string::npos &&
            out.find("\"robot\":2") != std::string::npos;
   };
-  const auto discovery_deadline = std::chrono::steady_clock::now() + 30s;
+  const auto discovery_deadline = std::chrono::steady_clock::now() + 20s;
   for (int k = 0; k < 4000; ++k) {
     if (k == 10) {
       while (!heard_both() && std::chrono::steady_clock::now() < discovery_deadline)

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <chrono>
 #include <cstdint>
@@ -43,9 +44,10 @@ std::vector<std::uint8_t> pattern(std::size_t n, std::uint8_t seed) {
   return bytes;
 }
 
+// (Not istreambuf_iterator: GCC 12 at -O3 warns -Wnull-dereference inside it.)
 std::string text_of(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  const ReadResult read = read_whole_file(path);
+  return {read.bytes.begin(), read.bytes.end()};
 }
 
 void write_text(const std::string& path, const std::string& text) {
@@ -299,14 +301,25 @@ TEST_F(PopulationStore, SurvivesSigkillAtAnyMomentOfASave) {
     // that an early kill and a late one leave different files.
     const std::vector<std::uint8_t>& first = file_is_small ? large_bytes : small_bytes;
     const std::vector<std::uint8_t>& second = file_is_small ? small_bytes : large_bytes;
+    // The kill moment counts from when the child runs (a fork under an
+    // emulator takes longer than a round of saves).
+    std::array<int, 2> started{};
+    ASSERT_EQ(::pipe(started.data()), 0);
     const pid_t child = ::fork();
     ASSERT_GE(child, 0);
     if (child == 0) {
+      const char ready = 1;
+      if (::write(started[1], &ready, 1) != 1)
+        ::_exit(1);
       for (;;) {
         if (!save_file_atomically(path_, first) || !save_file_atomically(path_, second))
           ::_exit(1);
       }
     }
+    char ready = 0;
+    ASSERT_EQ(::read(started[0], &ready, 1), 1);
+    ::close(started[0]);
+    ::close(started[1]);
     const long ns = delay_ns(random);
     const timespec delay{ns / 1'000'000'000, ns % 1'000'000'000};
     ::nanosleep(&delay, nullptr);
