@@ -289,7 +289,8 @@ TEST_F(PopulationStore, SurvivesSigkillAtAnyMomentOfASave) {
                             std::chrono::steady_clock::now() - round_start)
                             .count();
   std::mt19937 random(20240305);
-  std::uniform_int_distribution<long> delay_ns(0, std::max<long>(2 * round_ns, 1'000'000));
+  std::uniform_int_distribution<std::int64_t> delay_ns(
+      0, std::max<std::int64_t>(2 * static_cast<std::int64_t>(round_ns), 1'000'000));
   int kept = 0;            // kills before the child's first rename
   int changed = 0;         // kills after it
   int temporary_left = 0;  // kills between creating PATH.tmp and renaming it
@@ -320,8 +321,10 @@ TEST_F(PopulationStore, SurvivesSigkillAtAnyMomentOfASave) {
     ASSERT_EQ(::read(started[0], &ready, 1), 1);
     ::close(started[0]);
     ::close(started[1]);
-    const long ns = delay_ns(random);
-    const timespec delay{ns / 1'000'000'000, ns % 1'000'000'000};
+    const std::int64_t ns = delay_ns(random);
+    timespec delay{};
+    delay.tv_sec = static_cast<time_t>(ns / 1'000'000'000);
+    delay.tv_nsec = static_cast<long>(ns % 1'000'000'000);
     ::nanosleep(&delay, nullptr);
     ASSERT_EQ(::kill(child, SIGKILL), 0);
     int status = 0;
