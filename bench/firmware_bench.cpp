@@ -12,7 +12,6 @@
 //                  [--cpu N] [--population 2000] [--starts K]
 // --starts K: K short runs that only measure start-up (median and max).
 #include <fcntl.h>
-#include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -22,6 +21,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -96,6 +96,7 @@ Run run_firmware(const std::string& firmware, const fs::path& folder, const fs::
   std::vector<std::string> args = {firmware,       "--config",   config.string(),        "--stats",
                                    stats.string(), "--duration", std::to_string(seconds)};
   std::vector<char*> argv;
+  argv.reserve(args.size() + 1);
   for (auto& a : args)
     argv.push_back(a.data());
   argv.push_back(nullptr);

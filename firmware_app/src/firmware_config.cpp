@@ -70,7 +70,7 @@ std::string format_number(double value) {
   const auto [end, error] = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
   if (error != std::errc{})
     return "?";
-  return std::string(buffer.data(), end);
+  return {buffer.data(), end};
 }
 
 // `text` as a message shows it: control characters as \xNN, at most 64
@@ -154,9 +154,18 @@ class Section {
                shown + ": duplicate key (first on line " + std::to_string(earlier.line) + ")");
       }
       if (std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
-        fail(key_line, shown + ": unknown key (allowed " +
-                           (name_.empty() ? std::string("at the top level") : "in " + name_) +
-                           ": " + allowed_text + ")");
+        std::string message = shown;
+        message += ": unknown key (allowed ";
+        if (name_.empty()) {
+          message += "at the top level";
+        } else {
+          message += "in ";
+          message += name_;
+        }
+        message += ": ";
+        message += allowed_text;
+        message += ")";
+        fail(key_line, message);
       }
       // An empty value's mark is that of the next token, often a later line.
       if (it->second.IsNull())
@@ -331,7 +340,7 @@ std::string non_empty_text(const Entry& entry) {
 
 // One of `choices` (printed in the message when it is none of them).
 std::string choice(const Entry& entry, std::initializer_list<std::string_view> choices) {
-  const std::string value = text(entry);
+  std::string value = text(entry);
   if (std::find(choices.begin(), choices.end(), value) == choices.end()) {
     std::string allowed;
     for (std::string_view c : choices) {
@@ -376,14 +385,20 @@ struct FieldKey {
     if (!rule.empty() && rule.front() == ' ')
       rule.erase(0, 1);
     const Entry* entry = at != nullptr ? at->find(f.key) : nullptr;
-    const std::string name = std::string(section_name) + "." + std::string(f.key);
+    std::string name(section_name);
+    name += '.';
+    name += f.key;
     if (entry == nullptr)
-      fail(at != nullptr ? at->line() : fallback_line, name + ": " + rule + " (the default)");
+      fail(at != nullptr ? at->line() : fallback_line, name + ": " + rule.append(" (the default)"));
     if (const auto got = rule.find(", got "); got != std::string::npos)
       rule.erase(got);
-    if (entry->value.IsScalar())
-      rule += ", got " + as_written(entry->value.Scalar());
-    fail(entry->line, name + ": " + rule);
+    if (entry->value.IsScalar()) {
+      rule += ", got ";
+      rule += as_written(entry->value.Scalar());
+    }
+    name += ": ";
+    name += rule;
+    fail(entry->line, name);
   }
   fail(at != nullptr ? at->line() : fallback_line, std::string(section_name) + ": " + message);
 }

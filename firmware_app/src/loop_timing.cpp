@@ -147,7 +147,7 @@ std::int64_t LatencyHistogram::quantile_ns(double q) const noexcept {
   // rank = ceil(q * count) in [1, count]. q * count can land a rounding
   // error above a whole number (0.07 * 100 = 7.000000000000001), which would
   // move the rank one up, so a whole number within that error counts as one.
-  const double n = static_cast<double>(count_);
+  const auto n = static_cast<double>(count_);
   const double wanted = std::clamp(q, 0.0, 1.0) * n;  // NaN: 0 (lowest bin)
   double rank = std::floor(wanted);
   if (wanted - rank > 1e-9 * std::max(1.0, wanted))

@@ -6,13 +6,13 @@
 //   - the communication thread, inside transport::SwarmNode;
 //   - the main thread (here): signals, supervision, saving the population.
 #include <pthread.h>
-#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>

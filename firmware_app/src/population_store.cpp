@@ -89,7 +89,7 @@ std::string utc_stamp(std::chrono::system_clock::time_point now) {
   ::gmtime_r(&seconds, &utc);
   char text[32];
   const std::size_t n = std::strftime(text, sizeof text, "%Y%m%dT%H%M%SZ", &utc);
-  return std::string(text, n);
+  return {text, n};
 }
 
 // The numeric suffixes tried after the plain stamp; far more corrupt files

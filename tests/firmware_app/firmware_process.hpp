@@ -5,12 +5,12 @@
 #pragma once
 
 #include <fcntl.h>
-#include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -57,6 +57,7 @@ class FirmwareProcess {
     }
     args.insert(args.end(), program.begin(), program.end());
     std::vector<char*> argv;
+    argv.reserve(args.size() + 1);
     for (std::string& a : args)
       argv.push_back(a.data());
     argv.push_back(nullptr);

@@ -6,11 +6,11 @@
 #include "firmware_process.hpp"
 
 #include <gtest/gtest.h>
-#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -46,7 +46,7 @@ class FirmwareProcessTest : public ::testing::Test {
     fs::remove_all(folder_);
   }
   fs::path write_config(const std::string& extra = "", double save_interval_s = 30.0) {
-    const fs::path path = folder_ / "robot.yaml";
+    fs::path path = folder_ / "robot.yaml";
     std::ofstream(path) << "robot:\n  id: 2\n  goal: [50.0, 0.0]\n"
                         << "can:\n  port: \"sim:" << bus_ << "?node=robot\"\n"
                         << "sensors:\n  count: " << int{testing::kPlantSensors} << "\n"

@@ -35,7 +35,7 @@ class FirmwareSwarmTest : public ::testing::Test {
     fs::remove_all(folder_);
   }
   fs::path write_config(int robot) {
-    const fs::path path = folder_ / ("robot" + std::to_string(robot) + ".yaml");
+    fs::path path = folder_ / ("robot" + std::to_string(robot) + ".yaml");
     std::ofstream(path) << "robot:\n  id: " << robot << "\n  goal: [50.0, 0.0]\n"
                         << "can:\n  port: \"sim:swarm" << robot << "?node=robot\"\n"
                         << "sensors:\n  count: " << int{testing::kPlantSensors} << "\n"
