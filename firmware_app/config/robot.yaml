@@ -37,7 +37,7 @@ dds:
   #   swarm.participant (UDPv4 multicast discovery and shared memory),
   #   swarm.participant.loopback (nothing leaves the machine),
   #   swarm.participant.udp (UDPv4 only, no shared memory).
-  participant_profile: swarm.participant.udp
+  participant_profile: swarm.participant   # the robot's network
   discovery_server: ""     # "" (multicast discovery, the default) or IPV4-ADDRESS:PORT of a Fast DDS discovery server
 
 control:

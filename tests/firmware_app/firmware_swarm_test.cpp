@@ -1,7 +1,9 @@
 // Two firmware_app processes, each on its own simulated CAN bus with this
-// test as both plants, in one swarm over Fast DDS (inside the private
-// network namespace the test suite runs in): each publishes swarm/state with
-// its loop statistics, and each takes in rules the other published.
+// test as both plants, in one swarm over Fast DDS with the robots' network
+// profiles (multicast discovery; inside the private network namespace the
+// test suite runs in, so nothing leaves the machine): each publishes
+// swarm/state with its loop statistics, and each takes in rules the other
+// published.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -40,8 +42,12 @@ class FirmwareSwarmTest : public ::testing::Test {
                         << "can:\n  port: \"sim:swarm" << robot << "?node=robot\"\n"
                         << "sensors:\n  count: " << int{testing::kPlantSensors} << "\n"
                         << "dds:\n  enabled: true\n  domain: " << kDomain
-                        << "\n  partition: firmware-test\n  profiles_file: " << SWARM_PROFILES_FILE
-                        << "\n  participant_profile: swarm.participant.loopback\n"
+                        << "\n  partition: firmware-test\n  profiles_file: "
+                        << SWARM_PROFILES_FILE
+                        // The robots' network profiles: UDPv4 with multicast
+                        // discovery (and shared memory), UDPv4 only.
+                        << "\n  participant_profile: "
+                        << (robot == 1 ? "swarm.participant" : "swarm.participant.udp") << "\n"
                         << "control:\n  clock: sync\n  sync_timeout_s: 30.0\n"
                         // Share early: rules with little experience, often.
                         << "learner:\n  sharing:\n    publish_period_s: 0.5\n"
