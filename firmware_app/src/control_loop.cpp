@@ -251,7 +251,7 @@ void ControlLoop::step(std::int64_t now_ns) noexcept {
                        (faults_ & ~(kFaultSensorMissing | kFaultPoseStale)) == 0;
   if (faults_ != 0) {
     for (std::size_t bit = 0; !booting && bit < kFaultKinds; ++bit) {
-      if ((faults_ >> bit) & 1U)
+      if (((static_cast<unsigned>(faults_) >> bit) & 1U) != 0U)
         ++counters_.fault_steps[bit];
     }
     if (!booting && !faulted_) {

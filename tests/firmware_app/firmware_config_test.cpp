@@ -282,7 +282,7 @@ TEST(FirmwareConfig, LoadsTheRobotExample) {
   EXPECT_EQ(c.can.port, "socketcan:can0");
   EXPECT_TRUE(c.dds.enabled);
   EXPECT_EQ(c.dds.profiles_file, kProfilesFile);
-  EXPECT_EQ(c.dds.participant_profile, "swarm.participant.udp");
+  EXPECT_EQ(c.dds.participant_profile, "swarm.participant");
   EXPECT_EQ(c.persistence.population_file, "/var/lib/swarm/robot-1.pop");
   EXPECT_EQ(c.realtime.fifo_priority, 80);
   EXPECT_EQ(c.realtime.cpu, 1);

@@ -23,6 +23,17 @@
 
 #include "allocation_counter.hpp"
 
+#if defined(__SANITIZE_ADDRESS__)
+#define SWARM_TEST_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define SWARM_TEST_UNDER_ASAN 1
+#endif
+#endif
+#ifndef SWARM_TEST_UNDER_ASAN
+#define SWARM_TEST_UNDER_ASAN 0
+#endif
+
 namespace swarm::firmware_app {
 namespace {
 
@@ -441,16 +452,24 @@ TEST(ApplyThreadRealtime, WithoutPrivilegesBothFallBackWithWarnings) {
   if (text.rfind("skip:", 0) == 0)
     GTEST_SKIP() << text;
   ASSERT_GE(text.size(), 3u);
-  EXPECT_EQ(text.substr(0, 3), "000") << text;
   const std::string warnings = text.substr(3);
+#if SWARM_TEST_UNDER_ASAN
+  // AddressSanitizer replaces mlockall with a no-op that reports success:
+  // the memory-lock refusal cannot be seen in a sanitizer build.
+  constexpr bool kMlockReal = false;
+  EXPECT_EQ(text.substr(1, 2), "00") << text;
+#else
+  constexpr bool kMlockReal = true;
+  EXPECT_EQ(text.substr(0, 3), "000") << text;
   EXPECT_THAT(warnings, HasSubstr("RLIMIT_MEMLOCK"));
   EXPECT_THAT(warnings, HasSubstr("CAP_IPC_LOCK"));
+#endif
   EXPECT_THAT(warnings, HasSubstr("RLIMIT_RTPRIO"));
   EXPECT_THAT(warnings, HasSubstr("CAP_SYS_NICE"));
   EXPECT_THAT(warnings, HasSubstr("falls back to SCHED_OTHER"));
   EXPECT_THAT(warnings, HasSubstr("CPU 4095"));
   // One line per thing asked for and not granted.
-  EXPECT_EQ(std::count(warnings.begin(), warnings.end(), '\n'), 3) << warnings;
+  EXPECT_EQ(std::count(warnings.begin(), warnings.end(), '\n'), kMlockReal ? 3 : 2) << warnings;
 }
 
 }  // namespace
