@@ -86,4 +86,36 @@ PoseDecodeResult decode_pose(const can_frame& frame) noexcept {
   return result;
 }
 
+can_frame encode_goal(const EpisodeGoal& goal) noexcept {
+  can_frame frame{};
+  frame.can_id = kGoalFrameId;
+  frame.can_dlc = kGoalFrameLength;
+  put_int24(&frame.data[0], to_fixed(goal.x_m, kPoseMmPerMetre, kMinPoseMm, kMaxPoseMm));
+  put_int24(&frame.data[3], to_fixed(goal.y_m, kPoseMmPerMetre, kMinPoseMm, kMaxPoseMm));
+  frame.data[6] = static_cast<std::uint8_t>(goal.episode & 0xffU);
+  frame.data[7] = static_cast<std::uint8_t>(goal.episode >> 8U);
+  return frame;
+}
+
+GoalDecodeResult decode_goal(const can_frame& frame) noexcept {
+  GoalDecodeResult result;
+  if ((frame.can_id & ~static_cast<canid_t>(CAN_SFF_MASK)) != 0) {
+    result.error = DecodeError::kNotClassicDataFrame;
+    return result;
+  }
+  if (frame.can_id != kGoalFrameId) {
+    result.error = DecodeError::kUnknownId;
+    return result;
+  }
+  if (frame.can_dlc != kGoalFrameLength) {
+    result.error = DecodeError::kWrongLength;
+    return result;
+  }
+  result.goal.x_m = static_cast<double>(get_int24(&frame.data[0])) / kPoseMmPerMetre;
+  result.goal.y_m = static_cast<double>(get_int24(&frame.data[3])) / kPoseMmPerMetre;
+  result.goal.episode =
+      static_cast<std::uint16_t>(frame.data[6] | static_cast<unsigned>(frame.data[7]) << 8U);
+  return result;
+}
+
 }  // namespace swarm::drivers

@@ -8,6 +8,7 @@
 
 #include "swarm/drivers/bus_error.hpp"
 #include "swarm/drivers/heartbeat_frame.hpp"
+#include "swarm/drivers/pose_frame.hpp"
 #include "swarm/drivers/sync_frame.hpp"
 
 namespace swarm::firmware_app {
@@ -61,6 +62,8 @@ ControlLoop::ControlLoop(const FirmwareConfig& config, drivers::CanPort& port,
       link_(link),
       state_publisher_(state_publisher),
       snapshot_(std::make_unique<OnboardSnapshot>()),
+      goal_x_(config.robot.goal[0]),
+      goal_y_(config.robot.goal[1]),
       wakeup_(std::make_unique<LatencyHistogram>()),
       step_time_(std::make_unique<LatencyHistogram>()),
       sensors_(config.sensors.array),
@@ -131,7 +134,7 @@ ControlLoop::Drain ControlLoop::drain_port(std::int64_t now_ns, bool stop_at_syn
       if (stop_at_sync) {
         // The frames that came before this SYNC are this step's readings.
         for (std::size_t i = 0; i < pending_count_; ++i)
-          (void)sensors_.accept(pending_[i], sync_time_ns_);
+          accept_frame(pending_[i], sync_time_ns_);
         pending_count_ = 0;
         // The wake-up latency of a SYNC step: the frame's receive stamp
         // (CLOCK_REALTIME, as the kernel stamps) to now.
@@ -147,10 +150,32 @@ ControlLoop::Drain ControlLoop::drain_port(std::int64_t now_ns, bool stop_at_syn
       }
       ++counters_.sync_buffer_overflows;  // taken now, on the last step's time
     }
-    (void)sensors_.accept(frame, now_ns);
+    accept_frame(frame, now_ns);
   }
   ++counters_.rx_backlog_steps;
   return Drain::kDone;
+}
+
+void ControlLoop::accept_frame(const can_frame& frame, std::int64_t now_ns) noexcept {
+  if ((frame.can_id & CAN_EFF_FLAG) == 0 &&
+      (frame.can_id & CAN_SFF_MASK) == drivers::kGoalFrameId) {
+    const drivers::GoalDecodeResult goal = drivers::decode_goal(frame);
+    if (!goal) {
+      ++counters_.bad_goal_frames;
+      return;
+    }
+    ++counters_.goal_frames;
+    // A new episode number: that episode, with that goal, starts at the
+    // next healthy step; the same number again is a repeat.
+    if (!goal_episode_known_ || goal.goal.episode != goal_episode_) {
+      goal_episode_known_ = true;
+      goal_episode_ = goal.goal.episode;
+      pending_goal_ = goal.goal;
+      new_episode_pending_ = true;
+    }
+    return;
+  }
+  (void)sensors_.accept(frame, now_ns);
 }
 
 std::uint16_t ControlLoop::check_health(std::int64_t now_ns) noexcept {
@@ -198,8 +223,8 @@ core::NavigationObservation ControlLoop::observe(std::int64_t now_ns) noexcept {
   o.y = pose_.y_m;
   o.heading = pose_.heading_rad;
   o.speed = last_command_.v;
-  o.goal_x = config_.robot.goal[0];
-  o.goal_y = config_.robot.goal[1];
+  o.goal_x = goal_x_;
+  o.goal_y = goal_y_;
   o.time = seconds(now_ns);
   o.robot_radius = config_.robot.radius_m;
   o.contact = nearest < kContactRangeM;
@@ -276,6 +301,22 @@ void ControlLoop::step(std::int64_t now_ns) noexcept {
     ++counters_.safe_stop_steps;
     write_frame(motor_.safe_stop(now_ns), true);
   } else {
+    if (new_episode_pending_) {
+      // The plant (or a mission planner) starts another episode: the
+      // running one ends here (its pending decision is dropped, as at a
+      // step limit), and the new one starts with its goal below.
+      new_episode_pending_ = false;
+      if (episode_running_) {
+        core::NavigationObservation last = observe(now_ns);
+        last.at_goal = false;
+        controller_->finish_episode(last);
+        episode_running_ = false;
+        ++counters_.episodes_interrupted;
+      }
+      goal_x_ = pending_goal_.x_m;
+      goal_y_ = pending_goal_.y_m;
+      finished_ = false;
+    }
     const core::NavigationObservation o = observe(now_ns);
     if (!episode_running_ && !finished_) {
       controller_->start_episode(o);

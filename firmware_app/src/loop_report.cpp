@@ -61,6 +61,8 @@ std::string loop_statistics_json(const ControlLoop& loop, const RunFacts& facts)
       {"resumes", c.resumes},
       {"safe_stop_steps", c.safe_stop_steps},
       {"episodes_finished", c.episodes_finished},
+      {"episodes_interrupted", c.episodes_interrupted},
+      {"goal_frames", c.goal_frames},
       {"frames_read", c.frames_read},
       {"frames_rejected", decode.rejected_total()},
       {"sync_frames", c.sync_frames},

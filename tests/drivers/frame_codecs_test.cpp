@@ -143,6 +143,39 @@ TEST(PoseFrame, RejectsMalformedFrames) {
   }
 }
 
+// ---------------------------------------------------------- episode goal 0x190
+
+TEST(GoalFrame, RoundTripsEveryFieldInItsBytePositions) {
+  // x = 0x123456 mm, y = -2 mm, episode 0xbeef.
+  const can_frame frame = encode_goal({1193.046, -0.002, 0xbeef});
+  EXPECT_EQ(frame.can_id, 0x190U);
+  EXPECT_EQ(frame.can_dlc, 8);
+  const std::uint8_t expected[8] = {0x56, 0x34, 0x12, 0xfe, 0xff, 0xff, 0xef, 0xbe};
+  for (int i = 0; i < 8; ++i)
+    EXPECT_EQ(frame.data[i], expected[i]) << "byte " << i;
+  const auto decoded = decode_goal(frame);
+  ASSERT_TRUE(decoded) << describe(decoded.error);
+  EXPECT_DOUBLE_EQ(decoded.goal.x_m, 1193.046);
+  EXPECT_DOUBLE_EQ(decoded.goal.y_m, -0.002);
+  EXPECT_EQ(decoded.goal.episode, 0xbeef);
+}
+
+TEST(GoalFrame, ClampsAndRejects) {
+  const auto far = decode_goal(encode_goal({1e9, -std::numeric_limits<double>::infinity(), 1}));
+  ASSERT_TRUE(far);
+  EXPECT_DOUBLE_EQ(far.goal.x_m, 8388.607);
+  EXPECT_DOUBLE_EQ(far.goal.y_m, -8388.608);
+  EXPECT_DOUBLE_EQ(decode_goal(encode_goal({std::nan(""), 0, 0})).goal.x_m, 0.0);
+  can_frame short_frame = encode_goal({1, 2, 3});
+  short_frame.can_dlc = 7;
+  EXPECT_EQ(decode_goal(short_frame).error, DecodeError::kWrongLength);
+  EXPECT_EQ(decode_goal(encode_pose({1, 2, 0})).error, DecodeError::kUnknownId);
+  can_frame extended = encode_goal({1, 2, 3});
+  extended.can_id |= CAN_EFF_FLAG;
+  EXPECT_EQ(decode_goal(extended).error, DecodeError::kNotClassicDataFrame);
+  EXPECT_FALSE(decode_goal(extended));
+}
+
 // ------------------------------------------------------- motor command 0x200
 
 TEST(MotorFrame, RoundTripsEveryField) {

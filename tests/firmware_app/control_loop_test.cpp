@@ -18,11 +18,13 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "allocation_counter.hpp"
 #include "sim_plant.hpp"
 #include "swarm/drivers/bus_error.hpp"
 #include "swarm/drivers/heartbeat_frame.hpp"
+#include "swarm/drivers/pose_frame.hpp"
 #include "swarm/drivers/sim_can_bus.hpp"
 #include "swarm/drivers/socketcan_port.hpp"
 
@@ -408,6 +410,47 @@ TEST_F(ControlLoopTest, LockStepJoinsARunningPlantAndSurvivesItsRestart) {
   EXPECT_EQ(loop.counters().fault_entries, 0U);
   EXPECT_GE(loop.counters().steps, 95U);
   EXPECT_EQ(loop.counters().sync_timeouts, 0U);
+}
+
+TEST_F(ControlLoopTest, AnEpisodeGoalFrameStartsTheNextEpisode) {
+  FirmwareConfig config = test_config(bus_, ClockSource::kSync);
+  config.robot.goal = {0.1, 0.0};  // reached at once: the robot stands at (0, 0)
+  auto port = open_robot_port(config);
+  testing::Plant plant(bus_);
+  ControlLoop loop(config, *port, nullptr, nullptr);
+  std::atomic<bool> stop{false};
+  std::thread control([&] { loop.run(stop); });
+  std::uint32_t tick = 0;
+  // Steps `ticks` times, sending `before_sync` first at the first step;
+  // returns the modes of the motor commands.
+  const auto drive = [&](int ticks, std::optional<can_frame> before_sync = std::nullopt) {
+    std::vector<drivers::MotorMode> modes;
+    for (int k = 0; k < ticks; ++k) {
+      plant.send_readings();
+      if (before_sync && k == 0)
+        testing::Plant::expect_sent(plant.port->write(*before_sync));
+      plant.send_sync(++tick);
+      const auto m = plant.next_motor(0.0);  // the plant keeps the robot where it is
+      EXPECT_TRUE(m);
+      modes.push_back(m ? m->mode : drivers::MotorMode::kSafeStop);
+    }
+    return modes;
+  };
+  drive(20);
+  EXPECT_EQ(loop.status_so_far(), LoopStatus::kAtGoal);
+  // Episode 7 with a far goal: the robot drives again.
+  drive(20, drivers::encode_goal({50.0, 0.0, 7}));
+  EXPECT_EQ(loop.status_so_far(), LoopStatus::kDriving);
+  // The same frame again changes nothing; episode 8 interrupts episode 7.
+  drive(5, drivers::encode_goal({50.0, 0.0, 7}));
+  drive(5, drivers::encode_goal({0.0, 0.2, 8}));
+  EXPECT_EQ(loop.status_so_far(), LoopStatus::kAtGoal);
+  stop = true;
+  control.join();
+  EXPECT_EQ(loop.counters().goal_frames, 3U);
+  EXPECT_EQ(loop.counters().episodes_finished, 2U);     // the first and episode 8 at its goal
+  EXPECT_EQ(loop.counters().episodes_interrupted, 1U);  // episode 7
+  EXPECT_EQ(loop.counters().fault_entries, 0U);
 }
 
 TEST_F(ControlLoopTest, AWithdrawnSnapshotRequestIsNotCaptured) {

@@ -8,6 +8,17 @@
 //   byte 6-7 heading in 1e-4 rad, int16 little-endian, -31416..31416
 // No sequence number: a pose is as fresh as the time it was received, and the
 // receiver keeps that time (RangeSensorArray does).
+//
+// Episode goal frame (HIL plant or mission planner -> controller), the same
+// position layout:
+//   id       0x190
+//   dlc      8
+//   byte 0-2 goal x in millimetres, int24 two's complement, little-endian
+//   byte 3-5 goal y in millimetres, int24 two's complement, little-endian
+//   byte 6-7 episode number, u16 little-endian, wraps at 65536
+// A frame with an episode number other than the one running starts that
+// episode with that goal; the same number again changes nothing (a plant may
+// repeat the frame).
 #pragma once
 
 #include <linux/can.h>
@@ -50,5 +61,27 @@ can_frame encode_pose(const PoseReading& pose) noexcept;
 
 // Decodes a frame; any malformed frame gives an error and a zero pose.
 PoseDecodeResult decode_pose(const can_frame& frame) noexcept;
+
+inline constexpr canid_t kGoalFrameId = 0x190;
+inline constexpr std::uint8_t kGoalFrameLength = 8;
+
+struct EpisodeGoal {
+  double x_m = 0.0;
+  double y_m = 0.0;
+  std::uint16_t episode = 0;
+  friend bool operator==(const EpisodeGoal&, const EpisodeGoal&) = default;
+};
+
+struct GoalDecodeResult {
+  EpisodeGoal goal;
+  DecodeError error = DecodeError::kNone;
+  explicit operator bool() const noexcept { return error == DecodeError::kNone; }
+};
+
+// Encodes a goal, rounding to the nearest millimetre; positions outside the
+// int24 range are clamped to it, NaN encodes as 0.
+can_frame encode_goal(const EpisodeGoal& goal) noexcept;
+// Decodes a frame; any malformed frame gives an error and a zero goal.
+GoalDecodeResult decode_goal(const can_frame& frame) noexcept;
 
 }  // namespace swarm::drivers

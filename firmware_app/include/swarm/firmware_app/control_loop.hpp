@@ -7,7 +7,8 @@
 //
 // One step:
 //   1. drain the CAN port: range and pose frames into the RangeSensorArray,
-//      error frames into the bus state, SYNC ends the drain in lock-step;
+//      error frames into the bus state, an episode goal frame (0x190) starts
+//      the next episode with its goal, SYNC ends the drain in lock-step;
 //   2. safety: a stale, missing or failed sensor, a stale pose, the bus
 //      error-passive or bus-off, a failed port, lost SYNC (lock-step) or an
 //      obstacle nearer than safety.min_range_m is a fault: the robot
@@ -36,6 +37,7 @@
 #include "swarm/core/robot_controller.hpp"
 #include "swarm/drivers/can_port.hpp"
 #include "swarm/drivers/motor_driver.hpp"
+#include "swarm/drivers/pose_frame.hpp"
 #include "swarm/drivers/range_sensor_array.hpp"
 #include "swarm/drivers/sequence_check.hpp"
 #include "swarm/firmware_app/firmware_config.hpp"
@@ -109,7 +111,10 @@ struct LoopCounters {
   std::uint64_t fault_entries = 0;                       // healthy -> fault transitions
   std::uint64_t resumes = 0;                             // safe stop -> driving transitions
   std::array<std::uint64_t, kFaultKinds> fault_steps{};  // steps with each flag set
-  std::uint64_t episodes_finished = 0;
+  std::uint64_t episodes_finished = 0;                   // reached the goal
+  std::uint64_t episodes_interrupted = 0;                // a goal frame started the next one first
+  std::uint64_t goal_frames = 0;                         // episode goal frames (0x190) taken
+  std::uint64_t bad_goal_frames = 0;
   std::uint64_t snapshots = 0;
 };
 
@@ -188,6 +193,7 @@ class ControlLoop {
   std::uint16_t check_health(std::int64_t now_ns) noexcept;
   core::NavigationObservation observe(std::int64_t now_ns) noexcept;
   void write_frame(const can_frame& frame, bool motor) noexcept;
+  void accept_frame(const can_frame& frame, std::int64_t now_ns) noexcept;
   void publish(std::int64_t now_ns) noexcept;
   void run_monotonic(const std::atomic<bool>& stop, std::uint64_t max_steps) noexcept;
   void run_sync(const std::atomic<bool>& stop, std::uint64_t max_steps) noexcept;
@@ -201,6 +207,13 @@ class ControlLoop {
   StatePublisher* state_publisher_;
   std::unique_ptr<OnboardController> controller_;
   std::unique_ptr<OnboardSnapshot> snapshot_;
+  // The goal: robot.goal until an episode goal frame names another.
+  double goal_x_;
+  double goal_y_;
+  drivers::EpisodeGoal pending_goal_{};
+  std::uint16_t goal_episode_ = 0;
+  bool goal_episode_known_ = false;
+  bool new_episode_pending_ = false;
   std::unique_ptr<LatencyHistogram> wakeup_;
   std::unique_ptr<LatencyHistogram> step_time_;
   drivers::RangeSensorArray sensors_;
