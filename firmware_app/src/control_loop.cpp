@@ -40,6 +40,12 @@ drivers::NodeState node_state(LoopStatus status) noexcept {
   return drivers::NodeState::kFault;
 }
 
+// A frame with this 11-bit id (remote and error frames included: their
+// decoders reject them and say why).
+bool has_standard_id(const can_frame& frame, canid_t id) noexcept {
+  return (frame.can_id & CAN_EFF_FLAG) == 0 && (frame.can_id & CAN_SFF_MASK) == id;
+}
+
 std::int64_t realtime_now_ns() noexcept {
   timespec t{};
   clock_gettime(CLOCK_REALTIME, &t);
@@ -103,8 +109,7 @@ ControlLoop::Drain ControlLoop::drain_port(std::int64_t now_ns, bool stop_at_syn
     }
     ++counters_.frames_read;
     const can_frame& frame = received.frame;
-    if ((frame.can_id & CAN_EFF_FLAG) == 0 &&
-        (frame.can_id & CAN_SFF_MASK) == drivers::kSyncFrameId) {
+    if (has_standard_id(frame, drivers::kSyncFrameId)) {
       const drivers::SyncDecodeResult sync = drivers::decode_sync(frame);
       if (!sync) {
         ++counters_.bad_sync_frames;
@@ -157,8 +162,7 @@ ControlLoop::Drain ControlLoop::drain_port(std::int64_t now_ns, bool stop_at_syn
 }
 
 void ControlLoop::accept_frame(const can_frame& frame, std::int64_t now_ns) noexcept {
-  if ((frame.can_id & CAN_EFF_FLAG) == 0 &&
-      (frame.can_id & CAN_SFF_MASK) == drivers::kGoalFrameId) {
+  if (has_standard_id(frame, drivers::kGoalFrameId)) {
     const drivers::GoalDecodeResult goal = drivers::decode_goal(frame);
     if (!goal) {
       ++counters_.bad_goal_frames;
