@@ -45,6 +45,10 @@ if(SWARM_WITH_DDS)
 endif()
 add_subdirectory(sim)
 add_subdirectory(firmware_app)
+# swarm_sim hil starts the firmware_app of this build (unless --firmware
+# says otherwise): a path at run time, not a link.
+target_compile_definitions(swarm_sim_cli PRIVATE SWARM_FIRMWARE_APP_PATH="$<TARGET_FILE:firmware_app>")
+add_dependencies(swarm_sim_cli firmware_app)
 
 if(SWARM_BUILD_TESTS)
   enable_testing()

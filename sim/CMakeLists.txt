@@ -1,3 +1,6 @@
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+
 # sim: the 2-D world, scenarios, benchmark environments (multiplexer, mazes),
 # baselines and the plant side of HIL. Depends on core and drivers.
 swarm_folder_library(sim
@@ -15,11 +18,10 @@ swarm_folder_library(sim
     src/path_planner.cpp
     src/maze.cpp
     src/multiplexer.cpp
+    src/hil/hil_swarm.cpp
+    src/hil/firmware_fleet.cpp
   PUBLIC_LINKS swarm::core swarm::drivers
-  PRIVATE_LINKS swarm::yaml_cpp)
-
-find_package(CLI11 REQUIRED)
-find_package(nlohmann_json 3.10 REQUIRED)
+  PRIVATE_LINKS swarm::yaml_cpp nlohmann_json::nlohmann_json)
 
 # xcs_bench: the core's benchmark program (multiplexer; mazes follow).
 add_executable(xcs_bench tools/xcs_bench.cpp)
@@ -33,6 +35,9 @@ target_compile_definitions(swarm_sim_cli PRIVATE
   SWARM_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/tools/plot_run.py")
 target_link_libraries(swarm_sim_cli PRIVATE swarm::sim CLI11::CLI11 nlohmann_json::nlohmann_json
                                             Threads::Threads swarm::warnings)
+# swarm_sim hil starts firmware_app: the top-level CMakeLists.txt gives it
+# the path of the one this build makes (a run-time path only; sim includes
+# nothing of firmware_app).
 
 # The hardware-in-the-loop side of sim that uses transport (DESIGN.md:
 # sim/hil -> transport): the swarm channel over Fast DDS (--transport dds).

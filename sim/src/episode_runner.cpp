@@ -114,22 +114,63 @@ EpisodeOutcome EpisodeRunner::run(World& world, std::span<RobotController* const
     }
     world.step({commands_.data(), robots});
     ++step;
-    last_recorded = false;
-    if (settings_.record_trace && step % settings_.trace_every == 0) {
-      record(world, step);
-      last_recorded = true;
-    }
+    record_step(world, step, last_recorded);
   }
-  if (settings_.record_trace && !last_recorded)
-    record(world, step);
-
   for (std::size_t i = 0; i < robots; ++i) {
     if (!finished_[i])
       finish(i);
+  }
+  return finish_run(world, robots, step, last_recorded, false);
+}
+
+void EpisodeRunner::record_step(const World& world, std::uint32_t step, bool& last_recorded) {
+  last_recorded = false;
+  if (settings_.record_trace && step % settings_.trace_every == 0) {
+    record(world, step);
+    last_recorded = true;
+  }
+}
+
+EpisodeOutcome EpisodeRunner::finish_run(const World& world, std::size_t robots, std::uint32_t step,
+                                         bool last_recorded, bool failed) {
+  if (settings_.record_trace && !last_recorded)
+    record(world, step);
+  for (std::size_t i = 0; i < robots; ++i) {
     const RobotRecord& r = world.robot(i);
     results_[i] = {r.steps, r.reached_goal, r.contacts, r.path_length, r.contacts_by_kind};
   }
-  return {step, world.all_at_goal(), {results_.data(), robots}, trace_};
+  return {step, world.all_at_goal(), failed, {results_.data(), robots}, trace_};
+}
+
+EpisodeOutcome EpisodeRunner::run(World& world, RemoteSwarm& remote) {
+  const std::size_t robots = std::min(world.robot_count(), settings_.max_robots);
+  if (observations_.size() < robots)
+    observations_.resize(settings_.max_robots);
+  trace_.clear();
+  const auto observe_all = [&] {
+    for (std::size_t i = 0; i < robots; ++i) {
+      observations_[i].neighbours = {};
+      observe(world, i, observations_[i]);
+    }
+  };
+  observe_all();
+  bool failed = !remote.start_episode({observations_.data(), robots}, settings_.record_trace);
+  if (settings_.record_trace)
+    record(world, 0);
+  std::uint32_t step = 0;
+  bool last_recorded = true;
+  while (!failed && step < settings_.step_limit && !world.all_at_goal()) {
+    if (step > 0)
+      observe_all();
+    if (!remote.exchange({observations_.data(), robots}, {commands_.data(), robots})) {
+      failed = true;
+      break;
+    }
+    world.step({commands_.data(), robots});
+    ++step;
+    record_step(world, step, last_recorded);
+  }
+  return finish_run(world, robots, step, last_recorded, failed);
 }
 
 }  // namespace swarm::sim

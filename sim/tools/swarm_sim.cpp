@@ -40,10 +40,12 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <optional>
 #include <string>
 #include <thread>
@@ -53,6 +55,8 @@
 #include "swarm/core/random.hpp"
 #include "swarm/sim/controller_catalogue.hpp"
 #include "swarm/sim/episode_runner.hpp"
+#include "swarm/sim/hil/firmware_fleet.hpp"
+#include "swarm/sim/hil/hil_swarm.hpp"
 #include "swarm/sim/path_planner.hpp"
 #include "swarm/sim/scenario.hpp"
 #include "swarm/sim/shared_rule_board.hpp"
@@ -217,6 +221,17 @@ struct RunContext {
   std::size_t episodes = 0;
   EpisodeRunSettings runner_settings;
   TraceChoice trace = TraceChoice::kAll;
+  // Hardware in the loop: every robot is a firmware process (swarm_sim hil);
+  // no controllers are made here then.
+  swarm::sim::RemoteSwarm* remote = nullptr;
+};
+
+// What `swarm_sim hil` adds to a run: set up the remote swarm once the run
+// is checked and its folder exists (returns an exit code), and add its
+// report to the summary once the episodes are over (returns "" or an error).
+struct RemoteRunHooks {
+  std::function<int(RunContext&, const std::vector<RobotSetup>& first_episode)> prepare;
+  std::function<std::string(nlohmann::ordered_json& summary)> finish;
 };
 
 bool traced(TraceChoice choice, std::size_t episode, std::size_t episodes) {
@@ -240,7 +255,9 @@ UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
   // i.e. per seed for the controllers that learn (their episodes of a seed
   // run in one unit).
   std::unique_ptr<swarm::sim::SwarmChannel> board;
-  if (context.dds) {
+  if (context.remote != nullptr) {
+    // The firmware processes share over their own DDS participants.
+  } else if (context.dds) {
 #ifdef SWARM_SIM_WITH_DDS
     // One partition per simulated swarm, so that parallel units (--jobs)
     // and other runs on the domain never hear each other.
@@ -266,7 +283,7 @@ UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
   controller_context.initial_population = context.initial_population;
   std::vector<std::unique_ptr<RobotController>> owned;
   std::vector<RobotController*> controllers;
-  for (std::size_t i = 0; i < context.robots; ++i) {
+  for (std::size_t i = 0; context.remote == nullptr && i < context.robots; ++i) {
     owned.push_back(
         swarm::sim::make_controller(context.controller, unit.seed, i, controller_context));
     controllers.push_back(owned.back().get());
@@ -297,7 +314,8 @@ UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
       out.error += built.error;
       return out;
     }
-    board->clear_estimates();
+    if (board)
+      board->clear_estimates();
     const bool trace = traced(context.trace, e, context.episodes);
     EpisodeRunner* runner = nullptr;
     if (trace) {
@@ -309,7 +327,14 @@ UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
         untraced_runner.emplace(untraced_settings);
       runner = &*untraced_runner;
     }
-    const EpisodeOutcome outcome = runner->run(*built.world, controllers);
+    const EpisodeOutcome outcome = context.remote != nullptr
+                                       ? runner->run(*built.world, *context.remote)
+                                       : runner->run(*built.world, controllers);
+    if (outcome.failed) {
+      out.error = "seed " + std::to_string(unit.seed) + " episode " + std::to_string(e) + ": ";
+      out.error += context.remote->error();
+      return out;
+    }
     for (std::size_t r = 0; r < outcome.robots.size(); ++r) {
       const RobotEpisodeResult& result = outcome.robots[r];
       const double shortest_path = shortest.length(placed.robots[r]);
@@ -593,7 +618,7 @@ struct RunReport {
 
 // A run without the plot and the summary line: writes DIR's files and fills
 // `report`; returns the exit code.
-int execute_run(const RunOptions& o, RunReport& report) {
+int execute_run(const RunOptions& o, RunReport& report, const RemoteRunHooks* remote = nullptr) {
   const auto scenario = load_or_report(o.scenario_file);
   if (!scenario)
     return kExitBadInput;
@@ -687,6 +712,12 @@ int execute_run(const RunOptions& o, RunReport& report) {
   episodes_csv << "episode,robot,steps,reached,collisions,path_length,seed,shortest_path\n";
   trajectories_csv << "episode,t,robot,x,y,theta,seed\n";
 
+  if (remote != nullptr) {
+    const int prepared = remote->prepare(context, first.robots);
+    if (prepared != 0)
+      return prepared;
+  }
+
   std::vector<WorkUnit> units;
   for (std::size_t k = 0; k < o.seeds; ++k) {
     if (kind->learns) {
@@ -745,6 +776,12 @@ int execute_run(const RunOptions& o, RunReport& report) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   episodes_csv.close();
   trajectories_csv.close();
+  nlohmann::ordered_json remote_report;
+  if (remote != nullptr) {
+    const std::string finished = remote->finish(remote_report);
+    if (!finished.empty() && error.empty())
+      error = finished;
+  }
   if (!error.empty()) {
     std::fprintf(stderr, "swarm_sim: %s\n", error.c_str());
     return kExitFailure;
@@ -754,8 +791,10 @@ int execute_run(const RunOptions& o, RunReport& report) {
     return kExitFailure;
   }
 
-  const nlohmann::ordered_json summary =
+  nlohmann::ordered_json summary =
       summarise(o, *scenario, context.robots, step_limit, rows, wall_s);
+  if (remote != nullptr)
+    summary["hil"] = std::move(remote_report);
   std::string write_error;
   if (!write_file(out_dir / "scenario.json", scenario_json(*scenario, first.robots).dump(2) + "\n",
                   write_error) ||
@@ -1194,6 +1233,320 @@ int bench_command(const BenchOptions& o) {
   return 0;
 }
 
+// ---- hil: the swarm's firmware processes drive the simulated robots ----
+
+#ifdef SWARM_FIRMWARE_APP_PATH
+constexpr const char* kBuiltFirmwareApp = SWARM_FIRMWARE_APP_PATH;
+#else
+constexpr const char* kBuiltFirmwareApp = "";
+#endif
+
+struct HilOptions {
+  RunOptions run;
+  std::string firmware;  // default: next to swarm_sim, then the build tree's, then PATH
+  bool real_time = false;
+  std::optional<double> rate_hz;  // default: 1 / the scenario's time step
+  double response_timeout_s = 0.5;
+  double join_timeout_s = 30.0;
+  bool attach = false;
+  std::size_t max_restarts = 3;
+  std::string bus_prefix;  // default: hil<pid>
+  std::string participant_profile = "swarm.participant.loopback";
+  std::string candump = "traced";  // all | traced (the --trace episodes) | none
+};
+
+// The firmware_app program to start: --firmware, else next to this program,
+// else the one this build made, else firmware_app on PATH.
+std::string find_firmware(const std::string& given) {
+  if (!given.empty())
+    return given;
+  std::error_code code;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", code);
+  if (!code) {
+    const std::filesystem::path beside = self.parent_path() / "firmware_app";
+    if (::access(beside.c_str(), X_OK) == 0)
+      return beside.string();
+  }
+  if (*kBuiltFirmwareApp != '\0' && ::access(kBuiltFirmwareApp, X_OK) == 0)
+    return kBuiltFirmwareApp;
+  return "firmware_app";
+}
+
+std::string find_on_path(const std::string& program) {
+  if (program.find('/') != std::string::npos)
+    return program;
+  const char* path = std::getenv("PATH");
+  std::string rest = path != nullptr ? path : "";
+  std::size_t start = 0;
+  while (start <= rest.size()) {
+    const std::size_t end = std::min(rest.find(':', start), rest.size());
+    const std::string folder = rest.substr(start, end - start);
+    const std::string candidate = (folder.empty() ? std::string(".") : folder) + "/" + program;
+    if (::access(candidate.c_str(), X_OK) == 0)
+      return candidate;
+    start = end + 1;
+  }
+  return program;
+}
+
+nlohmann::ordered_json read_json_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in)
+    return nullptr;
+  nlohmann::ordered_json j = nlohmann::ordered_json::parse(in, nullptr, false);
+  return j.is_discarded() ? nlohmann::ordered_json() : j;
+}
+
+// The figures of a firmware's --stats file that the run's summary repeats
+// (the whole file stays in DIR/hil/robot-K-stats.json).
+nlohmann::ordered_json loop_digest(const nlohmann::ordered_json& stats) {
+  if (!stats.is_object())
+    return nullptr;
+  nlohmann::ordered_json digest = nlohmann::ordered_json::object();
+  for (const char* key :
+       {"status", "steps", "overruns", "skipped_deadlines", "decisions", "episodes_finished",
+        "episodes_interrupted", "fault_entries", "resumes", "safe_stop_steps", "sync_missed",
+        "sync_timeouts", "rules_published", "rules_taken", "population_loaded", "saves",
+        "startup_to_first_step_s", "dds"}) {
+    if (stats.contains(key))
+      digest[key] = stats[key];
+  }
+  for (const char* histogram : {"step_time", "wakeup_latency"}) {
+    if (!stats.contains(histogram))
+      continue;
+    const nlohmann::ordered_json& h = stats[histogram];
+    nlohmann::ordered_json brief = nlohmann::ordered_json::object();
+    for (const char* key : {"p50_us", "p99_us", "p999_us", "max_us"}) {
+      if (h.contains(key))
+        brief[key] = h[key];
+    }
+    digest[histogram] = std::move(brief);
+  }
+  return digest;
+}
+
+// Everything a HIL run owns while it runs; its destructor stops the
+// firmware processes whatever happened.
+struct HilSession {
+  std::unique_ptr<swarm::sim::hil::HilSwarm> swarm;
+  std::unique_ptr<swarm::sim::hil::FirmwareFleet> fleet;
+  double period_s = 0.1;
+  std::chrono::steady_clock::time_point started;
+};
+
+int hil_command(HilOptions h) {
+  RunOptions& o = h.run;
+  if (o.controller != "xcsgd" && o.controller != "xcs") {
+    std::fprintf(stderr,
+                 "swarm_sim hil: --method must be xcsgd or xcs (firmware_app's learners)\n");
+    return kExitBadInput;
+  }
+  if (o.seeds != 1 || o.jobs != 1) {
+    std::fprintf(stderr,
+                 "swarm_sim hil: one seed and one job: the swarm is the firmware processes\n");
+    return kExitBadInput;
+  }
+  o.transport = "dds";
+  const auto scenario = load_or_report(o.scenario_file);
+  if (!scenario)
+    return kExitBadInput;
+  const double scenario_dt = scenario->world.time_step;
+  const double rate_hz = h.rate_hz.value_or(1.0 / scenario_dt);
+  if (!(rate_hz >= 1.0 && rate_hz <= 10000.0)) {
+    std::fprintf(stderr, "swarm_sim hil: --rate-hz must be in [1, 10000], got %g\n", rate_hz);
+    return kExitBadInput;
+  }
+  // One world step per control step: a faster rate makes the steps shorter
+  // and the step limit longer, for the same simulated time.
+  Scenario adjusted = *scenario;
+  adjusted.world.time_step = 1.0 / rate_hz;
+  if (!o.step_limit) {
+    o.step_limit = static_cast<std::uint32_t>(
+        std::llround(static_cast<double>(scenario->step_limit) * scenario_dt * rate_hz));
+  }
+  const std::filesystem::path hil_dir = std::filesystem::path(o.out) / "hil";
+
+  HilSession session;
+  session.period_s = 1.0 / rate_hz;
+  const std::string firmware = find_on_path(find_firmware(h.firmware));
+  const std::string prefix =
+      h.bus_prefix.empty() ? "hil" + std::to_string(::getpid()) : h.bus_prefix;
+
+  // The populations are the firmware's own files, copied by the finish hook.
+  const bool save_populations = o.save_populations;
+  o.save_populations = false;
+
+  RemoteRunHooks hooks;
+  hooks.prepare = [&](RunContext& context, const std::vector<RobotSetup>& first) -> int {
+    // The world steps at the control rate (execute_run loaded the scenario
+    // as written; the placement does not depend on the time step).
+    context.scenario = &adjusted;
+    std::vector<swarm::sim::hil::FirmwareRobot> robots;
+    std::vector<swarm::sim::hil::HilRobotBusSettings> buses;
+    const swarm::sim::RangeSensorModel& sensor = adjusted.world.sensor;
+    for (std::size_t i = 0; i < context.robots; ++i) {
+      const RobotSetup& r = first[i];
+      swarm::sim::hil::FirmwareRobot f;
+      f.id = static_cast<std::uint32_t>(i + 1);
+      const std::string bus = prefix + "-r" + std::to_string(i + 1);
+      f.bus_uri = "sim:" + bus + "?node=robot" + std::to_string(i + 1);
+      f.radius_m = r.radius;
+      f.goal_x_m = r.goal.x;
+      f.goal_y_m = r.goal.y;
+      f.goal_radius_m = r.goal_radius;
+      f.sensors = sensor.rays;
+      f.max_range_m = sensor.max_range;
+      for (std::size_t k = 0; k < sensor.rays; ++k) {
+        double degrees = sensor.angles[k] * 180.0 / std::numbers::pi;
+        degrees = std::remainder(degrees, 360.0);
+        f.sensor_angles_deg[k] = std::clamp(degrees, -180.0, 180.0);
+      }
+      f.max_speed_mps = r.limits.max_speed;
+      f.max_omega_radps = r.limits.max_turn_rate;
+      f.max_acceleration_mps2 = r.limits.max_acceleration;
+      f.max_angular_acceleration_radps2 = r.limits.max_angular_acceleration;
+      // The seed `swarm_sim run` gives robot i's learner.
+      f.learner_seed = swarm::core::splitmix64_mix(swarm::core::splitmix64_mix(o.seed) ^ i);
+      robots.push_back(f);
+      buses.push_back({"sim:" + bus + "?node=plant",
+                       h.candump == "none"
+                           ? std::string()
+                           : (hil_dir / ("robot-" + std::to_string(i + 1) + "-can.log")).string(),
+                       "robot" + std::to_string(i + 1)});
+    }
+    swarm::sim::hil::FirmwareFleetSettings fleet_settings;
+    fleet_settings.firmware_path = firmware;
+    fleet_settings.folder = hil_dir.string();
+    fleet_settings.rate_hz = rate_hz;
+    fleet_settings.lock_step = !h.real_time;
+    fleet_settings.method = o.controller;
+    fleet_settings.evaluation = o.evaluation;
+    fleet_settings.share_rules = o.share == "on";
+    fleet_settings.dds_domain = o.dds_domain;
+    fleet_settings.dds_partition = prefix;
+    fleet_settings.dds_profiles_file = std::filesystem::absolute(o.dds_profiles).string();
+    fleet_settings.dds_participant_profile = h.participant_profile;
+    fleet_settings.initial_population = o.load;
+    fleet_settings.max_restarts = h.max_restarts;
+    fleet_settings.attach = h.attach;
+    auto fleet = swarm::sim::hil::FirmwareFleet::create(fleet_settings, robots);
+    if (!fleet) {
+      std::fprintf(stderr, "swarm_sim hil: %s\n", fleet.error.c_str());
+      return kExitFailure;
+    }
+    session.fleet = std::move(fleet.fleet);
+    swarm::sim::hil::HilSwarmSettings swarm_settings;
+    swarm_settings.clock =
+        h.real_time ? swarm::sim::hil::HilClock::kRealTime : swarm::sim::hil::HilClock::kLockStep;
+    swarm_settings.period_s = session.period_s;
+    swarm_settings.response_timeout_s = h.response_timeout_s;
+    swarm_settings.command_timeout_s = std::max(0.3, 3.0 * session.period_s);
+    swarm_settings.candump = h.candump == "all" ? swarm::sim::hil::HilSwarmSettings::Candump::kAll
+                             : h.candump == "traced"
+                                 ? swarm::sim::hil::HilSwarmSettings::Candump::kTraced
+                                 : swarm::sim::hil::HilSwarmSettings::Candump::kNone;
+    auto swarm = swarm::sim::hil::HilSwarm::create(swarm_settings, buses);
+    if (!swarm) {
+      std::fprintf(stderr, "swarm_sim hil: %s\n", swarm.error.c_str());
+      return kExitFailure;
+    }
+    session.swarm = std::move(swarm.swarm);
+    swarm::sim::hil::FirmwareFleet& fleet_ref = *session.fleet;
+    swarm::sim::hil::HilSwarm& swarm_ref = *session.swarm;
+    session.swarm->set_wait_hook([&fleet_ref] { return fleet_ref.supervise(); });
+    session.fleet->set_on_restart([&swarm_ref](std::size_t i) { swarm_ref.robot_restarted(i); });
+    const std::string started = session.fleet->start_all();
+    if (!started.empty()) {
+      std::fprintf(stderr, "swarm_sim hil: %s\n", started.c_str());
+      return kExitFailure;
+    }
+    if (h.attach) {
+      std::fprintf(stderr, "swarm_sim hil: waiting for %zu firmware processes, e.g.\n",
+                   context.robots);
+      for (std::size_t i = 0; i < context.robots; ++i)
+        std::fprintf(stderr, "  %s --config %s\n", firmware.c_str(),
+                     session.fleet->config_path(i).c_str());
+    }
+    const std::string joined = session.swarm->wait_for_robots(h.join_timeout_s);
+    if (!joined.empty()) {
+      std::fprintf(stderr, "swarm_sim hil: %s\n", joined.c_str());
+      return kExitFailure;
+    }
+    context.remote = session.swarm.get();
+    session.started = std::chrono::steady_clock::now();
+    return 0;
+  };
+  hooks.finish = [&](nlohmann::ordered_json& report) -> std::string {
+    const double wall_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - session.started).count();
+    std::string problem = session.fleet->stop_all(10.0);
+    const std::string logs = session.swarm->close_logs();
+    if (problem.empty() && !logs.empty())
+      problem = logs;
+    std::uint64_t steps = 0;
+    nlohmann::ordered_json robots = nlohmann::ordered_json::array();
+    for (std::size_t i = 0; i < session.fleet->robots(); ++i) {
+      const swarm::sim::hil::HilRobotCounters& c = session.swarm->counters(i);
+      const swarm::sim::hil::FirmwareProcess& p = session.fleet->process(i);
+      steps = std::max(steps, c.steps);
+      robots.push_back({{"id", i + 1},
+                        {"starts", p.starts},
+                        {"exit", p.last_exit},
+                        {"steps", c.steps},
+                        {"frames_sent", c.frames_sent},
+                        {"frames_refused", c.frames_refused},
+                        {"motor_frames", c.motor_frames},
+                        {"responses", c.responses},
+                        {"response_timeouts", c.response_timeouts},
+                        {"late_responses", c.late_responses},
+                        {"safe_stop_steps", c.safe_stop_steps},
+                        {"other_frames", c.other_frames},
+                        {"loop", loop_digest(read_json_file(session.fleet->stats_path(i)))},
+                        {"stats_file", session.fleet->stats_path(i)}});
+    }
+    const double simulated_s = static_cast<double>(steps) * session.period_s;
+    report = {{"clock", h.real_time ? "real-time" : "lock-step"},
+              {"rate_hz", rate_hz},
+              {"firmware", firmware},
+              {"bus_prefix", prefix},
+              {"simulated_s", simulated_s},
+              {"wall_s", wall_s},
+              {"real_time_factor", wall_s > 0.0 ? simulated_s / wall_s : 0.0},
+              {"late_steps", session.swarm->late_steps()},
+              {"worst_lateness_ms", static_cast<double>(session.swarm->worst_lateness_ns()) / 1e6},
+              {"robots", std::move(robots)}};
+    if (save_populations) {
+      const std::filesystem::path folder = std::filesystem::path(o.out) / "populations";
+      std::error_code code;
+      std::filesystem::create_directories(folder, code);
+      for (std::size_t i = 0; i < session.fleet->robots() && !code; ++i) {
+        std::filesystem::copy_file(
+            session.fleet->population_path(i),
+            folder / ("seed" + std::to_string(o.seed) + "_robot" + std::to_string(i) + ".swxcs"),
+            std::filesystem::copy_options::overwrite_existing, code);
+      }
+      if (code && problem.empty())
+        problem = "saving the populations: " + code.message();
+    }
+    return problem;
+  };
+
+  RunReport report;
+  const int code = execute_run(o, report, &hooks);
+  if (code != 0)
+    return code;
+  int exit_code = 0;
+  if (o.plot) {
+    const int plot_status = run_plot_script({o.out});
+    if (plot_status != 0) {
+      std::fprintf(stderr, "swarm_sim: the plot script failed (status %d)\n", plot_status);
+      exit_code = kExitFailure;
+    }
+  }
+  std::printf("%s\n", report.summary.dump().c_str());
+  return exit_code;
+}
+
 // The options `run` and `experiment` share (the same fields in both).
 template <class Options>
 void add_episode_options(CLI::App* command, Options& o) {
@@ -1278,6 +1631,80 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   experiment_cmd->add_flag("!--no-plot", experiment.plot, "no figures");
 
+  HilOptions hil;
+  auto* hil_cmd = app.add_subcommand(
+      "hil", "hardware in the loop: firmware_app processes drive the robots over simulated CAN");
+  hil_cmd->add_option("--scenario", hil.run.scenario_file, "scenario YAML file")->required();
+  hil_cmd->add_option("--robots", hil.run.robots, "robot count (default: the scenario's)")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{256}));
+  hil_cmd->add_option("--episodes", hil.run.episodes, "episodes")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{100000000}))
+      ->capture_default_str();
+  hil_cmd->add_option("--out", hil.run.out, "output folder")->required();
+  hil_cmd->add_option("--seed", hil.run.seed, "seed (placement, noise, the learners' seeds)")
+      ->capture_default_str();
+  hil_cmd
+      ->add_option("--step-limit", hil.run.step_limit,
+                   "steps per episode (default: the scenario's, scaled to --rate-hz)")
+      ->check(CLI::Range(std::uint32_t{1}, std::uint32_t{100000000}));
+  hil_cmd->add_option("--trace", hil.run.trace, "episodes written to trajectories.csv")
+      ->check(CLI::IsMember({"all", "first-last", "last", "none"}))
+      ->capture_default_str();
+  hil_cmd->add_option("--trace-every", hil.run.trace_every, "write every n-th step of a trace")
+      ->check(CLI::Range(std::uint32_t{1}, std::uint32_t{1000000}))
+      ->capture_default_str();
+  hil.run.controller = "xcsgd";
+  hil_cmd->add_option("--method", hil.run.controller, "the firmware's learner")
+      ->check(CLI::IsMember({"xcsgd", "xcs"}))
+      ->capture_default_str();
+  hil_cmd->add_option("--share", hil.run.share, "the robots share rules over DDS")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  hil_cmd->add_option("--load", hil.run.load, "population file every robot starts from");
+  hil_cmd->add_flag("--eval", hil.run.evaluation, "evaluation: exploit only, no learning");
+  hil_cmd->add_flag("--save-populations", hil.run.save_populations,
+                    "copy each robot's population to DIR/populations/ at the end");
+  hil_cmd->add_flag("--plot", hil.run.plot, "draw figures with sim/tools/plot_run.py");
+  hil_cmd->add_flag("!--no-progress", hil.run.progress, "no progress bar");
+  hil_cmd->add_flag("--real-time", hil.real_time,
+                    "step at the wall-clock rate, the firmware on its own clock (default: "
+                    "lock-step on SYNC frames, as fast as the processes go)");
+  hil_cmd
+      ->add_option("--rate-hz", hil.rate_hz,
+                   "control rate = world step rate (default: 1 / the scenario's time step)")
+      ->check(CLI::Range(1.0, 10000.0));
+  hil_cmd->add_option("--firmware", hil.firmware, "the firmware_app program");
+  hil_cmd
+      ->add_option("--candump", hil.candump,
+                   "episodes the buses' candump logs (DIR/hil/robot-K-can.log) record: all, "
+                   "traced (those of --trace) or none")
+      ->check(CLI::IsMember({"all", "traced", "none"}))
+      ->capture_default_str();
+  hil_cmd->add_flag(
+      "--attach", hil.attach,
+      "start no firmware: wait for processes started by hand with DIR/hil/robot-K.yaml");
+  hil_cmd
+      ->add_option("--response-timeout", hil.response_timeout_s,
+                   "lock-step: s a robot may take to answer a SYNC")
+      ->check(CLI::Range(0.001, 60.0))
+      ->capture_default_str();
+  hil_cmd->add_option("--join-timeout", hil.join_timeout_s, "s the robots may take to join")
+      ->check(CLI::Range(0.1, 3600.0))
+      ->capture_default_str();
+  hil_cmd
+      ->add_option("--max-restarts", hil.max_restarts,
+                   "restarts of a firmware process that exits during the run")
+      ->check(CLI::Range(std::size_t{0}, std::size_t{1000}))
+      ->capture_default_str();
+  hil_cmd->add_option(
+      "--bus-prefix", hil.bus_prefix,
+      "name of the simulated buses PREFIX-rK and the DDS partition (default: hilPID)");
+  hil_cmd->add_option("--dds-domain", hil.run.dds_domain, "DDS domain id")
+      ->check(CLI::Range(std::uint32_t{0}, std::uint32_t{232}))
+      ->capture_default_str();
+  hil_cmd->add_option("--dds-profiles", hil.run.dds_profiles, "Fast DDS XML profiles")
+      ->capture_default_str();
+
   auto* list_cmd = app.add_subcommand("controllers", "list the controllers");
 
   try {
@@ -1299,6 +1726,8 @@ int main(int argc, char** argv) {
   }
   if (*bench_cmd)
     return bench_command(bench);
+  if (*hil_cmd)
+    return hil_command(hil);
   if (*experiment_cmd) {
     std::string command_line = "swarm_sim";
     for (int i = 1; i < argc; ++i) {

@@ -25,3 +25,9 @@ add_test(NAME swarm_sim_cli
                  ${PROJECT_SOURCE_DIR}/sim/scenarios)
 set_tests_properties(swarm_sim_cli PROPERTIES LABELS "sim:dds:host-only" TIMEOUT 300
                      ENVIRONMENT "${SWARM_DDS_TEST_ENVIRONMENT}")
+
+# The HIL plant's CAN side against stand-in firmware threads on simulated buses.
+swarm_add_test(hil_swarm_test
+  SOURCES hil_swarm_test.cpp
+  LINKS swarm::sim Threads::Threads
+  LABELS sim:hil)

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <span>
+#include <string>
 
 #include "swarm/sim/geometry.hpp"
 #include "swarm/sim/kinematics.hpp"
@@ -52,6 +53,25 @@ class RobotController {
   // (last.reached_goal) or the episode hit its step limit. Learning
   // controllers take their final reward here.
   virtual void finish_episode(const Observation& /*last*/) {}
+};
+
+// The robots of a swarm whose decisions are made elsewhere: hardware in the
+// loop, one firmware process per robot over its CAN bus. The episode runner
+// hands over every robot's observation of a step at once and takes every
+// command back, so the robots decide in parallel; robots at their goal are
+// included (their firmware keeps stepping). A false return is a failure the
+// remote side could not recover from: the runner ends the episode there and
+// reports it (EpisodeOutcome::failed), error() says what happened.
+class RemoteSwarm {
+ public:
+  virtual ~RemoteSwarm() = default;
+  // A new episode starts; first[i] is robot i's observation at its first
+  // step; `traced`: the run records this episode's trajectories.
+  virtual bool start_episode(std::span<const Observation> first, bool traced) = 0;
+  // One step: observations[i] of robot i in, commands[i] out.
+  virtual bool exchange(std::span<const Observation> observations,
+                        std::span<MotionCommand> commands) = 0;
+  [[nodiscard]] virtual std::string error() const = 0;
 };
 
 // Fills an observation of robot i of the world (sensing included); leaves

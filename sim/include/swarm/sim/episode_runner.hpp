@@ -46,6 +46,7 @@ struct EpisodeRunSettings {
 struct EpisodeOutcome {
   std::uint32_t steps = 0;  // steps of the episode
   bool all_reached = false;
+  bool failed = false;  // a RemoteSwarm failed: the episode ended early
   std::span<const RobotEpisodeResult> robots;
   std::span<const TracePoint> trace;
 };
@@ -59,10 +60,17 @@ class EpisodeRunner {
   // spans stay valid until the next run.
   EpisodeOutcome run(World& world, std::span<RobotController* const> controllers);
 
+  // The same with every robot decided by a remote swarm (HIL).
+  EpisodeOutcome run(World& world, RemoteSwarm& remote);
+
   const EpisodeRunSettings& settings() const noexcept { return settings_; }
 
  private:
   void record(const World& world, std::uint32_t step);
+  // The trace after a step, the last point and the results of the run.
+  void record_step(const World& world, std::uint32_t step, bool& last_recorded);
+  EpisodeOutcome finish_run(const World& world, std::size_t robots, std::uint32_t step,
+                            bool last_recorded, bool failed);
 
   EpisodeRunSettings settings_;
   std::vector<MotionCommand> commands_;
@@ -71,6 +79,7 @@ class EpisodeRunner {
   std::array<NeighbourMessage, kMaxRobots> neighbours_{};
   std::array<bool, kMaxRobots> finished_{};  // finish_episode called
   Observation observation_;
+  std::vector<Observation> observations_;  // one per robot, for a RemoteSwarm
 };
 
 }  // namespace swarm::sim
