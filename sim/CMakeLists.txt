@@ -20,6 +20,7 @@ swarm_folder_library(sim
     src/multiplexer.cpp
     src/hil/hil_swarm.cpp
     src/hil/firmware_fleet.cpp
+    src/hil/fault_plan.cpp
   PUBLIC_LINKS swarm::core swarm::drivers
   PRIVATE_LINKS swarm::yaml_cpp nlohmann_json::nlohmann_json)
 

@@ -35,6 +35,7 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -53,8 +54,10 @@
 
 #include "progress_bar.hpp"
 #include "swarm/core/random.hpp"
+#include "swarm/drivers/sim_can_bus.hpp"
 #include "swarm/sim/controller_catalogue.hpp"
 #include "swarm/sim/episode_runner.hpp"
+#include "swarm/sim/hil/fault_plan.hpp"
 #include "swarm/sim/hil/firmware_fleet.hpp"
 #include "swarm/sim/hil/hil_swarm.hpp"
 #include "swarm/sim/path_planner.hpp"
@@ -1252,7 +1255,8 @@ struct HilOptions {
   std::size_t max_restarts = 3;
   std::string bus_prefix;  // default: hil<pid>
   std::string participant_profile = "swarm.participant.loopback";
-  std::string candump = "traced";  // all | traced (the --trace episodes) | none
+  std::string candump = "traced";   // all | traced (the --trace episodes) | none
+  std::vector<std::string> faults;  // --fault SPEC (sim/hil/fault_plan.hpp)
 };
 
 // The firmware_app program to start: --firmware, else next to this program,
@@ -1330,8 +1334,60 @@ nlohmann::ordered_json loop_digest(const nlohmann::ordered_json& stats) {
 struct HilSession {
   std::unique_ptr<swarm::sim::hil::HilSwarm> swarm;
   std::unique_ptr<swarm::sim::hil::FirmwareFleet> fleet;
+  std::vector<swarm::sim::hil::Fault> faults;
   double period_s = 0.1;
   std::chrono::steady_clock::time_point started;
+  std::uint64_t seed = 1;
+
+  // The step hook: restarts exited firmware, then starts and ends the timed
+  // faults that are due.
+  std::string on_step() {
+    std::string problem = fleet->supervise();
+    if (!problem.empty())
+      return problem;
+    const double now_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    for (swarm::sim::hil::Fault& f : faults) {
+      if (f.done || now_s < f.at_s)
+        continue;
+      f.done = true;
+      const std::size_t i = f.robot - 1;
+      const std::string label = "robot" + std::to_string(f.robot);
+      std::fprintf(stderr, "swarm_sim hil: %.1f s: fault %s\n", now_s,
+                   swarm::sim::hil::describe_fault(f).c_str());
+      if (f.kind == swarm::sim::hil::FaultKind::kKill) {
+        (void)fleet->signal(i, SIGKILL);
+      } else if (f.kind == swarm::sim::hil::FaultKind::kBusOff) {
+        auto* port = dynamic_cast<swarm::drivers::SimCanPort*>(&swarm->port(i));
+        if (port == nullptr ||
+            port->inject_bus_off(static_cast<std::int64_t>(f.duration_s * 1e9), label) == 0)
+          return "fault " + swarm::sim::hil::describe_fault(f) + ": no node " + label +
+                 " on robot " + std::to_string(f.robot) + "'s bus";
+      }
+    }
+    return {};
+  }
+
+  // Faults that hold from the start: the bus models.
+  std::string apply_bus_models() {
+    for (const swarm::sim::hil::Fault& f : faults) {
+      if (f.kind != swarm::sim::hil::FaultKind::kDrop &&
+          f.kind != swarm::sim::hil::FaultKind::kCorrupt)
+        continue;
+      auto* port = dynamic_cast<swarm::drivers::SimCanPort*>(&swarm->port(f.robot - 1));
+      if (port == nullptr)
+        return "fault " + swarm::sim::hil::describe_fault(f) + ": not a simulated bus";
+      swarm::drivers::SimBusModel model = port->bus_model();
+      if (f.kind == swarm::sim::hil::FaultKind::kDrop)
+        model.drop_probability = f.probability;
+      else
+        model.corrupt_probability = f.probability;
+      model.seed = seed + f.robot;
+      if (!port->set_bus_model(model))
+        return "fault " + swarm::sim::hil::describe_fault(f) + ": the bus refused the model";
+    }
+    return {};
+  }
 };
 
 int hil_command(HilOptions h) {
@@ -1368,6 +1424,21 @@ int hil_command(HilOptions h) {
 
   HilSession session;
   session.period_s = 1.0 / rate_hz;
+  session.seed = o.seed;
+  const std::size_t robot_count = o.robots.value_or(scenario->robots.size());
+  for (const std::string& spec : h.faults) {
+    swarm::sim::hil::FaultParseResult parsed = swarm::sim::hil::parse_fault(spec, robot_count);
+    if (!parsed) {
+      std::fprintf(stderr, "swarm_sim hil: %s\n", parsed.error.c_str());
+      return kExitBadInput;
+    }
+    if (parsed.fault.kind == swarm::sim::hil::FaultKind::kLinkDown) {
+      std::fprintf(stderr, "swarm_sim hil: --fault %s: link-down needs --multi-host\n",
+                   spec.c_str());
+      return kExitBadInput;
+    }
+    session.faults.push_back(parsed.fault);
+  }
   const std::string firmware = find_on_path(find_firmware(h.firmware));
   const std::string prefix =
       h.bus_prefix.empty() ? "hil" + std::to_string(::getpid()) : h.bus_prefix;
@@ -1454,6 +1525,12 @@ int hil_command(HilOptions h) {
     swarm::sim::hil::FirmwareFleet& fleet_ref = *session.fleet;
     swarm::sim::hil::HilSwarm& swarm_ref = *session.swarm;
     session.swarm->set_wait_hook([&fleet_ref] { return fleet_ref.supervise(); });
+    session.swarm->set_step_hook([&session] { return session.on_step(); });
+    const std::string modelled = session.apply_bus_models();
+    if (!modelled.empty()) {
+      std::fprintf(stderr, "swarm_sim hil: %s\n", modelled.c_str());
+      return kExitFailure;
+    }
     session.fleet->set_on_restart([&swarm_ref](std::size_t i) { swarm_ref.robot_restarted(i); });
     const std::string started = session.fleet->start_all();
     if (!started.empty()) {
@@ -1501,10 +1578,16 @@ int hil_command(HilOptions h) {
                         {"late_responses", c.late_responses},
                         {"safe_stop_steps", c.safe_stop_steps},
                         {"other_frames", c.other_frames},
+                        {"resent_steps", c.resent_steps},
                         {"loop", loop_digest(read_json_file(session.fleet->stats_path(i)))},
                         {"stats_file", session.fleet->stats_path(i)}});
     }
     const double simulated_s = static_cast<double>(steps) * session.period_s;
+    nlohmann::ordered_json faults = nlohmann::ordered_json::array();
+    for (const swarm::sim::hil::Fault& f : session.faults)
+      faults.push_back({{"fault", swarm::sim::hil::describe_fault(f)},
+                        {"injected", f.done || f.kind == swarm::sim::hil::FaultKind::kDrop ||
+                                         f.kind == swarm::sim::hil::FaultKind::kCorrupt}});
     report = {{"clock", h.real_time ? "real-time" : "lock-step"},
               {"rate_hz", rate_hz},
               {"firmware", firmware},
@@ -1514,6 +1597,7 @@ int hil_command(HilOptions h) {
               {"real_time_factor", wall_s > 0.0 ? simulated_s / wall_s : 0.0},
               {"late_steps", session.swarm->late_steps()},
               {"worst_lateness_ms", static_cast<double>(session.swarm->worst_lateness_ns()) / 1e6},
+              {"faults", std::move(faults)},
               {"robots", std::move(robots)}};
     if (save_populations) {
       const std::filesystem::path folder = std::filesystem::path(o.out) / "populations";
@@ -1674,6 +1758,9 @@ int main(int argc, char** argv) {
                    "control rate = world step rate (default: 1 / the scenario's time step)")
       ->check(CLI::Range(1.0, 10000.0));
   hil_cmd->add_option("--firmware", hil.firmware, "the firmware_app program");
+  hil_cmd->add_option("--fault", hil.faults,
+                      "inject a fault (repeatable): drop:K=P, corrupt:K=P, bus-off:K@T+D, "
+                      "kill:K@T, link-down:K@T+D (K robot, P probability, T and D wall s)");
   hil_cmd
       ->add_option("--candump", hil.candump,
                    "episodes the buses' candump logs (DIR/hil/robot-K-can.log) record: all, "

@@ -299,6 +299,10 @@ std::string FirmwareFleet::supervise() {
   return {};
 }
 
+bool FirmwareFleet::signal(std::size_t i, int signal) noexcept {
+  return processes_[i].pid > 0 && ::kill(processes_[i].pid, signal) == 0;
+}
+
 std::string FirmwareFleet::stop_all(double timeout_s) {
   stopping_ = true;
   for (const FirmwareProcess& p : processes_) {

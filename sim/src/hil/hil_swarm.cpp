@@ -22,6 +22,10 @@ std::int64_t monotonic_now_ns() noexcept {
   return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
 }
 
+// How often a robot that has not answered since it (re)joined gets its
+// step's frames again.
+constexpr std::int64_t kResendIntervalNs = 100'000'000;
+
 std::int64_t to_ns(double seconds) noexcept {
   return static_cast<std::int64_t>(std::llround(seconds * 1e9));
 }
@@ -59,9 +63,11 @@ struct HilSwarm::RobotBus {
   drivers::CandumpWriter log;
   std::array<std::uint8_t, drivers::kMaxRangeSensors> range_sequence{};
   HilRobotCounters counters;
-  bool answered = false;        // a motor frame came since the last SYNC
-  bool waiting_first = true;    // no answer yet since it (re)joined
-  bool timed_out_last = false;  // the last SYNC was not answered in time
+  bool answered = false;          // a motor frame came since the last SYNC
+  bool waiting_first = true;      // no answer yet since it (re)joined
+  bool timed_out_last = false;    // the last SYNC was not answered in time
+  Observation last_observation;   // of this step, sent again to a robot that (re)joins
+  std::int64_t last_sent_ns = 0;  // wall time this step's frames last went out
 };
 
 HilSwarm::HilSwarm(const HilSwarmSettings& settings) : settings_(settings) {
@@ -174,6 +180,13 @@ void HilSwarm::send_observation(RobotBus& bus, const Observation& o) {
   send(bus, drivers::encode_goal({o.goal.x, o.goal.y, episode_number_}));
 }
 
+void HilSwarm::send_step(RobotBus& bus) {
+  send_observation(bus, bus.last_observation);
+  const auto period_us = static_cast<std::uint32_t>(std::llround(settings_.period_s * 1e6));
+  send(bus, drivers::encode_sync({tick_, period_us}));
+  bus.last_sent_ns = monotonic_now_ns();
+}
+
 bool HilSwarm::drain(RobotBus& bus) {
   bool motor = false;
   drivers::ReceivedFrame received;
@@ -242,6 +255,13 @@ bool HilSwarm::wait_for_responses(std::size_t robots) {
         ++bus.counters.response_timeouts;
       } else {
         any_waiting = true;
+        // A robot that is (re)starting may have joined its bus after this
+        // step's frames went out: send them again (the firmware takes a
+        // repeated SYNC tick only once).
+        if (bus.waiting_first && now - bus.last_sent_ns > kResendIntervalNs) {
+          send_step(bus);
+          ++bus.counters.resent_steps;
+        }
       }
     }
     if (!any_waiting)
@@ -265,10 +285,16 @@ bool HilSwarm::wait_for_responses(std::size_t robots) {
 bool HilSwarm::exchange(std::span<const Observation> observations,
                         std::span<MotionCommand> commands) {
   const std::size_t robots = std::min(observations.size(), buses_.size());
+  if (step_hook_) {
+    std::string problem = step_hook_();
+    if (!problem.empty()) {
+      error_ = std::move(problem);
+      return false;
+    }
+  }
   if (settings_.clock == HilClock::kLockStep) {
     ++tick_;
     sim_ns_ += to_ns(settings_.period_s);
-    const auto period_us = static_cast<std::uint32_t>(std::llround(settings_.period_s * 1e6));
     for (std::size_t i = 0; i < robots; ++i) {
       RobotBus& bus = *buses_[i];
       // An answer to the last SYNC that came after its timeout belongs to
@@ -277,8 +303,9 @@ bool HilSwarm::exchange(std::span<const Observation> observations,
         ++bus.counters.late_responses;
       bus.timed_out_last = false;
       bus.answered = false;
-      send_observation(bus, observations[i]);
-      send(bus, drivers::encode_sync({tick_, period_us}));
+      bus.last_observation = observations[i];
+      bus.last_observation.neighbours = {};
+      send_step(bus);
     }
     if (!wait_for_responses(robots))
       return false;

@@ -108,6 +108,9 @@ class FirmwareFleet {
   // "" or which robots did not stop cleanly (exit status other than 0).
   std::string stop_all(double timeout_s);
 
+  // Sends `signal` to robot i's process; false if it is not running.
+  bool signal(std::size_t i, int signal) noexcept;
+
   [[nodiscard]] std::size_t robots() const noexcept { return robots_.size(); }
   [[nodiscard]] const FirmwareProcess& process(std::size_t i) const noexcept {
     return processes_[i];

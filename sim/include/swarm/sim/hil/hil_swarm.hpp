@@ -71,6 +71,7 @@ struct HilRobotCounters {
   std::uint64_t safe_stop_steps =
       0;  // steps the robot's motors were stopped by a command or a timeout
   std::uint64_t other_frames = 0;  // heartbeats and anything else from the robot
+  std::uint64_t resent_steps = 0;  // steps sent again to a (re)starting robot
 };
 
 // Called while the plant waits for the robots (lock-step) or once a step
@@ -93,6 +94,9 @@ class HilSwarm final : public RemoteSwarm {
   HilSwarm& operator=(const HilSwarm&) = delete;
 
   void set_wait_hook(HilWaitHook hook) { wait_hook_ = std::move(hook); }
+  // Called at the start of every step (faults, supervision); "" or an error
+  // that ends the run.
+  void set_step_hook(HilWaitHook hook) { step_hook_ = std::move(hook); }
   // Robot i's firmware was (re)started: its next answer may take the first
   // response timeout.
   void robot_restarted(std::size_t robot) noexcept;
@@ -120,6 +124,8 @@ class HilSwarm final : public RemoteSwarm {
   struct RobotBus;
   explicit HilSwarm(const HilSwarmSettings& settings);
   void send_observation(RobotBus& bus, const Observation& o);
+  // This step's observation and SYNC to one robot (lock-step).
+  void send_step(RobotBus& bus);
   void send(RobotBus& bus, const can_frame& frame);
   // Reads everything robot i's port has; true if a motor frame came.
   bool drain(RobotBus& bus);
@@ -129,6 +135,7 @@ class HilSwarm final : public RemoteSwarm {
   HilSwarmSettings settings_;
   std::vector<std::unique_ptr<RobotBus>> buses_;
   HilWaitHook wait_hook_;
+  HilWaitHook step_hook_;
   std::string error_;
   std::uint32_t tick_ = 0;
   std::uint16_t episode_number_ = 0;
