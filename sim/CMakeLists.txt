@@ -15,6 +15,7 @@ swarm_folder_library(sim
     src/path_planner.cpp
     src/maze.cpp
     src/multiplexer.cpp
+    src/hil/network_topology.cpp
   PUBLIC_LINKS swarm::core swarm::drivers
   PRIVATE_LINKS swarm::yaml_cpp)
 

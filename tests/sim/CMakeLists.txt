@@ -25,3 +25,12 @@ add_test(NAME swarm_sim_cli
                  ${PROJECT_SOURCE_DIR}/sim/scenarios)
 set_tests_properties(swarm_sim_cli PROPERTIES LABELS "sim:dds:host-only" TIMEOUT 300
                      ENVIRONMENT "${SWARM_DDS_TEST_ENVIRONMENT}")
+
+# Multi-host HIL network: namespaces, bridge and veth pairs (needs root and
+# iproute2's ip; skips otherwise). The test binary is its own UDP helper,
+# re-run inside the namespaces.
+swarm_add_test(network_topology_test
+  SOURCES network_topology_test.cpp
+  LINKS swarm::sim
+  LABELS sim netns multiprocess host-only
+  TIMEOUT 120)
