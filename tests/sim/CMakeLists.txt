@@ -31,3 +31,12 @@ swarm_add_test(hil_swarm_test
   SOURCES hil_swarm_test.cpp
   LINKS swarm::sim Threads::Threads
   LABELS sim:hil)
+
+# Multi-host HIL network: namespaces, bridge and veth pairs (needs root and
+# iproute2's ip; skips otherwise). The test binary is its own UDP helper,
+# re-run inside the namespaces.
+swarm_add_test(network_topology_test
+  SOURCES network_topology_test.cpp
+  LINKS swarm::sim
+  LABELS sim netns multiprocess host-only
+  TIMEOUT 120)
