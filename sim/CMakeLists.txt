@@ -44,7 +44,7 @@ target_link_libraries(swarm_sim_cli PRIVATE swarm::sim CLI11::CLI11 nlohmann_jso
 # The hardware-in-the-loop side of sim that uses transport (DESIGN.md:
 # sim/hil -> transport): the swarm channel over Fast DDS (--transport dds).
 if(SWARM_WITH_DDS)
-  add_library(swarm_sim_hil STATIC src/hil/dds_swarm_channel.cpp)
+  add_library(swarm_sim_hil STATIC src/hil/dds_swarm_channel.cpp src/hil/swarm_monitor.cpp)
   add_library(swarm::sim_hil ALIAS swarm_sim_hil)
   target_link_libraries(swarm_sim_hil PUBLIC swarm::sim swarm::transport PRIVATE swarm::warnings)
   set_target_properties(swarm_sim_hil PROPERTIES POSITION_INDEPENDENT_CODE ON)

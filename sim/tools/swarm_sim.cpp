@@ -22,6 +22,7 @@
 // Controllers that learn keep their state over the episodes of one seed;
 // then --jobs runs seeds in parallel, otherwise single episodes.
 #include <fcntl.h>
+#include <sched.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -60,11 +61,13 @@
 #include "swarm/sim/hil/fault_plan.hpp"
 #include "swarm/sim/hil/firmware_fleet.hpp"
 #include "swarm/sim/hil/hil_swarm.hpp"
+#include "swarm/sim/hil/network_topology.hpp"
 #include "swarm/sim/path_planner.hpp"
 #include "swarm/sim/scenario.hpp"
 #include "swarm/sim/shared_rule_board.hpp"
 #ifdef SWARM_SIM_WITH_DDS
 #include "swarm/sim/hil/dds_swarm_channel.hpp"
+#include "swarm/sim/hil/swarm_monitor.hpp"
 #endif
 
 extern char** environ;
@@ -1257,7 +1260,15 @@ struct HilOptions {
   std::string participant_profile = "swarm.participant.loopback";
   std::string candump = "traced";   // all | traced (the --trace episodes) | none
   std::vector<std::string> faults;  // --fault SPEC (sim/hil/fault_plan.hpp)
+  bool multi_host = false;          // every robot in its own network namespace
 };
+
+// SIGINT or SIGTERM during a HIL run: the run stops at the next step and
+// cleans up (firmware processes, namespaces) instead of dying with them.
+volatile std::sig_atomic_t hil_stop_signal = 0;
+extern "C" void on_hil_stop_signal(int signal) {
+  hil_stop_signal = signal;
+}
 
 // The firmware_app program to start: --firmware, else next to this program,
 // else the one this build made, else firmware_app on PATH.
@@ -1332,8 +1343,14 @@ nlohmann::ordered_json loop_digest(const nlohmann::ordered_json& stats) {
 // Everything a HIL run owns while it runs; its destructor stops the
 // firmware processes whatever happened.
 struct HilSession {
+  // Declared first, so destroyed last: after the firmware processes stopped.
+  std::unique_ptr<swarm::sim::hil::NetworkTopology> topology;
   std::unique_ptr<swarm::sim::hil::HilSwarm> swarm;
   std::unique_ptr<swarm::sim::hil::FirmwareFleet> fleet;
+#ifdef SWARM_SIM_WITH_DDS
+  std::unique_ptr<swarm::sim::hil::SwarmMonitor> monitor;
+  std::chrono::steady_clock::time_point monitor_polled;
+#endif
   std::vector<swarm::sim::hil::Fault> faults;
   double period_s = 0.1;
   std::chrono::steady_clock::time_point started;
@@ -1342,12 +1359,30 @@ struct HilSession {
   // The step hook: restarts exited firmware, then starts and ends the timed
   // faults that are due.
   std::string on_step() {
+    if (hil_stop_signal != 0)
+      return "stopped by signal " + std::to_string(hil_stop_signal);
     std::string problem = fleet->supervise();
     if (!problem.empty())
       return problem;
+#ifdef SWARM_SIM_WITH_DDS
+    if (monitor &&
+        std::chrono::steady_clock::now() - monitor_polled > std::chrono::milliseconds(50)) {
+      monitor_polled = std::chrono::steady_clock::now();
+      monitor->poll();
+    }
+#endif
     const double now_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     for (swarm::sim::hil::Fault& f : faults) {
+      if (f.kind == swarm::sim::hil::FaultKind::kLinkDown && f.done && !f.ended &&
+          now_s >= f.at_s + f.duration_s) {
+        f.ended = true;
+        std::fprintf(stderr, "swarm_sim hil: %.1f s: robot %zu's link is up again\n", now_s,
+                     f.robot);
+        const std::string up = topology->set_host_link(f.robot, true);
+        if (!up.empty())
+          return up;
+      }
       if (f.done || now_s < f.at_s)
         continue;
       f.done = true;
@@ -1357,6 +1392,10 @@ struct HilSession {
                    swarm::sim::hil::describe_fault(f).c_str());
       if (f.kind == swarm::sim::hil::FaultKind::kKill) {
         (void)fleet->signal(i, SIGKILL);
+      } else if (f.kind == swarm::sim::hil::FaultKind::kLinkDown) {
+        const std::string down = topology->set_host_link(f.robot, false);
+        if (!down.empty())
+          return down;
       } else if (f.kind == swarm::sim::hil::FaultKind::kBusOff) {
         auto* port = dynamic_cast<swarm::drivers::SimCanPort*>(&swarm->port(i));
         if (port == nullptr ||
@@ -1432,7 +1471,7 @@ int hil_command(HilOptions h) {
       std::fprintf(stderr, "swarm_sim hil: %s\n", parsed.error.c_str());
       return kExitBadInput;
     }
-    if (parsed.fault.kind == swarm::sim::hil::FaultKind::kLinkDown) {
+    if (parsed.fault.kind == swarm::sim::hil::FaultKind::kLinkDown && !h.multi_host) {
       std::fprintf(stderr, "swarm_sim hil: --fault %s: link-down needs --multi-host\n",
                    spec.c_str());
       return kExitBadInput;
@@ -1500,6 +1539,48 @@ int hil_command(HilOptions h) {
     fleet_settings.initial_population = o.load;
     fleet_settings.max_restarts = h.max_restarts;
     fleet_settings.attach = h.attach;
+    if (h.multi_host) {
+      const std::string missing = swarm::sim::hil::NetworkTopology::prerequisites_error();
+      if (!missing.empty()) {
+        std::fprintf(stderr, "swarm_sim hil: --multi-host: %s\n", missing.c_str());
+        return kExitFailure;
+      }
+      const std::size_t stale = swarm::sim::hil::NetworkTopology::remove_stale_namespaces();
+      if (stale > 0)
+        std::fprintf(stderr, "swarm_sim hil: removed %zu namespace(s) of killed runs\n", stale);
+      swarm::sim::hil::NetworkTopologySettings topology_settings;
+      topology_settings.hosts = context.robots;
+      auto topology = swarm::sim::hil::NetworkTopology::create(topology_settings);
+      if (!topology) {
+        std::fprintf(stderr, "swarm_sim hil: --multi-host: %s\n", topology.error.c_str());
+        return kExitFailure;
+      }
+      session.topology = std::move(topology.topology);
+      const swarm::sim::hil::NetworkTopology& net = *session.topology;
+      fleet_settings.wrap = [&net](std::size_t i, std::vector<std::string> argv) {
+        return net.command_in_host(i + 1, argv);
+      };
+      fleet_settings.namespace_of = [&net](std::size_t i) { return net.host_namespace(i + 1); };
+      // The plant itself moves into the bridge's namespace: it reaches the
+      // robots over their CAN buses only, and a tool started beside it
+      // there sees every robot on the network.
+      const std::string plant_ns = "/run/netns/" + net.plant_namespace();
+      const int plant_fd = ::open(plant_ns.c_str(), O_RDONLY | O_CLOEXEC);
+      if (plant_fd < 0 || ::setns(plant_fd, CLONE_NEWNET) != 0) {
+        std::fprintf(stderr, "swarm_sim hil: --multi-host: cannot enter %s: %s\n", plant_ns.c_str(),
+                     std::strerror(errno));
+        if (plant_fd >= 0)
+          ::close(plant_fd);
+        return kExitFailure;
+      }
+      ::close(plant_fd);
+      // UDP only: shared memory would carry the robots' traffic past the
+      // network between their namespaces.
+      fleet_settings.dds_participant_profile = "swarm.participant.udp";
+      std::fprintf(stderr,
+                   "swarm_sim hil: %zu robot namespaces %s-r1.. on 198.51.100.0/24, bridge in %s\n",
+                   context.robots, net.name_prefix().c_str(), net.plant_namespace().c_str());
+    }
     auto fleet = swarm::sim::hil::FirmwareFleet::create(fleet_settings, robots);
     if (!fleet) {
       std::fprintf(stderr, "swarm_sim hil: %s\n", fleet.error.c_str());
@@ -1549,6 +1630,22 @@ int hil_command(HilOptions h) {
       std::fprintf(stderr, "swarm_sim hil: %s\n", joined.c_str());
       return kExitFailure;
     }
+#ifdef SWARM_SIM_WITH_DDS
+    // The swarm as the plant's side of the network hears it (a listener, no
+    // member): DIR/hil/swarm.jsonl.
+    swarm::sim::hil::SwarmMonitorSettings monitor_settings;
+    monitor_settings.domain_id = o.dds_domain;
+    monitor_settings.partition = prefix;
+    monitor_settings.profiles_file = fleet_settings.dds_profiles_file;
+    monitor_settings.participant_profile = fleet_settings.dds_participant_profile;
+    monitor_settings.path = (hil_dir / "swarm.jsonl").string();
+    auto monitor = swarm::sim::hil::SwarmMonitor::create(monitor_settings);
+    if (!monitor) {
+      std::fprintf(stderr, "swarm_sim hil: %s\n", monitor.error.c_str());
+      return kExitFailure;
+    }
+    session.monitor = std::move(monitor.monitor);
+#endif
     context.remote = session.swarm.get();
     session.started = std::chrono::steady_clock::now();
     return 0;
@@ -1556,7 +1653,36 @@ int hil_command(HilOptions h) {
   hooks.finish = [&](nlohmann::ordered_json& report) -> std::string {
     const double wall_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - session.started).count();
+    nlohmann::ordered_json heard = nullptr;
+#ifdef SWARM_SIM_WITH_DDS
+    // Heard before the robots stop (they leave the swarm as they do).
+    if (session.monitor) {
+      session.monitor->poll();
+      const swarm::transport::MembershipSnapshot members = session.monitor->members();
+      heard = {{"file", (hil_dir / "swarm.jsonl").string()},
+               {"members_at_end",
+                std::vector<std::uint16_t>(
+                    members.robots.begin(),
+                    members.robots.begin() + static_cast<std::ptrdiff_t>(members.count))},
+               {"membership_changes", session.monitor->membership_changes()},
+               {"rules_rejected", session.monitor->rules_rejected()}};
+      nlohmann::ordered_json per_robot = nlohmann::ordered_json::array();
+      for (const auto& [id, r] : session.monitor->robots())
+        per_robot.push_back({{"robot", id},
+                             {"rules", r.rules},
+                             {"estimates", r.estimates},
+                             {"leader", r.last_leader}});
+      heard["robots"] = std::move(per_robot);
+    }
+#endif
     std::string problem = session.fleet->stop_all(10.0);
+#ifdef SWARM_SIM_WITH_DDS
+    if (session.monitor) {
+      const std::string closed = session.monitor->close();
+      if (problem.empty() && !closed.empty())
+        problem = closed;
+    }
+#endif
     const std::string logs = session.swarm->close_logs();
     if (problem.empty() && !logs.empty())
       problem = logs;
@@ -1588,6 +1714,17 @@ int hil_command(HilOptions h) {
       faults.push_back({{"fault", swarm::sim::hil::describe_fault(f)},
                         {"injected", f.done || f.kind == swarm::sim::hil::FaultKind::kDrop ||
                                          f.kind == swarm::sim::hil::FaultKind::kCorrupt}});
+    nlohmann::ordered_json network = nullptr;
+    if (session.topology) {
+      network = {{"plant_namespace", session.topology->plant_namespace()},
+                 {"plant_address", swarm::sim::hil::NetworkTopology::plant_address()}};
+      nlohmann::ordered_json hosts = nlohmann::ordered_json::array();
+      for (std::size_t k = 1; k <= session.topology->hosts(); ++k)
+        hosts.push_back({{"robot", k},
+                         {"namespace", session.topology->host_namespace(k)},
+                         {"address", session.topology->host_address(k)}});
+      network["robots"] = std::move(hosts);
+    }
     report = {{"clock", h.real_time ? "real-time" : "lock-step"},
               {"rate_hz", rate_hz},
               {"firmware", firmware},
@@ -1598,6 +1735,8 @@ int hil_command(HilOptions h) {
               {"late_steps", session.swarm->late_steps()},
               {"worst_lateness_ms", static_cast<double>(session.swarm->worst_lateness_ns()) / 1e6},
               {"faults", std::move(faults)},
+              {"network", std::move(network)},
+              {"swarm_heard", std::move(heard)},
               {"robots", std::move(robots)}};
     if (save_populations) {
       const std::filesystem::path folder = std::filesystem::path(o.out) / "populations";
@@ -1615,6 +1754,11 @@ int hil_command(HilOptions h) {
     return problem;
   };
 
+  struct sigaction stop_action {};
+  stop_action.sa_handler = on_hil_stop_signal;
+  sigemptyset(&stop_action.sa_mask);
+  sigaction(SIGINT, &stop_action, nullptr);
+  sigaction(SIGTERM, &stop_action, nullptr);
   RunReport report;
   const int code = execute_run(o, report, &hooks);
   if (code != 0)
@@ -1758,6 +1902,9 @@ int main(int argc, char** argv) {
                    "control rate = world step rate (default: 1 / the scenario's time step)")
       ->check(CLI::Range(1.0, 10000.0));
   hil_cmd->add_option("--firmware", hil.firmware, "the firmware_app program");
+  hil_cmd->add_flag("--multi-host", hil.multi_host,
+                    "every firmware in its own network namespace, joined by veth pairs to a "
+                    "bridge on 198.51.100.0/24 (needs root; removed at the end)");
   hil_cmd->add_option("--fault", hil.faults,
                       "inject a fault (repeatable): drop:K=P, corrupt:K=P, bus-off:K@T+D, "
                       "kill:K@T, link-down:K@T+D (K robot, P probability, T and D wall s)");
