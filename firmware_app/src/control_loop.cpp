@@ -102,7 +102,16 @@ ControlLoop::Drain ControlLoop::drain_port(std::int64_t now_ns, bool stop_at_syn
         io_faults_ |= kFaultPortFailed;
         return Drain::kDone;
       case drivers::ReadStatus::kMalformed:
-      case drivers::ReadStatus::kErrorFrame:  // the port keeps bus_state() from these
+        continue;
+      case drivers::ReadStatus::kErrorFrame:
+        // The port keeps bus_state() from these. A bus-off or error-passive
+        // report is a fault of this step even if the controller is back by
+        // the time the loop looks (a burst shorter than a step, or a
+        // lock-step loop that heard no SYNC while it lasted).
+        if (received.error.bus_off || (received.error.state_known &&
+                                       (received.error.state == drivers::BusState::kBusOff ||
+                                        received.error.state == drivers::BusState::kErrorPassive)))
+          io_faults_ |= kFaultBusErrorState;
         continue;
       case drivers::ReadStatus::kFrame:
         break;

@@ -292,6 +292,37 @@ TEST_F(ControlLoopTest, BusOffSafeStopsUntilTheControllerRestarts) {
   EXPECT_GE(s.loop.counters().resumes, 1U);
 }
 
+TEST_F(ControlLoopTest, ABusOffBurstOverBeforeTheNextStepIsStillAFault) {
+  const FirmwareConfig config = test_config(bus_, ClockSource::kMonotonic);
+  auto port = open_robot_port(config);
+  testing::Plant plant(bus_);
+  SteppedLoop s(*this, config, *port, plant);
+  for (int k = 0; k < 30; ++k)
+    s.step();
+  ASSERT_EQ(s.loop.counters().fault_entries, 0U);
+  auto* sim = dynamic_cast<drivers::SimCanPort*>(plant.port.get());
+  ASSERT_NE(sim, nullptr);
+  // Bus-off for 20 ms while the loop does not step (a lock-step loop hears
+  // no SYNC then): by its next step the controller has restarted.
+  ASSERT_EQ(sim->inject_bus_off(20 * kMs, "robot"), 1U);
+  std::this_thread::sleep_for(std::chrono::milliseconds(60));
+  plant.send_readings();
+  s.now_ns += 10 * kMs;
+  s.loop.step(s.now_ns);
+  EXPECT_EQ(port->bus_state(), drivers::BusState::kErrorActive);
+  EXPECT_EQ(s.loop.status(), LoopStatus::kFault);
+  EXPECT_EQ(s.loop.counters().fault_entries, 1U);
+  EXPECT_GE(s.loop.counters().fault_steps[4], 1U);  // bit 4: bus_error_state
+  drivers::ReceivedFrame stale;
+  while (plant.port->read(stale) == drivers::ReadStatus::kFrame) {
+  }
+  int driving = 0;
+  for (int k = 0; k < 80; ++k)
+    driving += s.step().mode == drivers::MotorMode::kDrive ? 1 : 0;
+  EXPECT_GE(driving, 20);
+  EXPECT_GE(s.loop.counters().resumes, 1U);
+}
+
 TEST_F(ControlLoopTest, MotorCommandsAreClampedToTheConfiguredLimits) {
   FirmwareConfig config = test_config(bus_, ClockSource::kMonotonic);
   config.learner.navigator.max_speed = 2.0;  // the learner asks for more than allowed

@@ -1,0 +1,107 @@
+#!/usr/bin/env bash
+# swarm_sim hil end to end with real firmware_app processes: the run folder
+# (swarm_sim run's files, each robot's loop statistics, candump logs, the
+# generated configs, the manifest, the swarm monitor's lines), lock-step
+# faster than real time, the populations saved and loaded, attach mode, and
+# bad flags (exit 2, naming what is wrong).
+#   hil_cli_test.sh SWARM_SIM FIRMWARE_APP SCENARIOS_DIR
+set -u
+sim=$1
+firmware=$2
+scenarios=$3
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+failures=0
+fail() {
+  echo "FAIL: $*"
+  failures=$((failures + 1))
+}
+hil() {  # hil NAME FLAGS...: a run into $tmp/NAME, stdout and stderr kept
+  local name=$1
+  shift
+  "$sim" hil --scenario "$scenarios/u_trap.yaml" --firmware "$firmware" --out "$tmp/$name" \
+    --no-progress --bus-prefix "hiltest$$-$name" "$@" > "$tmp/$name.stdout" 2> "$tmp/$name.stderr"
+}
+# json FILE EXPRESSION: prints EXPRESSION evaluated on the JSON file as d.
+json() {
+  python3 -c 'import json, sys; d = json.load(open(sys.argv[1])); print(eval(sys.argv[2]))' "$1" "$2"
+}
+
+# 1. Lock-step, 3 robots, 3 episodes of at most 150 steps, saving populations.
+hil a --robots 3 --episodes 3 --step-limit 150 --seed 4 --save-populations ||
+  fail "run a exited $?: $(tail -5 "$tmp/a.stderr")"
+for f in episodes.csv trajectories.csv summary.json scenario.json hil/manifest.json hil/swarm.jsonl; do
+  [ -s "$tmp/a/$f" ] || fail "run a wrote no $f"
+done
+[ "$(wc -l < "$tmp/a/episodes.csv")" -eq 10 ] ||
+  fail "episodes.csv has $(wc -l < "$tmp/a/episodes.csv") lines, want 1 + 3 x 3"
+tail -n 1 "$tmp/a.stdout" | python3 -c 'import json, sys; json.loads(sys.stdin.read())' ||
+  fail "the last stdout line is not the summary JSON"
+[ "$(json "$tmp/a/summary.json" 'd["hil"]["clock"]')" = lock-step ] || fail "clock is not lock-step"
+[ "$(json "$tmp/a/summary.json" 'd["hil"]["real_time_factor"] > 1')" = True ] ||
+  fail "lock-step was not faster than real time: $(json "$tmp/a/summary.json" 'd["hil"]["real_time_factor"]')"
+for k in 1 2 3; do
+  i=$((k - 1))
+  for f in "robot-$k.yaml" "robot-$k.log" "robot-$k-stats.json" "robot-$k.pop" "robot-$k-can.log"; do
+    [ -s "$tmp/a/hil/$f" ] || fail "no hil/$f"
+  done
+  [ -s "$tmp/a/populations/seed4_robot$i.swxcs" ] || fail "no populations/seed4_robot$i.swxcs"
+  # Every step answered, and the firmware stepped once per SYNC.
+  [ "$(json "$tmp/a/summary.json" "d['hil']['robots'][$i]['response_timeouts']")" = 0 ] ||
+    fail "robot $k missed answers"
+  steps=$(json "$tmp/a/summary.json" "d['hil']['robots'][$i]['steps']")
+  [ "$(json "$tmp/a/hil/robot-$k-stats.json" 'd["sync_frames"]')" = "$steps" ] ||
+    fail "robot $k's firmware took $(json "$tmp/a/hil/robot-$k-stats.json" 'd["sync_frames"]') SYNC frames for $steps steps"
+  [ "$(json "$tmp/a/summary.json" "d['hil']['robots'][$i]['exit']")" = "exit 0" ] ||
+    fail "robot $k's firmware did not exit cleanly"
+  [ "$(json "$tmp/a/hil/robot-$k-stats.json" 'd["dds"]["members"]')" = 2 ] ||
+    fail "robot $k did not see the 2 others in the swarm"
+  # candump -L lines: the plant's SYNC and the robot's motor frames.
+  grep -Eq "^\([0-9]+\.[0-9]{6}\) robot$k 080#[0-9A-F]{16}$" "$tmp/a/hil/robot-$k-can.log" ||
+    fail "robot-$k-can.log has no SYNC line"
+  grep -Eq "^\([0-9]+\.[0-9]{6}\) robot$k 200#[0-9A-F]{12}$" "$tmp/a/hil/robot-$k-can.log" ||
+    fail "robot-$k-can.log has no motor line"
+  bad=$(grep -Evc "^\([0-9]+\.[0-9]{6}\) robot$k [0-9A-F]{3}#([0-9A-F]{2})*$" "$tmp/a/hil/robot-$k-can.log")
+  [ "$bad" -eq 0 ] || fail "robot-$k-can.log has $bad lines that are not candump -L"
+  grep -q "seed: " "$tmp/a/hil/robot-$k.yaml" || fail "robot-$k.yaml has no learner seed"
+done
+grep -q '"event":"joined","robot":3' "$tmp/a/hil/swarm.jsonl" || fail "the monitor did not see robot 3 join"
+
+# 2. Starting from a saved population: the firmware loads it.
+hil b --robots 2 --episodes 1 --step-limit 50 --load "$tmp/a/populations/seed4_robot0.swxcs" --eval ||
+  fail "run b exited $?: $(tail -5 "$tmp/b.stderr")"
+loaded=$(json "$tmp/b/hil/robot-1-stats.json" 'd["population_loaded"]')
+[ "${loaded:-0}" -gt 0 ] || fail "robot 1 loaded no classifiers from --load"
+[ "$(json "$tmp/b/summary.json" 'd["evaluation"]')" = True ] || fail "--eval not in the summary"
+grep -q "evaluation: true" "$tmp/b/hil/robot-1.yaml" || fail "--eval not in the generated config"
+
+# 3. Attach mode: nobody starts the robots, the plant gives up and says so.
+hil c --robots 2 --episodes 1 --attach --join-timeout 1
+code=$?
+[ "$code" -eq 1 ] || fail "attach without robots exited $code, want 1"
+grep -q "did not join their bus" "$tmp/c.stderr" || fail "attach: $(cat "$tmp/c.stderr")"
+grep -q -- "--config $tmp/c/hil/robot-1.yaml" "$tmp/c.stderr" || fail "attach printed no command to start robot 1"
+
+# 4. Bad flags: exit 2 and the reason.
+expect_bad() {  # expect_bad WHAT PATTERN FLAGS...
+  local what=$1 pattern=$2
+  shift 2
+  hil bad "$@"
+  local code=$?
+  [ "$code" -eq 2 ] || fail "$what: exit $code, want 2"
+  grep -q -- "$pattern" "$tmp/bad.stderr" || fail "$what: stderr does not say '$pattern': $(cat "$tmp/bad.stderr")"
+}
+expect_bad "unknown fault" "unknown fault kind 'unplug'" --fault unplug:1@2
+expect_bad "fault robot out of range" "K must be a robot number 1..4" --fault kill:9@2
+expect_bad "bad probability" "P must be a probability" --fault drop:1=1.5
+expect_bad "link-down without multi-host" "link-down needs --multi-host" --fault link-down:1@1+2
+expect_bad "a learner firmware_app does not have" "method" --method lcs
+expect_bad "rate out of range" "rate-hz" --rate-hz 0.5
+expect_bad "unreadable population" "cannot read" --load "$tmp/no-such.pop"
+ls /dev/shm/swarm-can-*/hiltest$$-* > /dev/null 2>&1 && echo "note: bus files stay in /dev/shm until reused"
+
+if [ "$failures" -gt 0 ]; then
+  echo "$failures failure(s)"
+  exit 1
+fi
+echo "hil_cli: all checks passed"
