@@ -230,6 +230,9 @@ struct RunContext {
   // Hardware in the loop: every robot is a firmware process (swarm_sim hil);
   // no controllers are made here then.
   swarm::sim::RemoteSwarm* remote = nullptr;
+  // Asked before each episode: true ends the run there (swarm_sim hil
+  // --duration); the episodes so far are the run's.
+  std::function<bool()> stop_before_episode;
 };
 
 // What `swarm_sim hil` adds to a run: set up the remote swarm once the run
@@ -305,6 +308,8 @@ UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
                              context.scenario->world.height);
 
   for (std::size_t e = unit.first_episode; e < unit.first_episode + unit.episode_count; ++e) {
+    if (context.stop_before_episode && context.stop_before_episode())
+      break;
     swarm::core::Random placement(derive_seed(unit.seed, e, 1));
     auto placed = swarm::sim::place_episode_robots(*context.scenario, context.robots, placement);
     if (!placed.error.empty()) {
@@ -797,8 +802,12 @@ int execute_run(const RunOptions& o, RunReport& report, const RemoteRunHooks* re
     return kExitFailure;
   }
 
+  // A HIL run with --duration may end before its last episode.
+  RunOptions ran = o;
+  if (remote != nullptr && context.robots > 0)
+    ran.episodes = rows.size() / context.robots;
   nlohmann::ordered_json summary =
-      summarise(o, *scenario, context.robots, step_limit, rows, wall_s);
+      summarise(ran, *scenario, context.robots, step_limit, rows, wall_s);
   if (remote != nullptr)
     summary["hil"] = std::move(remote_report);
   std::string write_error;
@@ -1258,9 +1267,12 @@ struct HilOptions {
   std::size_t max_restarts = 3;
   std::string bus_prefix;  // default: hil<pid>
   std::string participant_profile = "swarm.participant.loopback";
-  std::string candump = "traced";   // all | traced (the --trace episodes) | none
-  std::vector<std::string> faults;  // --fault SPEC (sim/hil/fault_plan.hpp)
-  bool multi_host = false;          // every robot in its own network namespace
+  std::string candump = "traced";    // all | traced (the --trace episodes) | none
+  std::vector<std::string> faults;   // --fault SPEC (sim/hil/fault_plan.hpp)
+  bool multi_host = false;           // every robot in its own network namespace
+  int realtime_priority = 0;         // SCHED_FIFO for the firmware and the plant; 0: none
+  std::optional<double> duration_s;  // no episode starts after this many wall seconds
+  double memory_interval_s = 10.0;   // between samples of the processes' resident memory
 };
 
 // SIGINT or SIGTERM during a HIL run: the run stops at the next step and
@@ -1355,6 +1367,19 @@ struct HilSession {
   double period_s = 0.1;
   std::chrono::steady_clock::time_point started;
   std::uint64_t seed = 1;
+  // Resident memory of each firmware (KiB), sampled every memory_interval_s.
+  double memory_interval_s = 10.0;
+  double next_memory_sample_s = 0.0;
+  std::vector<double> memory_times_s;
+  std::vector<std::vector<long>> memory_kib;  // [robot][sample]
+
+  void sample_memory(double now_s) {
+    memory_times_s.push_back(now_s);
+    memory_kib.resize(fleet->robots());
+    for (std::size_t i = 0; i < fleet->robots(); ++i)
+      memory_kib[i].push_back(fleet->resident_kib(i));
+    next_memory_sample_s = now_s + memory_interval_s;
+  }
 
   // The step hook: restarts exited firmware, then starts and ends the timed
   // faults that are due.
@@ -1373,6 +1398,8 @@ struct HilSession {
 #endif
     const double now_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    if (now_s >= next_memory_sample_s)
+      sample_memory(now_s);
     for (swarm::sim::hil::Fault& f : faults) {
       if (f.kind == swarm::sim::hil::FaultKind::kLinkDown && f.done && !f.ended &&
           now_s >= f.at_s + f.duration_s) {
@@ -1459,11 +1486,14 @@ int hil_command(HilOptions h) {
     o.step_limit = static_cast<std::uint32_t>(
         std::llround(static_cast<double>(scenario->step_limit) * scenario_dt * rate_hz));
   }
-  const std::filesystem::path hil_dir = std::filesystem::path(o.out) / "hil";
+  // Absolute: the firmware takes relative paths in its config relative to
+  // the config's folder.
+  const std::filesystem::path hil_dir = std::filesystem::absolute(o.out) / "hil";
 
   HilSession session;
   session.period_s = 1.0 / rate_hz;
   session.seed = o.seed;
+  session.memory_interval_s = h.memory_interval_s;
   const std::size_t robot_count = o.robots.value_or(scenario->robots.size());
   for (const std::string& spec : h.faults) {
     swarm::sim::hil::FaultParseResult parsed = swarm::sim::hil::parse_fault(spec, robot_count);
@@ -1539,6 +1569,7 @@ int hil_command(HilOptions h) {
     fleet_settings.initial_population = o.load;
     fleet_settings.max_restarts = h.max_restarts;
     fleet_settings.attach = h.attach;
+    fleet_settings.fifo_priority = h.realtime_priority;
     if (h.multi_host) {
       const std::string missing = swarm::sim::hil::NetworkTopology::prerequisites_error();
       if (!missing.empty()) {
@@ -1648,6 +1679,13 @@ int hil_command(HilOptions h) {
 #endif
     context.remote = session.swarm.get();
     session.started = std::chrono::steady_clock::now();
+    if (h.duration_s) {
+      const double limit = *h.duration_s;
+      context.stop_before_episode = [&session, limit] {
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - session.started)
+                   .count() >= limit;
+      };
+    }
     return 0;
   };
   hooks.finish = [&](nlohmann::ordered_json& report) -> std::string {
@@ -1675,6 +1713,7 @@ int hil_command(HilOptions h) {
       heard["robots"] = std::move(per_robot);
     }
 #endif
+    session.sample_memory(wall_s);  // the last sample, before the processes stop
     std::string problem = session.fleet->stop_all(10.0);
 #ifdef SWARM_SIM_WITH_DDS
     if (session.monitor) {
@@ -1709,6 +1748,39 @@ int hil_command(HilOptions h) {
                         {"stats_file", session.fleet->stats_path(i)}});
     }
     const double simulated_s = static_cast<double>(steps) * session.period_s;
+    // Every rule a robot wrote should reach every other robot.
+    std::uint64_t rules_written = 0;
+    std::uint64_t rules_expected = 0;
+    std::uint64_t rules_received = 0;
+    std::vector<std::uint64_t> written(robots.size(), 0);
+    for (std::size_t i = 0; i < robots.size(); ++i) {
+      const nlohmann::ordered_json& loop = robots[i]["loop"];
+      if (loop.is_object() && loop.contains("dds") && loop["dds"].contains("rules_written"))
+        written[i] = loop["dds"]["rules_written"].get<std::uint64_t>();
+      rules_written += written[i];
+    }
+    for (std::size_t i = 0; i < robots.size(); ++i) {
+      const nlohmann::ordered_json& loop = robots[i]["loop"];
+      rules_expected += rules_written - written[i];
+      if (loop.is_object() && loop.contains("dds") && loop["dds"].contains("rules_received"))
+        rules_received += loop["dds"]["rules_received"].get<std::uint64_t>();
+    }
+    nlohmann::ordered_json memory = nlohmann::ordered_json::array();
+    for (std::size_t i = 0; i < session.memory_kib.size(); ++i) {
+      const std::vector<long>& kib = session.memory_kib[i];
+      long first = -1;
+      long peak = -1;
+      for (const long k : kib) {
+        if (first < 0 && k >= 0)
+          first = k;
+        peak = std::max(peak, k);
+      }
+      memory.push_back({{"robot", i + 1},
+                        {"first_kib", first},
+                        {"last_kib", kib.empty() ? -1 : kib.back()},
+                        {"peak_kib", peak},
+                        {"samples_kib", kib}});
+    }
     nlohmann::ordered_json faults = nlohmann::ordered_json::array();
     for (const swarm::sim::hil::Fault& f : session.faults)
       faults.push_back({{"fault", swarm::sim::hil::describe_fault(f)},
@@ -1735,6 +1807,14 @@ int hil_command(HilOptions h) {
               {"late_steps", session.swarm->late_steps()},
               {"worst_lateness_ms", static_cast<double>(session.swarm->worst_lateness_ns()) / 1e6},
               {"faults", std::move(faults)},
+              {"rules_delivery",
+               {{"written", rules_written},
+                {"expected_receptions", rules_expected},
+                {"received", rules_received}}},
+              {"memory",
+               {{"interval_s", session.memory_interval_s},
+                {"times_s", session.memory_times_s},
+                {"robots", std::move(memory)}}},
               {"network", std::move(network)},
               {"swarm_heard", std::move(heard)},
               {"robots", std::move(robots)}};
@@ -1754,6 +1834,15 @@ int hil_command(HilOptions h) {
     return problem;
   };
 
+  if (h.realtime_priority > 0) {
+    // The plant paces the world in real time too: the same policy, one
+    // below the firmware, so a robot's loop comes first.
+    sched_param parameters{};
+    parameters.sched_priority = std::max(1, h.realtime_priority - 1);
+    if (sched_setscheduler(0, SCHED_FIFO, &parameters) != 0)
+      std::fprintf(stderr, "swarm_sim hil: SCHED_FIFO %d for the plant: %s (going on without)\n",
+                   parameters.sched_priority, std::strerror(errno));
+  }
   struct sigaction stop_action {};
   stop_action.sa_handler = on_hil_stop_signal;
   sigemptyset(&stop_action.sa_mask);
@@ -1902,6 +1991,21 @@ int main(int argc, char** argv) {
                    "control rate = world step rate (default: 1 / the scenario's time step)")
       ->check(CLI::Range(1.0, 10000.0));
   hil_cmd->add_option("--firmware", hil.firmware, "the firmware_app program");
+  hil_cmd
+      ->add_option("--realtime-priority", hil.realtime_priority,
+                   "SCHED_FIFO priority of the firmware's control loop (memory locked) and, "
+                   "one lower, of the plant; 0: SCHED_OTHER")
+      ->check(CLI::Range(0, 99))
+      ->capture_default_str();
+  hil_cmd
+      ->add_option("--duration", hil.duration_s,
+                   "s of wall time after which no episode starts (the running one finishes)")
+      ->check(CLI::Range(0.0, 1e7));
+  hil_cmd
+      ->add_option("--memory-interval", hil.memory_interval_s,
+                   "s between samples of each firmware's resident memory (summary: hil.memory)")
+      ->check(CLI::Range(0.1, 3600.0))
+      ->capture_default_str();
   hil_cmd->add_flag("--multi-host", hil.multi_host,
                     "every firmware in its own network namespace, joined by veth pairs to a "
                     "bridge on 198.51.100.0/24 (needs root; removed at the end)");

@@ -21,3 +21,4 @@ swarm_add_fuzzer(fuzz_candump_log SOURCES candump_log_fuzz.cpp LINKS swarm::driv
 swarm_add_fuzzer(fuzz_sim_can_uri SOURCES sim_can_uri_fuzz.cpp LINKS swarm::drivers)
 swarm_add_fuzzer(fuzz_firmware_config SOURCES firmware_config_fuzz.cpp LINKS swarm::firmware)
 swarm_add_fuzzer(fuzz_firmware_command_line SOURCES firmware_command_line_fuzz.cpp LINKS swarm::firmware)
+swarm_add_fuzzer(fuzz_hil_fault_spec SOURCES hil_fault_spec_fuzz.cpp LINKS swarm::sim)

@@ -75,6 +75,12 @@ loaded=$(json "$tmp/b/hil/robot-1-stats.json" 'd["population_loaded"]')
 [ "$(json "$tmp/b/summary.json" 'd["evaluation"]')" = True ] || fail "--eval not in the summary"
 grep -q "evaluation: true" "$tmp/b/hil/robot-1.yaml" || fail "--eval not in the generated config"
 
+# 2b. A relative --out (the configs hold absolute paths).
+(cd "$tmp" && "$sim" hil --scenario "$scenarios/u_trap.yaml" --firmware "$firmware" --out relative \
+  --no-progress --bus-prefix "hiltest$$-rel" --robots 1 --episodes 1 --step-limit 20 \
+  > rel.stdout 2> rel.stderr) || fail "a relative --out: exit $?: $(tail -3 "$tmp/rel.stderr")"
+[ -s "$tmp/relative/hil/robot-1.pop" ] || fail "a relative --out: no population saved"
+
 # 3. Attach mode: nobody starts the robots, the plant gives up and says so.
 hil c --robots 2 --episodes 1 --attach --join-timeout 1
 code=$?

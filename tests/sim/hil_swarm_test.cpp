@@ -23,6 +23,7 @@
 #include "swarm/drivers/pose_frame.hpp"
 #include "swarm/drivers/range_frame.hpp"
 #include "swarm/drivers/sync_frame.hpp"
+#include "swarm/sim/hil/fault_plan.hpp"
 
 namespace swarm::sim::hil {
 namespace {
@@ -323,6 +324,54 @@ TEST(HilSwarmCreate, ABadBusIsReportedWithTheRobot) {
   auto created = HilSwarm::create({}, buses);
   EXPECT_FALSE(created);
   EXPECT_NE(created.error.find("robot 1: "), std::string::npos) << created.error;
+}
+
+}  // namespace
+}  // namespace swarm::sim::hil
+
+namespace swarm::sim::hil {
+namespace {
+
+TEST(FaultPlan, ParsesEveryKindAndDescribesItTheSameWay) {
+  const auto drop = parse_fault("drop:3=0.1", 4);
+  ASSERT_TRUE(drop) << drop.error;
+  EXPECT_EQ(drop.fault.kind, FaultKind::kDrop);
+  EXPECT_EQ(drop.fault.robot, 3U);
+  EXPECT_DOUBLE_EQ(drop.fault.probability, 0.1);
+  const auto bus_off = parse_fault("bus-off:2@1.5+0.25", 4);
+  ASSERT_TRUE(bus_off) << bus_off.error;
+  EXPECT_EQ(bus_off.fault.kind, FaultKind::kBusOff);
+  EXPECT_DOUBLE_EQ(bus_off.fault.at_s, 1.5);
+  EXPECT_DOUBLE_EQ(bus_off.fault.duration_s, 0.25);
+  EXPECT_EQ(describe_fault(bus_off.fault), "bus-off:2@1.5+0.25");
+  const auto kill = parse_fault("kill:4@0", 4);
+  ASSERT_TRUE(kill) << kill.error;
+  EXPECT_EQ(describe_fault(kill.fault), "kill:4@0");
+  EXPECT_TRUE(parse_fault("link-down:1@5+10", 1));
+  EXPECT_TRUE(parse_fault("corrupt:1=1", 1));
+}
+
+TEST(FaultPlan, NamesWhatIsWrong) {
+  const auto expect_error = [](std::string_view spec, std::string_view words) {
+    const auto parsed = parse_fault(spec, 4);
+    EXPECT_FALSE(parsed) << spec;
+    EXPECT_NE(parsed.error.find(words), std::string::npos) << spec << ": " << parsed.error;
+    EXPECT_EQ(parsed.error.rfind("--fault ", 0), 0U) << parsed.error;
+  };
+  expect_error("drop", "expected KIND:");
+  expect_error("unplug:1@2", "unknown fault kind 'unplug'");
+  expect_error("drop:0=0.1", "K must be a robot number 1..4");
+  expect_error("drop:5=0.1", "K must be a robot number 1..4");
+  expect_error("drop:x=0.1", "K must be");
+  expect_error("drop:1=1.5", "P must be a probability");
+  expect_error("drop:1=nan", "P must be a probability");
+  expect_error("drop:1", "expected drop:K=P");
+  expect_error("kill:1", "expected kill:K@T");
+  expect_error("kill:1@-1", "T must be seconds");
+  expect_error("kill:1@inf", "T must be seconds");
+  expect_error("bus-off:1@2", "expected bus-off:K@T+D");
+  expect_error("bus-off:1@2+0", "D must be seconds in (0, 86400]");
+  expect_error("link-down:1@2+1e9", "D must be seconds");
 }
 
 }  // namespace

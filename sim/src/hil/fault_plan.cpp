@@ -49,9 +49,17 @@ std::string_view fault_kind_name(FaultKind kind) noexcept {
 
 FaultParseResult parse_fault(std::string_view spec, std::size_t robots) {
   FaultParseResult result;
+  // Appended piece by piece: GCC 12's -Wrestrict misfires on
+  // "literal" + std::string&& at -O3.
   const auto fail = [&](const std::string& what) {
-    result.error = "--fault " + std::string(spec) + ": " + what;
+    result.error = "--fault ";
+    result.error.append(spec).append(": ").append(what);
     return result;
+  };
+  const auto joined = [](std::string_view a, std::string_view b, std::string_view c = {}) {
+    std::string text(a);
+    text.append(b).append(c);
+    return text;
   };
   const std::size_t colon = spec.find(':');
   if (colon == std::string_view::npos)
@@ -59,14 +67,14 @@ FaultParseResult parse_fault(std::string_view spec, std::size_t robots) {
   const std::string_view kind = spec.substr(0, colon);
   const std::string_view rest = spec.substr(colon + 1);
   Fault& f = result.fault;
-  const std::string robot_range = "a robot number 1.." + std::to_string(robots);
+  const std::string robot_range = joined("a robot number 1..", std::to_string(robots));
   if (kind == "drop" || kind == "corrupt") {
     f.kind = kind == "drop" ? FaultKind::kDrop : FaultKind::kCorrupt;
     const std::size_t equals = rest.find('=');
     if (equals == std::string_view::npos)
-      return fail("expected " + std::string(kind) + ":K=P");
+      return fail(joined("expected ", kind, ":K=P"));
     if (!parse_robot(rest.substr(0, equals), robots, f.robot))
-      return fail("K must be " + robot_range);
+      return fail(joined("K must be ", robot_range));
     if (!parse_double(rest.substr(equals + 1), f.probability) || f.probability < 0.0 ||
         f.probability > 1.0)
       return fail("P must be a probability in [0, 1]");
@@ -74,22 +82,22 @@ FaultParseResult parse_fault(std::string_view spec, std::size_t robots) {
   }
   const bool timed_with_duration = kind == "bus-off" || kind == "link-down";
   if (!timed_with_duration && kind != "kill")
-    return fail("unknown fault kind '" + std::string(kind) +
-                "' (drop, corrupt, bus-off, kill, link-down)");
+    return fail(
+        joined("unknown fault kind '", kind, "' (drop, corrupt, bus-off, kill, link-down)"));
   f.kind = kind == "bus-off" ? FaultKind::kBusOff
            : kind == "kill"  ? FaultKind::kKill
                              : FaultKind::kLinkDown;
   const std::size_t at = rest.find('@');
   if (at == std::string_view::npos)
-    return fail(timed_with_duration ? "expected " + std::string(kind) + ":K@T+D"
+    return fail(timed_with_duration ? joined("expected ", kind, ":K@T+D")
                                     : std::string("expected kill:K@T"));
   if (!parse_robot(rest.substr(0, at), robots, f.robot))
-    return fail("K must be " + robot_range);
+    return fail(joined("K must be ", robot_range));
   std::string_view when = rest.substr(at + 1);
   if (timed_with_duration) {
     const std::size_t plus = when.find('+');
     if (plus == std::string_view::npos)
-      return fail("expected " + std::string(kind) + ":K@T+D (D: how long, s)");
+      return fail(joined("expected ", kind, ":K@T+D (D: how long, s)"));
     if (!parse_double(when.substr(plus + 1), f.duration_s) || !(f.duration_s > 0.0) ||
         f.duration_s > 86400.0)
       return fail("D must be seconds in (0, 86400]");
@@ -102,16 +110,19 @@ FaultParseResult parse_fault(std::string_view spec, std::size_t robots) {
 
 std::string describe_fault(const Fault& f) {
   std::string text(fault_kind_name(f.kind));
-  text += ":" + std::to_string(f.robot);
+  text.append(":").append(std::to_string(f.robot));
   switch (f.kind) {
     case FaultKind::kDrop:
     case FaultKind::kCorrupt:
-      return text + "=" + number(f.probability);
+      text.append("=").append(number(f.probability));
+      break;
     case FaultKind::kKill:
-      return text + "@" + number(f.at_s);
+      text.append("@").append(number(f.at_s));
+      break;
     case FaultKind::kBusOff:
     case FaultKind::kLinkDown:
-      return text + "@" + number(f.at_s) + "+" + number(f.duration_s);
+      text.append("@").append(number(f.at_s)).append("+").append(number(f.duration_s));
+      break;
   }
   return text;
 }

@@ -73,6 +73,18 @@ bool write_text(const std::string& path, const std::string& text, std::string& e
   return true;
 }
 
+// The last line a process wrote to its log (what it said before it exited).
+std::string last_log_line(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  std::string last;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.rfind("  ", 0) != 0)
+      last = line;
+  }
+  return last;
+}
+
 }  // namespace
 
 FirmwareFleet::FirmwareFleet(const FirmwareFleetSettings& settings,
@@ -154,8 +166,8 @@ std::string FirmwareFleet::config_text(std::size_t i) const {
   // The ramp restarts from standstill only after a real gap, not every step.
   y += "  max_command_interval_s: " + number(std::min(10.0, 3.0 * period)) + "\n";
   y += "realtime:\n";
-  y += "  lock_memory: false\n";
-  y += "  fifo_priority: 0\n";
+  y += std::string("  lock_memory: ") + (s.fifo_priority > 0 ? "true" : "false") + "\n";
+  y += "  fifo_priority: " + std::to_string(s.fifo_priority) + "\n";
   return y;
 }
 
@@ -284,9 +296,18 @@ std::string FirmwareFleet::supervise() {
     if (!reap(i, false))
       continue;
     const FirmwareProcess& p = processes_[i];
-    if (p.starts > settings_.max_restarts) {
-      return "robot " + std::to_string(robots_[i].id) + "'s firmware stopped (" + p.last_exit +
-             ") after " + std::to_string(p.starts - 1) + " restart(s); see " + log_path(i);
+    // Exit code 2 is a bad configuration or command line: starting again
+    // would fail the same way.
+    const bool hopeless = WIFEXITED(p.last_exit_status) && WEXITSTATUS(p.last_exit_status) == 2;
+    if (hopeless || p.starts > settings_.max_restarts) {
+      std::string why =
+          "robot " + std::to_string(robots_[i].id) + "'s firmware stopped (" + p.last_exit + ")";
+      if (!hopeless)
+        why += " after " + std::to_string(p.starts - 1) + " restart(s)";
+      const std::string said = last_log_line(log_path(i));
+      if (!said.empty())
+        why += ": " + said;
+      return why + " (" + log_path(i) + ")";
     }
     std::fprintf(stderr, "swarm_sim hil: robot %u's firmware stopped (%s): starting it again\n",
                  robots_[i].id, p.last_exit.c_str());
@@ -297,6 +318,23 @@ std::string FirmwareFleet::supervise() {
       on_restart_(i);
   }
   return {};
+}
+
+long FirmwareFleet::resident_kib(std::size_t i) const noexcept {
+  if (processes_[i].pid <= 0)
+    return -1;
+  char path[64];
+  std::snprintf(path, sizeof path, "/proc/%d/statm", static_cast<int>(processes_[i].pid));
+  std::FILE* file = std::fopen(path, "r");
+  if (file == nullptr)
+    return -1;
+  long size = 0;
+  long resident = 0;
+  const int read = std::fscanf(file, "%ld %ld", &size, &resident);
+  std::fclose(file);
+  if (read != 2)
+    return -1;
+  return resident * (::sysconf(_SC_PAGESIZE) / 1024);
 }
 
 bool FirmwareFleet::signal(std::size_t i, int signal) noexcept {

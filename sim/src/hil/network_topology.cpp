@@ -168,12 +168,17 @@ std::string run_ip(const std::vector<std::string>& argv) {
     if (outcome.spawn_errno == ENOENT) {
       return std::string(kPrerequisites) + "`" + argv[0] + "` not found in PATH";
     }
-    return "cannot run `" + joined(argv) + "`: " + std::strerror(outcome.spawn_errno);
+    // Appended piece by piece: GCC 12's -Wrestrict misfires on
+    // "literal" + std::string&& at -O3.
+    std::string error = "cannot run `";
+    error.append(joined(argv)).append("`: ").append(std::strerror(outcome.spawn_errno));
+    return error;
   }
   if (outcome.exit_status == 0) {
     return "";
   }
-  std::string error = "`" + joined(argv) + "` failed";
+  std::string error = "`";
+  error.append(joined(argv)).append("` failed");
   error += outcome.exit_status >= 0 ? " (exit " + std::to_string(outcome.exit_status) + ")"
                                     : " (killed by a signal)";
   const std::string stderr_text = trimmed(outcome.err);
@@ -370,10 +375,13 @@ std::string NetworkTopology::remove() noexcept {
     for (auto name = made_namespaces_.rbegin(); name != made_namespaces_.rend(); ++name) {
       const std::string error = run_ip({"ip", "netns", "delete", *name});
       if (!error.empty()) {
-        errors += (errors.empty() ? "" : "; ") + error;
-        kept.insert(kept.begin(), *name);
+        if (!errors.empty())
+          errors += "; ";
+        errors += error;
+        kept.push_back(*name);
       }
     }
+    std::reverse(kept.begin(), kept.end());  // creation order again
     made_namespaces_ = std::move(kept);
     return errors;
   } catch (...) {

@@ -66,6 +66,9 @@ struct FirmwareFleetSettings {
   std::string dds_participant_profile = "swarm.participant.loopback";
   std::string initial_population;  // copied to every robot's population file before its first start
   std::size_t max_restarts = 3;
+  // realtime.fifo_priority (0: SCHED_OTHER); with a priority the firmware
+  // also locks its memory (realtime.lock_memory).
+  int fifo_priority = 0;
   bool attach = false;
   // argv -> the argv that runs it for robot i (0-based), e.g. inside its
   // network namespace; empty: as it is.
@@ -110,6 +113,8 @@ class FirmwareFleet {
 
   // Sends `signal` to robot i's process; false if it is not running.
   bool signal(std::size_t i, int signal) noexcept;
+  // Robot i's resident memory in KiB (/proc/PID/statm), -1 if not running.
+  [[nodiscard]] long resident_kib(std::size_t i) const noexcept;
 
   [[nodiscard]] std::size_t robots() const noexcept { return robots_.size(); }
   [[nodiscard]] const FirmwareProcess& process(std::size_t i) const noexcept {
