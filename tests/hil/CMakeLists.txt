@@ -10,7 +10,7 @@ set_tests_properties(hil_cli PROPERTIES LABELS "hil:dds:multiprocess:host-only" 
 
 # The fault tests (hil_faults_test.sh says what each checks); one test per
 # fault so that a failure names it.
-foreach(fault kill bus link)
+foreach(fault kill bus link cleanup)
   add_test(NAME hil_fault_${fault}
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hil_faults_test.sh $<TARGET_FILE:swarm_sim_cli>
                    $<TARGET_FILE:firmware_app> ${PROJECT_SOURCE_DIR}/sim/scenarios

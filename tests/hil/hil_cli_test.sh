@@ -88,6 +88,25 @@ code=$?
 grep -q "did not join their bus" "$tmp/c.stderr" || fail "attach: $(cat "$tmp/c.stderr")"
 grep -q -- "--config $tmp/c/hil/robot-1.yaml" "$tmp/c.stderr" || fail "attach printed no command to start robot 1"
 
+# 3b. Attach mode with robots started by hand from the generated configs.
+"$sim" hil --scenario "$scenarios/u_trap.yaml" --firmware "$firmware" --out "$tmp/d" --no-progress \
+  --bus-prefix "hiltest$$-d" --robots 2 --episodes 1 --step-limit 40 --attach --join-timeout 30 \
+  > "$tmp/d.stdout" 2> "$tmp/d.stderr" &
+plant=$!
+for _ in $(seq 100); do
+  [ -s "$tmp/d/hil/robot-2.yaml" ] && break
+  sleep 0.1
+done
+"$firmware" --config "$tmp/d/hil/robot-1.yaml" > "$tmp/d-1.log" 2>&1 &
+robot1=$!
+"$firmware" --config "$tmp/d/hil/robot-2.yaml" > "$tmp/d-2.log" 2>&1 &
+robot2=$!
+wait "$plant" || fail "attach with robots started by hand: exit $?: $(tail -3 "$tmp/d.stderr")"
+[ "$(wc -l < "$tmp/d/episodes.csv" 2> /dev/null)" = 3 ] || fail "attach: the episode did not run"
+kill -TERM "$robot1" "$robot2" 2> /dev/null
+wait "$robot1" || fail "attach: robot 1 did not stop cleanly: $(tail -3 "$tmp/d-1.log")"
+wait "$robot2" || fail "attach: robot 2 did not stop cleanly"
+
 # 4. Bad flags: exit 2 and the reason.
 expect_bad() {  # expect_bad WHAT PATTERN FLAGS...
   local what=$1 pattern=$2

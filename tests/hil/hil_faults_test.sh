@@ -137,6 +137,32 @@ sys.exit(1 if problems else 0)
 PY
 }
 
+# Multi-host clean-up: after a failure (firmware that cannot start) and
+# after SIGTERM mid-run, no namespace, bus node or firmware process is left.
+case_cleanup() {
+  "$sim" hil --scenario "$scenarios/u_trap.yaml" --firmware /bin/false --out "$tmp/cleanup1" \
+    --no-progress --bus-prefix "hilfault$$-c1" --robots 2 --episodes 1 --multi-host --max-restarts 1 \
+    > "$tmp/cleanup1.stdout" 2> "$tmp/cleanup1.stderr"
+  local code=$?
+  [ "$code" -eq 1 ] || fail "cleanup: a firmware that cannot start: exit $code, want 1"
+  grep -q "firmware stopped" "$tmp/cleanup1.stderr" || fail "cleanup: $(tail -3 "$tmp/cleanup1.stderr")"
+  "$sim" hil --scenario "$scenarios/u_trap.yaml" --firmware "$firmware" --out "$tmp/cleanup2" \
+    --no-progress --bus-prefix "hilfault$$-c2" --robots 2 --episodes 50 --multi-host --real-time \
+    > "$tmp/cleanup2.stdout" 2> "$tmp/cleanup2.stderr" &
+  local plant=$!
+  sleep 4
+  kill -TERM "$plant"
+  wait "$plant"
+  code=$?
+  [ "$code" -eq 1 ] || fail "cleanup: SIGTERM mid-run: exit $code, want 1"
+  grep -q "stopped by signal 15" "$tmp/cleanup2.stderr" || fail "cleanup: $(tail -3 "$tmp/cleanup2.stderr")"
+  local left
+  left=$(ip netns list | grep -c "^swhil$plant-" || true)
+  [ "$left" -eq 0 ] || fail "cleanup: $left namespaces of the stopped run left: $(ip netns list)"
+  pgrep -f "$tmp/cleanup2/hil/robot-" > /dev/null && fail "cleanup: firmware processes left running"
+  echo "cleanup: a failed and a stopped multi-host run left no namespace and no process"
+}
+
 case_rogue() {
   local pop
   pop=$(population)

@@ -24,6 +24,9 @@ struct RunFacts {
   std::uint64_t dds_rules_received = 0;
   std::uint64_t dds_rules_rejected = 0;
   std::uint64_t dds_rules_lost_in_transit = 0;
+  std::uint64_t dds_rules_dropped_incoming = 0;  // the loop did not take them in time
+  std::uint64_t dds_rules_dropped_outgoing = 0;  // the loop's outgoing queue was full
+  std::uint64_t dds_write_failures = 0;
   std::uint64_t dds_estimates_received = 0;
   std::uint64_t dds_states_published = 0;
   std::size_t dds_members = 0;  // other robots in the swarm at exit
