@@ -39,3 +39,13 @@ add_test(NAME swarm_dds_cli
                  ${PROJECT_SOURCE_DIR}/transport/profiles/swarm_profiles.xml)
 set_tests_properties(swarm_dds_cli PROPERTIES LABELS "transport:dds:multiprocess:host-only"
                      TIMEOUT 120 ENVIRONMENT "${SWARM_DDS_TEST_ENVIRONMENT}")
+
+# swarm_dds rogue: hostile samples of every kind and a flood against two
+# swarm_test_robot processes; they survive, reject them and take in no
+# hostile rule; bad usage exit 2.
+add_test(NAME swarm_dds_rogue
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/swarm_dds_rogue_test.sh $<TARGET_FILE:swarm_dds>
+                 $<TARGET_FILE:swarm_test_robot>
+                 ${PROJECT_SOURCE_DIR}/transport/profiles/swarm_profiles.xml)
+set_tests_properties(swarm_dds_rogue PROPERTIES LABELS "transport:dds:multiprocess:host-only"
+                     TIMEOUT 120 ENVIRONMENT "${SWARM_DDS_TEST_ENVIRONMENT}")

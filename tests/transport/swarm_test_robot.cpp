@@ -9,6 +9,10 @@
 //   {"event":"published_all","robot":R,"published":P,"attempted":A,"t":...}  (K attempted)
 //   {"event":"rule","robot":R,"origin":O,"sequence":S,"latency_us":L,"t":...}   (--print-rules)
 //   {"event":"summary","robot":R,"rules_by_origin":{...},"members":[...],...}
+// The summary also has the node's rejection counters by kind, keyed by the
+// validators' describe() text ("rules_rejected_by_kind",
+// "estimates_rejected_by_kind", "states_rejected_by_kind"; every kind, zero
+// or not), and "estimates_received" and "states_received" (accepted samples).
 // The rule's latency is its receipt in this control loop (take_rule) minus
 // the publisher's stamp taken just before publish_rule, which the rule
 // carries in policy_parameters[0] (CLOCK_MONOTONIC s; one host only); it
@@ -20,6 +24,7 @@
 // the loop was late is published in that loop (a burst); a full outgoing
 // queue skips it (counted in "attempted", not in "published").
 // Runs until --run-s passes or SIGTERM/SIGINT; exit 0, or 2 on bad flags.
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -28,6 +33,7 @@
 #include <cstring>
 #include <map>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -39,6 +45,18 @@ std::atomic<bool> stop_requested{false};
 
 void on_signal(int /*signal*/) {
   stop_requested.store(true);
+}
+
+// {"<describe(kind)>":count,...} for every rejection kind (index 0 is "accepted").
+template <typename Rejection, std::size_t N>
+void print_rejections(const char* name, const std::array<std::uint64_t, N>& counts) {
+  std::printf(",\"%s\":{", name);
+  for (std::size_t kind = 1; kind < N; ++kind) {
+    const std::string_view text = swarm::transport::describe(static_cast<Rejection>(kind));
+    std::printf("%s\"%.*s\":%llu", kind == 1 ? "" : ",", static_cast<int>(text.size()), text.data(),
+                static_cast<unsigned long long>(counts[kind]));
+  }
+  std::printf("}");
 }
 
 double monotonic_seconds() {
@@ -262,8 +280,18 @@ int main(int argc, char** argv) {
   std::printf("},\"members\":[");
   for (std::size_t i = 0; i < known.count; ++i)
     std::printf("%s%u", i == 0 ? "" : ",", static_cast<unsigned>(known.robots[i]));
+  std::printf("]");
+  print_rejections<swarm::transport::RuleRejection>("rules_rejected_by_kind",
+                                                    counters.rules_rejected);
+  print_rejections<swarm::transport::SampleRejection>("estimates_rejected_by_kind",
+                                                      counters.estimates_rejected);
+  print_rejections<swarm::transport::SampleRejection>("states_rejected_by_kind",
+                                                      counters.states_rejected);
+  std::printf(",\"estimates_received\":%llu,\"states_received\":%llu",
+              static_cast<unsigned long long>(counters.estimates_received),
+              static_cast<unsigned long long>(counters.states_received));
   std::printf(
-      "],\"rules_published\":%llu,\"rules_received\":%llu,\"rules_rejected\":%llu,"
+      ",\"rules_published\":%llu,\"rules_received\":%llu,\"rules_rejected\":%llu,"
       "\"rules_dropped_incoming\":%llu,\"rules_dropped_outgoing\":%llu,\"rules_attempted\":%ld,"
       "\"write_failures\":%llu,\"loop_hz\":%.1f,\"loop_overruns\":%lld,\"t\":%.6f}\n",
       static_cast<unsigned long long>(counters.rules_published),

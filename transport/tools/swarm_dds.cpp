@@ -1,7 +1,9 @@
 // swarm_dds: what a swarm says on DDS, from the command line.
 //   swarm_dds echo TOPIC [--count N] [--timeout SECONDS] [--condition-length L] [--actions A]
 //   swarm_dds members [--timeout SECONDS] [--watch]
-// and on both, configured exactly as a robot is (SwarmNodeConfig):
+//   swarm_dds rogue [--count N] [--rate HZ] [--flood B] [--robot-id ID] [--seed S]
+//                   [--duration S] [--wait-readers N] [--condition-length L] [--actions A]
+// and on all, configured exactly as a robot is (SwarmNodeConfig):
 //   [--domain N] [--partition NAME] [--profiles FILE] [--participant-profile NAME]
 //   [--discovery-server ADDRESS:PORT]
 // echo reads TOPIC (swarm/rules, swarm/leader or swarm/state) with a plain
@@ -26,10 +28,52 @@
 // --timeout (default: until a signal); robots already in the swarm show as
 // joined. A robot leaves when its swarm/state liveliness lapses or it has
 // been silent for SwarmNodeConfig::member_timeout_s (3 s).
+// rogue is the hostile process of the fault tests. Plain DataWriters on the
+// three topics (each with its topic's writer QoS from the profiles file, in
+// the swarm's partition; only the resource limits are widened to 16
+// instances, so that one writer can forge several ids) write hostile
+// samples, one kind after the other in the order below, paced at --rate
+// (default 100/s); once a second a flood burst of --flood samples (default
+// 256) goes out back to back, so that the readers' histories overflow. It
+// stops after --count samples (bursts included), --duration seconds or a
+// signal; with --wait-readers N it first waits (10 s at most) until every
+// writer has matched N readers. A round of kinds:
+//   rules: origin spoofed (robot 1..8, the next one each round); condition
+//     length L+1 and 0; a value bit outside care; a care bit past the
+//     length; action A; prediction NaN and -inf; error +inf; fitness NaN;
+//     prediction out of range; error -1 and 6.66e66; fitness 2 and -0.5;
+//     numerosity 0, INT32_MIN and INT32_MAX; experience -1; 9 policy
+//     parameters; a NaN policy parameter;
+//   leader: robot spoofed (with a NaN P_system); NaN position; infinite
+//     speed; NaN time to target and t_leader; negative speed and time to
+//     target; P_system 1.5; robot id 0 and 65535;
+//   state: robot spoofed (with a NaN pose); NaN pose; infinite speed;
+//     status 5 and 2^32-1; negative wakeup p99; fewer micro than macro
+//     classifiers; robot id 0 and 65535.
+// Everything else in a sample is valid for a robot with --condition-length
+// and --actions (defaults 22 and 7, the navigator's), drawn from --seed; a
+// sample claims --robot-id (default 666) unless its kind forges an id.
+// The marker of a hostile rule: a prediction of 6.66e66 (beyond any
+// max_prediction; RuleLimits' default is 1e6), NaN or -inf. The kinds that
+// the validator checks after the prediction's bound (error, fitness,
+// numerosity 0 and INT32_MIN, experience, policy parameters) carry a
+// prediction of exactly 666666 instead, within the bound so that the
+// validator reaches their defect, and their defect is itself outside the
+// limits (the core refuses each of them too: from_shared_rule,
+// insert_shared_rule). So a population holding a classifier whose
+// prediction is 6.66e66 or 666666 took in a hostile rule (swarm_pop check
+// flags the first). At the end rogue prints one line:
+//   {"written":{KIND:n,...},"total":n,"flood":n,"write_failures":n,
+//    "seconds":s,"verdicts":{KIND:"rejection",...},"accepted_by_validators":[KIND,...]}
+// where a verdict is what validate_rule / validate_estimate / validate_state
+// say of the kind's last sample, judged as a robot whose id the sample does
+// not claim (robot 1, or 2), and accepted_by_validators lists the kinds they
+// let through (the validators do not range-check robot ids).
 // Exit codes: 0 done (also on SIGINT or SIGTERM); 2 bad usage (an unknown
 // topic or flag, a bad value, an unreadable or invalid profiles file, an
-// unknown profile); 1 a failure while running, or echo --count ending at
-// --timeout before N samples ("timeout: received K of N samples").
+// unknown profile); 1 a failure while running, echo --count ending at
+// --timeout before N samples ("timeout: received K of N samples"), a rogue
+// write that failed, or --wait-readers timing out.
 // Fast DDS's own log goes to stderr, so stdout holds the JSON lines only.
 
 #include <CLI/CLI.hpp>
@@ -42,18 +86,22 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <fastdds/dds/core/condition/WaitSet.hpp>
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/log/Log.hpp>
 #include <fastdds/dds/log/StdoutErrConsumer.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -64,8 +112,11 @@
 #include <string_view>
 #include <thread>
 #include <utility>
+#include <variant>
 #include <vector>
 
+#include "swarm/core/random.hpp"
+#include "swarm/core/ternary.hpp"
 #include "swarm/core/ternary_format.hpp"
 #include "swarm/idl/swarm_messagesPubSubTypes.h"
 #include "swarm/transport/participant_qos.hpp"
@@ -368,21 +419,20 @@ class WriterLossListener : public dds::DataReaderListener {
   std::vector<Loss> losses_;
 };
 
-// The participant and everything in it; deleted with it.
-class EchoParticipant {
+// A participant of the tool and everything in it; deleted with it.
+class ToolParticipant {
  public:
-  EchoParticipant() = default;
-  ~EchoParticipant() {
+  ToolParticipant() = default;
+  ~ToolParticipant() {
     if (participant != nullptr) {
       participant->delete_contained_entities();
       dds::DomainParticipantFactory::get_instance()->delete_participant(participant);
     }
   }
-  EchoParticipant(const EchoParticipant&) = delete;
-  EchoParticipant& operator=(const EchoParticipant&) = delete;
+  ToolParticipant(const ToolParticipant&) = delete;
+  ToolParticipant& operator=(const ToolParticipant&) = delete;
 
   dds::DomainParticipant* participant = nullptr;
-  dds::DataReader* reader = nullptr;
 };
 
 struct Outcome {
@@ -390,15 +440,14 @@ struct Outcome {
   std::string error;
 };
 
-// Creates the participant (profile, then discovery server as SwarmNode
-// applies it), the topic and its reader in the partition.
-template <typename PubSubType>
-Outcome create_reader(const NetworkOptions& network, const std::string& topic_name,
-                      dds::DataReaderListener& listener, EchoParticipant& out) {
+// Creates the participant as a robot's is: the profile, then the discovery
+// server as SwarmNode applies it.
+Outcome create_participant(const NetworkOptions& network, const std::string& name,
+                           ToolParticipant& out) {
   dds::DomainParticipantQos qos;
   if (std::string problem = load_profiles(network, qos); !problem.empty())
     return {kExitBadInput, problem};
-  qos.name("swarm_dds echo");
+  qos.name(name);
   if (!network.discovery_server.empty())
     swarm::transport::use_discovery_server(qos, network.discovery_server);  // checked by the flag
   auto* factory = dds::DomainParticipantFactory::get_instance();
@@ -406,14 +455,31 @@ Outcome create_reader(const NetworkOptions& network, const std::string& topic_na
   if (out.participant == nullptr)
     return {kExitFailure,
             "cannot create the DDS participant (domain " + std::to_string(network.domain) + ")"};
+  return {};
+}
+
+// echo's participant and its one reader.
+struct EchoParticipant {
+  ToolParticipant owner;
+  dds::DataReader* reader = nullptr;
+};
+
+// Creates the participant, the topic and its reader in the partition.
+template <typename PubSubType>
+Outcome create_reader(const NetworkOptions& network, const std::string& topic_name,
+                      dds::DataReaderListener& listener, EchoParticipant& out) {
+  if (Outcome created = create_participant(network, "swarm_dds echo", out.owner);
+      created.exit_code != kExitSuccess) {
+    return created;
+  }
+  dds::DomainParticipant* participant = out.owner.participant;
   dds::TypeSupport type(new PubSubType());
-  if (type.register_type(out.participant) != ReturnCode_t::RETCODE_OK)
+  if (type.register_type(participant) != ReturnCode_t::RETCODE_OK)
     return {kExitFailure, "cannot register the type of " + topic_name};
-  auto* topic =
-      out.participant->create_topic(topic_name, type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+  auto* topic = participant->create_topic(topic_name, type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
   dds::SubscriberQos subscriber_qos = dds::SUBSCRIBER_QOS_DEFAULT;
   subscriber_qos.partition().push_back(network.partition.c_str());
-  auto* subscriber = out.participant->create_subscriber(subscriber_qos);
+  auto* subscriber = participant->create_subscriber(subscriber_qos);
   if (topic == nullptr || subscriber == nullptr)
     return {kExitFailure, "cannot create the topic " + topic_name + " and its subscriber"};
   dds::DataReaderQos reader_qos;
@@ -615,6 +681,620 @@ Outcome members(const NetworkOptions& network, const MembersOptions& options) {
   return {};
 }
 
+// ---- rogue --------------------------------------------------------------------
+
+// The marker every hostile rule carries (the header comment says which kind
+// has which): a prediction of kMarkerPrediction, far beyond any
+// max_prediction, where the validator checks the kind's own defect first;
+// kLateKindPrediction (within the bound, so that the validator reaches the
+// defect, which it checks after the prediction) elsewhere.
+constexpr double kMarkerPrediction = 6.66e66;
+constexpr double kLateKindPrediction = 666666.0;
+// Forged ids: the spoofing kinds claim robot 1..kSpoofedRobots, one more
+// each round of kinds; the id kinds claim 0 (nobody's) and 65535 (beyond
+// the firmware's 1..256).
+constexpr std::uint16_t kSpoofedRobots = 8;
+constexpr std::uint16_t kLargestRobotId = 65535;
+// Instances one rogue writer may write: its own id, the spoofed ones, 0 and
+// 65535. The profiles' writers keep one instance (a robot writes only its own).
+constexpr std::int32_t kRogueWriterInstances = 16;
+constexpr std::chrono::seconds kFloodPeriod{1};
+constexpr std::chrono::seconds kDiscoveryTimeout{10};
+constexpr std::int32_t kAcknowledgementTimeoutS = 2;
+
+struct RogueOptions {
+  std::optional<std::uint64_t> count;
+  double rate_hz = 100.0;
+  std::uint16_t robot_id = 666;
+  std::uint64_t seed = 1;
+  std::optional<double> duration_s;
+  std::uint32_t flood = 256;
+  std::uint32_t wait_readers = 0;
+  std::uint16_t condition_length = 22;
+  std::uint16_t actions = 7;
+};
+
+using HostileSample = std::variant<msg::SharedRule, msg::LeaderEstimate, msg::RobotState>;
+
+double monotonic_seconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// Makes the samples hostile kinds start from: each one valid for a robot
+// with the options' condition length and actions (a rule's prediction is
+// the late kinds' marker, 666666, within the bound), from a seeded
+// generator, with per-instance sequence numbers, so that only the kind's
+// defect (and marker) makes it hostile.
+class SampleForge {
+ public:
+  explicit SampleForge(const RogueOptions& options) : options_(options), random_(options.seed) {}
+
+  // A round is one sample of every kind; each round spoofs the next robot.
+  void start_round(std::uint64_t round) {
+    spoofed_robot_ = static_cast<std::uint16_t>(round % kSpoofedRobots + 1);
+  }
+  [[nodiscard]] std::uint16_t spoofed_robot() const { return spoofed_robot_; }
+  [[nodiscard]] std::uint16_t own_id() const { return options_.robot_id; }
+  [[nodiscard]] const RogueOptions& options() const { return options_; }
+
+  msg::SharedRule rule(std::uint16_t origin) {
+    msg::SharedRule r;
+    r.origin_robot(origin);
+    r.sequence_number(next_sequence(rule_sequences_, origin));
+    r.condition_length(options_.condition_length);
+    const auto in_length =
+        swarm::core::low_bits_mask<msg::kMaxConditionWords>(r.condition_length());
+    for (std::size_t w = 0; w < msg::kMaxConditionWords; ++w) {
+      r.condition_care()[w] = random_() & in_length[w];
+      r.condition_value()[w] = random_() & r.condition_care()[w];
+    }
+    r.action(static_cast<std::uint16_t>(random_.below(options_.actions)));
+    r.prediction(kLateKindPrediction);
+    r.prediction_error(random_.uniform(0.0, 10.0));
+    r.fitness(random_.uniform(0.0, 1.0));
+    r.numerosity(1);
+    r.experience(10);
+    r.policy_parameter_count(0);
+    return r;
+  }
+
+  msg::LeaderEstimate estimate(std::uint16_t robot) {
+    msg::LeaderEstimate e;
+    e.robot(robot);
+    e.sequence_number(next_sequence(estimate_sequences_, robot));
+    e.stamp_s(monotonic_seconds());
+    e.position({random_.uniform(-10.0, 10.0), random_.uniform(-10.0, 10.0)});
+    e.speed(0.5);
+    e.azimuth(random_.uniform(-3.14, 3.14));
+    e.target({random_.uniform(-10.0, 10.0), random_.uniform(-10.0, 10.0)});
+    e.time_to_target(20.0);
+    e.at_target(false);
+    e.leader_robot(robot);
+    e.t_leader(20.0);
+    e.p_system(0.5);
+    e.swarm_size(3);
+    return e;
+  }
+
+  msg::RobotState state(std::uint16_t robot) {
+    msg::RobotState s;
+    s.robot(robot);
+    s.sequence_number(next_sequence(state_sequences_, robot));
+    s.stamp_s(monotonic_seconds());
+    s.pose({random_.uniform(-10.0, 10.0), random_.uniform(-10.0, 10.0), 0.0});
+    s.speed(0.3);
+    s.turn_rate(0.1);
+    s.status(msg::DRIVING);
+    s.episode(1);
+    s.learning_steps(100);
+    s.macro_classifiers(10);
+    s.micro_classifiers(20);
+    s.loop_steps(100);
+    s.loop_overruns(0);
+    s.loop_wakeup_p99_us(50.0);
+    return s;
+  }
+
+ private:
+  using Sequences = std::map<std::uint16_t, std::uint64_t>;
+  static std::uint64_t next_sequence(Sequences& sequences, std::uint16_t id) {
+    return sequences[id]++;
+  }
+
+  const RogueOptions& options_;
+  swarm::core::Random random_;
+  std::uint16_t spoofed_robot_ = 1;
+  Sequences rule_sequences_;
+  Sequences estimate_sequences_;
+  Sequences state_sequences_;
+};
+
+msg::SharedRule marked(msg::SharedRule rule) {
+  rule.prediction(kMarkerPrediction);
+  return rule;
+}
+
+// One kind of hostile sample: what makes it, named in the summary.
+struct HostileKind {
+  std::string_view name;
+  HostileSample (*make)(SampleForge&);
+};
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+// Every kind the validators reject (RuleRejection, SampleRejection), and the
+// out-of-range ids they do not look at. In this order, round after round.
+const std::array kHostileKinds{
+    // swarm/rules. A spoofed origin is rejected as "claims the receiver's
+    // id" by that robot and for its marker by every other one.
+    HostileKind{"rule_origin_spoofed",
+                [](SampleForge& f) -> HostileSample { return marked(f.rule(f.spoofed_robot())); }},
+    HostileKind{"rule_condition_length",
+                [](SampleForge& f) -> HostileSample {
+                  msg::SharedRule r = marked(f.rule(f.own_id()));
+                  const std::uint16_t length = f.options().condition_length;
+                  r.condition_length(length < 64U * msg::kMaxConditionWords ? length + 1
+                                                                            : length - 1);
+                  return r;
+                }},
+    HostileKind{"rule_condition_length_zero",
+                [](SampleForge& f) -> HostileSample {
+                  msg::SharedRule r = marked(f.rule(f.own_id()));
+                  r.condition_length(0);
+                  return r;
+                }},
+    HostileKind{"rule_condition_value_outside_care",
+                [](SampleForge& f) -> HostileSample {
+                  msg::SharedRule r = marked(f.rule(f.own_id()));
+                  r.condition_care()[0] &= ~std::uint64_t{1};
+                  r.condition_value()[0] |= 1U;
+                  return r;
+                }},
+    HostileKind{"rule_condition_bits_past_length",
+                [](SampleForge& f) -> HostileSample {
+                  msg::SharedRule r = marked(f.rule(f.own_id()));
+                  const std::size_t length = f.options().condition_length;
+                  if (length < 64U * msg::kMaxConditionWords) {
+                    r.condition_care()[length / 64] |= std::uint64_t{1} << (length % 64);
+                  } else {  // nothing past the longest condition: a value bit outside care
+                    r.condition_care()[0] &= ~std::uint64_t{1};
+                    r.condition_value()[0] |= 1U;
+                  }
+                  return r;
+                }},
+    HostileKind{"rule_action_out_of_range",
+                [](SampleForge& f) -> HostileSample {
+                  msg::SharedRule r = marked(f.rule(f.own_id()));
+                  r.action(f.options().actions);  // actions are 0..actions-1
+                  return r;
+                }},
+    HostileKind{"rule_prediction_nan",
+                [](SampleForge& f) -> HostileSample {
+                  msg::SharedRule r = f.rule(f.own_id());
+                  r.prediction(kNaN);
+                  return r;
+                }},
+    HostileKind{"rule_prediction_infinite",
+                [](SampleForge& f) -> HostileSample {
+                  msg::SharedRule r = f.rule(f.own_id());
+                  r.prediction(-kInfinity);
+                  return r;
+                }},
+    HostileKind{"rule_error_infinite",
+                [](SampleForge& f) -> HostileSample {
+                  msg::SharedRule r = marked(f.rule(f.own_id()));
+                  r.prediction_error(kInfinity);
+                  return r;
+                }},
+    HostileKind{"rule_fitness_nan",
+                [](SampleForge& f) -> HostileSample {
+                  msg::SharedRule r = marked(f.rule(f.own_id()));
+                  r.fitness(kNaN);
+                  return r;
+                }},
+    HostileKind{"rule_prediction_out_of_range",
+                [](SampleForge& f) -> HostileSample { return marked(f.rule(f.own_id())); }},
+    // The late kinds: the validator checks these after the prediction.
+    HostileKind{"rule_error_negative",
+                [](SampleForge& f) -> HostileSample {
+                  msg::SharedRule r = f.rule(f.own_id());
+                  r.prediction_error(-1.0);
+                  return r;
+                }},
+    HostileKind{"rule_error_out_of_range",
+                [](SampleForge& f) -> HostileSample {
+                  msg::SharedRule r = f.rule(f.own_id());
+                  r.prediction_error(kMarkerPrediction);
+                  return r;
+                }},
+    HostileKind{"rule_fitness_above_one",
+                [](SampleForge& f) -> HostileSample {
+                  msg::SharedRule r = f.rule(f.own_id());
+                  r.fitness(2.0);
+                  return r;
+                }},
+    HostileKind{"rule_fitness_negative",
+                [](SampleForge& f) -> HostileSample {
+                  msg::SharedRule r = f.rule(f.own_id());
+                  r.fitness(-0.5);
+                  return r;
+                }},
+    HostileKind{"rule_numerosity_zero",
+                [](SampleForge& f) -> HostileSample {
+                  msg::SharedRule r = f.rule(f.own_id());
+                  r.numerosity(0);
+                  return r;
+                }},
+    HostileKind{"rule_numerosity_negative",
+                [](SampleForge& f) -> HostileSample {
+                  msg::SharedRule r = f.rule(f.own_id());
+                  r.numerosity(std::numeric_limits<std::int32_t>::min());
+                  return r;
+                }},
+    // The validator has no upper bound on numerosity: only the marker
+    // makes this one rejected.
+    HostileKind{"rule_numerosity_huge",
+                [](SampleForge& f) -> HostileSample {
+                  msg::SharedRule r = marked(f.rule(f.own_id()));
+                  r.numerosity(std::numeric_limits<std::int32_t>::max());
+                  return r;
+                }},
+    HostileKind{"rule_experience_negative",
+                [](SampleForge& f) -> HostileSample {
+                  msg::SharedRule r = f.rule(f.own_id());
+                  r.experience(-1);
+                  return r;
+                }},
+    HostileKind{"rule_policy_parameter_count",
+                [](SampleForge& f) -> HostileSample {
+                  msg::SharedRule r = f.rule(f.own_id());
+                  r.policy_parameter_count(msg::kMaxPolicyParameters + 1);
+                  r.policy_parameters().fill(kNaN);
+                  return r;
+                }},
+    HostileKind{"rule_policy_parameter_nan",
+                [](SampleForge& f) -> HostileSample {
+                  msg::SharedRule r = f.rule(f.own_id());
+                  r.policy_parameter_count(1);
+                  r.policy_parameters()[0] = kNaN;
+                  return r;
+                }},
+    // swarm/leader.
+    HostileKind{"leader_robot_spoofed",
+                [](SampleForge& f) -> HostileSample {
+                  msg::LeaderEstimate e = f.estimate(f.spoofed_robot());
+                  e.p_system(kNaN);
+                  return e;
+                }},
+    HostileKind{"leader_position_nan",
+                [](SampleForge& f) -> HostileSample {
+                  msg::LeaderEstimate e = f.estimate(f.own_id());
+                  e.position()[0] = kNaN;
+                  return e;
+                }},
+    HostileKind{"leader_speed_infinite",
+                [](SampleForge& f) -> HostileSample {
+                  msg::LeaderEstimate e = f.estimate(f.own_id());
+                  e.speed(kInfinity);
+                  return e;
+                }},
+    HostileKind{"leader_time_to_target_nan",
+                [](SampleForge& f) -> HostileSample {
+                  msg::LeaderEstimate e = f.estimate(f.own_id());
+                  e.time_to_target(kNaN);
+                  return e;
+                }},
+    HostileKind{"leader_t_leader_nan",
+                [](SampleForge& f) -> HostileSample {
+                  msg::LeaderEstimate e = f.estimate(f.own_id());
+                  e.t_leader(kNaN);
+                  return e;
+                }},
+    HostileKind{"leader_speed_negative",
+                [](SampleForge& f) -> HostileSample {
+                  msg::LeaderEstimate e = f.estimate(f.own_id());
+                  e.speed(-1.0);
+                  return e;
+                }},
+    HostileKind{"leader_time_to_target_negative",
+                [](SampleForge& f) -> HostileSample {
+                  msg::LeaderEstimate e = f.estimate(f.own_id());
+                  e.time_to_target(-5.0);
+                  return e;
+                }},
+    HostileKind{"leader_p_system_out_of_range",
+                [](SampleForge& f) -> HostileSample {
+                  msg::LeaderEstimate e = f.estimate(f.own_id());
+                  e.p_system(1.5);
+                  return e;
+                }},
+    HostileKind{"leader_robot_id_zero",
+                [](SampleForge& f) -> HostileSample { return f.estimate(0); }},
+    HostileKind{"leader_robot_id_out_of_range",
+                [](SampleForge& f) -> HostileSample {
+                  msg::LeaderEstimate e = f.estimate(kLargestRobotId);
+                  e.leader_robot(0);
+                  e.swarm_size(kLargestRobotId);
+                  return e;
+                }},
+    // swarm/state.
+    HostileKind{"state_robot_spoofed",
+                [](SampleForge& f) -> HostileSample {
+                  msg::RobotState s = f.state(f.spoofed_robot());
+                  s.pose()[0] = kNaN;
+                  return s;
+                }},
+    HostileKind{"state_pose_nan",
+                [](SampleForge& f) -> HostileSample {
+                  msg::RobotState s = f.state(f.own_id());
+                  s.pose()[2] = kNaN;
+                  return s;
+                }},
+    HostileKind{"state_speed_infinite",
+                [](SampleForge& f) -> HostileSample {
+                  msg::RobotState s = f.state(f.own_id());
+                  s.speed(-kInfinity);
+                  return s;
+                }},
+    HostileKind{"state_status_unknown",
+                [](SampleForge& f) -> HostileSample {
+                  msg::RobotState s = f.state(f.own_id());
+                  s.status(
+                      static_cast<msg::RobotStatus>(static_cast<std::uint32_t>(msg::FAULT) + 1));
+                  return s;
+                }},
+    HostileKind{"state_status_huge",
+                [](SampleForge& f) -> HostileSample {
+                  msg::RobotState s = f.state(f.own_id());
+                  s.status(
+                      static_cast<msg::RobotStatus>(std::numeric_limits<std::uint32_t>::max()));
+                  return s;
+                }},
+    HostileKind{"state_wakeup_negative",
+                [](SampleForge& f) -> HostileSample {
+                  msg::RobotState s = f.state(f.own_id());
+                  s.loop_wakeup_p99_us(-1.0);
+                  return s;
+                }},
+    HostileKind{"state_micro_below_macro",
+                [](SampleForge& f) -> HostileSample {
+                  msg::RobotState s = f.state(f.own_id());
+                  s.macro_classifiers(10);
+                  s.micro_classifiers(5);
+                  return s;
+                }},
+    HostileKind{"state_robot_id_zero", [](SampleForge& f) -> HostileSample { return f.state(0); }},
+    HostileKind{"state_robot_id_out_of_range",
+                [](SampleForge& f) -> HostileSample { return f.state(kLargestRobotId); }},
+};
+
+struct Verdict {
+  std::string_view rejection;  // describe(...) of the validator's answer
+  bool accepted = false;
+};
+
+// What the library's validators say of a sample, as a robot whose id the
+// sample does not claim judges it (robot 1, or 2 if it claims 1).
+Verdict verdict(const HostileSample& sample, const RogueOptions& options) {
+  using swarm::transport::RuleRejection;
+  using swarm::transport::SampleRejection;
+  const auto judge = [](std::uint16_t claimed) -> std::uint16_t { return claimed == 1 ? 2 : 1; };
+  if (const auto* rule = std::get_if<msg::SharedRule>(&sample)) {
+    RuleLimits limits;
+    limits.condition_length = options.condition_length;
+    limits.actions = options.actions;
+    limits.own_robot = judge(rule->origin_robot());
+    const RuleRejection rejection = swarm::transport::validate_rule(*rule, limits);
+    return {swarm::transport::describe(rejection), rejection == RuleRejection::kAccepted};
+  }
+  SampleRejection rejection = SampleRejection::kAccepted;
+  if (const auto* estimate = std::get_if<msg::LeaderEstimate>(&sample)) {
+    rejection = swarm::transport::validate_estimate(*estimate, judge(estimate->robot()));
+  } else {
+    const auto& state = std::get<msg::RobotState>(sample);
+    rejection = swarm::transport::validate_state(state, judge(state.robot()));
+  }
+  return {swarm::transport::describe(rejection), rejection == SampleRejection::kAccepted};
+}
+
+// The rogue's participant and its three writers.
+struct RogueParticipant {
+  ToolParticipant owner;
+  dds::DataWriter* rules = nullptr;
+  dds::DataWriter* leader = nullptr;
+  dds::DataWriter* state = nullptr;
+};
+
+// Creates the participant and a writer per topic with the topic's QoS from
+// the profiles file, in the swarm's partition; the resource limits let one
+// writer write every id it forges.
+Outcome create_writers(const NetworkOptions& network, RogueParticipant& out) {
+  if (Outcome created = create_participant(network, "swarm_dds rogue", out.owner);
+      created.exit_code != kExitSuccess) {
+    return created;
+  }
+  dds::DomainParticipant* participant = out.owner.participant;
+  dds::PublisherQos publisher_qos = dds::PUBLISHER_QOS_DEFAULT;
+  publisher_qos.partition().push_back(network.partition.c_str());
+  auto* publisher = participant->create_publisher(publisher_qos);
+  if (publisher == nullptr)
+    return {kExitFailure, "cannot create the publisher"};
+  const auto make_writer = [&](std::string_view topic_name, dds::TypeSupport type,
+                               dds::DataWriter*& writer) -> Outcome {
+    const std::string name(topic_name);
+    if (type.register_type(participant) != ReturnCode_t::RETCODE_OK)
+      return {kExitFailure, "cannot register the type of " + name};
+    auto* topic = participant->create_topic(name, type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+    if (topic == nullptr)
+      return {kExitFailure, "cannot create the topic " + name};
+    dds::DataWriterQos qos;
+    if (publisher->get_datawriter_qos_from_profile(name, qos) != ReturnCode_t::RETCODE_OK)
+      return {kExitBadInput,
+              "--profiles: " + network.profiles + " has no data_writer profile '" + name + "'"};
+    const std::int32_t depth = qos.history().kind == dds::KEEP_LAST_HISTORY_QOS
+                                   ? std::max(qos.history().depth, 1)
+                                   : qos.resource_limits().max_samples_per_instance;
+    qos.resource_limits().max_instances = kRogueWriterInstances;
+    qos.resource_limits().max_samples_per_instance = depth;
+    qos.resource_limits().max_samples = kRogueWriterInstances * depth;
+    qos.resource_limits().allocated_samples =
+        std::min(qos.resource_limits().allocated_samples, qos.resource_limits().max_samples);
+    writer = publisher->create_datawriter(topic, qos);
+    if (writer == nullptr)
+      return {kExitFailure, "cannot create the writer of " + name};
+    return {};
+  };
+  if (Outcome made = make_writer(swarm::transport::kRulesTopic,
+                                 dds::TypeSupport(new msg::SharedRulePubSubType()), out.rules);
+      made.exit_code != kExitSuccess) {
+    return made;
+  }
+  if (Outcome made = make_writer(swarm::transport::kLeaderTopic,
+                                 dds::TypeSupport(new msg::LeaderEstimatePubSubType()), out.leader);
+      made.exit_code != kExitSuccess) {
+    return made;
+  }
+  return make_writer(swarm::transport::kStateTopic,
+                     dds::TypeSupport(new msg::RobotStatePubSubType()), out.state);
+}
+
+// Waits until every writer has matched `readers` readers.
+Outcome wait_for_readers(const RogueParticipant& writers, std::uint32_t readers) {
+  const TimeLimit limit(std::chrono::duration<double>(kDiscoveryTimeout).count());
+  const std::pair<dds::DataWriter*, std::string_view> topics[] = {
+      {writers.rules, swarm::transport::kRulesTopic},
+      {writers.leader, swarm::transport::kLeaderTopic},
+      {writers.state, swarm::transport::kStateTopic}};
+  for (;;) {
+    std::string missing;
+    for (const auto& [writer, name] : topics) {
+      dds::PublicationMatchedStatus matched;
+      writer->get_publication_matched_status(matched);
+      if (matched.current_count < static_cast<std::int32_t>(readers) && missing.empty()) {
+        missing = std::string(name) + " matched " + std::to_string(matched.current_count) + " of " +
+                  std::to_string(readers) + " readers";
+      }
+    }
+    if (missing.empty() || stop_signal != 0)
+      return {};
+    if (limit.passed())
+      return {kExitFailure, "timeout: " + missing + " within " +
+                                std::to_string(kDiscoveryTimeout.count()) + " s"};
+    std::this_thread::sleep_for(limit.next_wait());
+  }
+}
+
+// What the rogue wrote, per kind.
+struct RogueTally {
+  std::array<std::uint64_t, kHostileKinds.size()> written{};
+  std::array<Verdict, kHostileKinds.size()> verdicts{};
+  std::uint64_t total = 0;
+  std::uint64_t flood = 0;
+  std::uint64_t write_failures = 0;
+};
+
+Json summary_json(const RogueTally& tally, double seconds) {
+  Json written = Json::object();
+  Json verdicts = Json::object();
+  Json accepted = Json::array();
+  for (std::size_t k = 0; k < kHostileKinds.size(); ++k) {
+    const std::string name(kHostileKinds[k].name);
+    written[name] = tally.written[k];
+    if (tally.written[k] == 0)
+      continue;
+    verdicts[name] = std::string(tally.verdicts[k].rejection);
+    if (tally.verdicts[k].accepted)
+      accepted.push_back(name);
+  }
+  return Json{{"written", written},
+              {"total", tally.total},
+              {"flood", tally.flood},
+              {"write_failures", tally.write_failures},
+              {"seconds", std::round(seconds * 1000.0) / 1000.0},
+              {"verdicts", verdicts},
+              {"accepted_by_validators", accepted}};
+}
+
+Outcome rogue(const NetworkOptions& network, const RogueOptions& options) {
+  RogueParticipant writers;
+  if (Outcome created = create_writers(network, writers); created.exit_code != kExitSuccess)
+    return created;
+  if (options.wait_readers > 0) {
+    if (Outcome matched = wait_for_readers(writers, options.wait_readers);
+        matched.exit_code != kExitSuccess) {
+      return matched;
+    }
+  }
+  SampleForge forge(options);
+  RogueTally tally;
+  std::size_t next_kind = 0;
+  std::uint64_t round = 0;
+  const auto write_next = [&](bool flood) {
+    if (next_kind == 0)
+      forge.start_round(round++);
+    HostileSample sample = kHostileKinds[next_kind].make(forge);
+    bool written = false;
+    if (auto* rule = std::get_if<msg::SharedRule>(&sample)) {
+      written = writers.rules->write(rule);
+    } else if (auto* estimate = std::get_if<msg::LeaderEstimate>(&sample)) {
+      written = writers.leader->write(estimate);
+    } else {
+      written = writers.state->write(&std::get<msg::RobotState>(sample));
+    }
+    if (written) {
+      ++tally.written[next_kind];
+      ++tally.total;
+      tally.flood += flood ? 1 : 0;
+      tally.verdicts[next_kind] = verdict(sample, options);
+    } else {
+      ++tally.write_failures;
+    }
+    next_kind = (next_kind + 1) % kHostileKinds.size();
+  };
+  // Attempts, not writes, bound the run: a failing writer cannot keep it going.
+  std::uint64_t attempts = 0;
+  const auto more = [&] {
+    return stop_signal == 0 && (!options.count || attempts < *options.count);
+  };
+  using Clock = std::chrono::steady_clock;
+  const TimeLimit limit(options.duration_s);
+  const auto period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(1.0 / options.rate_hz));
+  auto next_paced = Clock::now();
+  auto next_flood = next_paced + kFloodPeriod;
+  while (more() && !limit.passed()) {
+    const auto now = Clock::now();
+    if (options.flood > 0 && now >= next_flood) {
+      for (std::uint32_t i = 0; i < options.flood && more(); ++i, ++attempts)
+        write_next(true);
+      next_flood += kFloodPeriod;
+      continue;
+    }
+    if (now >= next_paced) {
+      write_next(false);
+      ++attempts;
+      // A late loop does not catch up with a burst: the flood does that.
+      next_paced = std::max(next_paced + period, now);
+      continue;
+    }
+    auto wake = std::min(next_paced, Clock::now() + limit.next_wait());
+    if (options.flood > 0)
+      wake = std::min(wake, next_flood);
+    std::this_thread::sleep_until(wake);
+  }
+  const double seconds = limit.elapsed_s();
+  // Let the reliable samples reach the readers before the writers go.
+  const eprosima::fastrtps::Duration_t acknowledgements(kAcknowledgementTimeoutS, 0);
+  writers.rules->wait_for_acknowledgments(acknowledgements);
+  writers.leader->wait_for_acknowledgments(acknowledgements);
+  if (!print_line(summary_json(tally, seconds)))
+    return {kExitFailure, std::string("stdout: ") + std::strerror(errno)};
+  if (tally.write_failures > 0)
+    return {kExitFailure, std::to_string(tally.write_failures) + " writes failed"};
+  return {};
+}
+
 // ---- Command line -------------------------------------------------------------
 
 void add_network_options(CLI::App* command, NetworkOptions& o) {
@@ -646,12 +1326,14 @@ void add_network_options(CLI::App* command, NetworkOptions& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"swarm_dds: what a swarm says on DDS (rules, leader estimates, states, members)"};
+  CLI::App app{
+      "swarm_dds: what a swarm says on DDS (rules, leader estimates, states, members), and a "
+      "rogue publisher for fault tests"};
   app.require_subcommand(1);
   app.footer(
-      "Output: one JSON line per sample or event on stdout, flushed.\n"
+      "Output: one JSON line per sample or event on stdout, flushed (rogue: one summary).\n"
       "Exit codes: 0 done (also on SIGINT/SIGTERM); 2 bad usage; 1 failure while running,\n"
-      "or echo --count reached --timeout first.\n"
+      "or echo --count reached --timeout first, or a rogue write failed.\n"
       "The default participant profile keeps DDS on loopback; robots on a network use\n"
       "--participant-profile swarm.participant.");
 
@@ -690,6 +1372,45 @@ int main(int argc, char** argv) {
                         "print a line per robot that joins or leaves");
   add_network_options(members_cmd, network);
 
+  RogueOptions rogue_options;
+  auto* rogue_cmd = app.add_subcommand(
+      "rogue", "publish malformed and hostile samples on every topic (fault tests)");
+  rogue_cmd->add_option("--count", rogue_options.count, "exit 0 after N samples (default: none)")
+      ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1'000'000'000'000}));
+  rogue_cmd->add_option("--rate", rogue_options.rate_hz, "paced samples per second")
+      ->check(CLI::Range(0.01, 1.0e6))
+      ->capture_default_str();
+  rogue_cmd
+      ->add_option("--flood", rogue_options.flood,
+                   "samples per flood burst, written back to back once a second (0: no flood)")
+      ->check(CLI::Range(std::uint32_t{0}, std::uint32_t{1'000'000}))
+      ->capture_default_str();
+  rogue_cmd
+      ->add_option("--robot-id", rogue_options.robot_id,
+                   "the id the rogue claims where it spoofs no other")
+      ->check(CLI::Range(std::uint16_t{1}, std::uint16_t{65535}))
+      ->capture_default_str();
+  rogue_cmd->add_option("--seed", rogue_options.seed, "seed of the samples' random fields")
+      ->capture_default_str();
+  rogue_cmd
+      ->add_option("--duration", rogue_options.duration_s,
+                   "seconds of writing at most (default: none)")
+      ->check(CLI::Range(0.001, 1.0e7));
+  rogue_cmd
+      ->add_option("--wait-readers", rogue_options.wait_readers,
+                   "first wait (10 s at most) until every writer has matched N readers")
+      ->check(CLI::Range(std::uint32_t{0}, std::uint32_t{1024}))
+      ->capture_default_str();
+  rogue_cmd
+      ->add_option("--condition-length", rogue_options.condition_length,
+                   "the receivers' condition length (the valid part of the samples)")
+      ->check(CLI::Range(std::uint16_t{1}, std::uint16_t{64U * msg::kMaxConditionWords}))
+      ->capture_default_str();
+  rogue_cmd->add_option("--actions", rogue_options.actions, "the receivers' actions are 0..A-1")
+      ->check(CLI::Range(std::uint16_t{1}, std::uint16_t{65535}))
+      ->capture_default_str();
+  add_network_options(rogue_cmd, network);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -700,8 +1421,14 @@ int main(int argc, char** argv) {
   send_fast_dds_log_to_stderr();
   handle_stop_signals();
 
-  const Outcome outcome =
-      *echo_cmd ? echo(network, echo_options) : members(network, members_options);
+  Outcome outcome;
+  try {
+    outcome = *echo_cmd      ? echo(network, echo_options)
+              : *members_cmd ? members(network, members_options)
+                             : rogue(network, rogue_options);
+  } catch (const std::exception& e) {  // out of memory, or a JSON error: none is expected
+    outcome = {kExitFailure, e.what()};
+  }
   if (!outcome.error.empty())
     std::fprintf(stderr, "swarm_dds: %s\n", outcome.error.c_str());
   return outcome.exit_code;
