@@ -53,3 +53,8 @@ if(SWARM_WITH_DDS)
     SWARM_SIM_WITH_DDS=1
     SWARM_DDS_PROFILES_FILE="${PROJECT_SOURCE_DIR}/transport/profiles/swarm_profiles.xml")
 endif()
+
+# swarm_pop: dump a saved population as JSON lines, or check it against the
+# bounds a received rule must meet.
+add_executable(swarm_pop tools/swarm_pop.cpp)
+target_link_libraries(swarm_pop PRIVATE swarm::sim CLI11::CLI11 nlohmann_json::nlohmann_json swarm::warnings)

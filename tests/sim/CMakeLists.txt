@@ -40,3 +40,11 @@ swarm_add_test(network_topology_test
   LINKS swarm::sim
   LABELS sim netns multiprocess host-only
   TIMEOUT 120)
+
+# swarm_pop end to end on a population swarm_sim saved: dump lines and
+# summary agree, check passes it and fails a hostile or out-of-bounds
+# classifier (exit 1), corrupt or unreadable files and bad usage exit 2.
+add_test(NAME swarm_pop_cli
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/swarm_pop_cli_test.sh $<TARGET_FILE:swarm_pop>
+                 $<TARGET_FILE:swarm_sim_cli> ${PROJECT_SOURCE_DIR}/sim/scenarios)
+set_tests_properties(swarm_pop_cli PROPERTIES LABELS "sim:host-only" TIMEOUT 120)
