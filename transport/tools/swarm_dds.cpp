@@ -59,10 +59,11 @@
 // numerosity 0 and INT32_MIN, experience, policy parameters) carry a
 // prediction of exactly 666666 instead, within the bound so that the
 // validator reaches their defect, and their defect is itself outside the
-// limits (the core refuses each of them too: from_shared_rule,
-// insert_shared_rule). So a population holding a classifier whose
-// prediction is 6.66e66 or 666666 took in a hostile rule (swarm_pop check
-// flags the first). At the end rogue prints one line:
+// limits. The core refuses them too (from_shared_rule, insert_shared_rule),
+// but for the error of 6.66e66, which it would take in, and swarm_pop check
+// flags. So a population holding a classifier whose prediction is 6.66e66
+// or 666666 took in a hostile rule (swarm_pop check flags the first, and
+// either when its error is 6.66e66). At the end rogue prints one line:
 //   {"written":{KIND:n,...},"total":n,"flood":n,"write_failures":n,
 //    "seconds":s,"verdicts":{KIND:"rejection",...},"accepted_by_validators":[KIND,...]}
 // where a verdict is what validate_rule / validate_estimate / validate_state
