@@ -90,6 +90,7 @@ safety:
   max_command_interval_s: 0.1  # (0, 10] s, default 0.1: a longer gap restarts the ramp from standstill
   resume_after_s: 0.5      # [0, 60] s, default 0.5: healthy this long after a fault before driving again
   min_range_m: 0.05        # [0, 10] m and below sensors.max_range_m, default 0 (off): closer is a safe stop
+  boot_grace_s: 1.0        # [0, 600] s, default the longer stale timeout: idle, not a fault, until sensors and pose are first heard
 
 realtime:
   lock_memory: true        # default true: mlockall(MCL_CURRENT | MCL_FUTURE)

@@ -280,10 +280,12 @@ void ControlLoop::step(std::int64_t now_ns) noexcept {
   // reads) count in this step's check, once.
   faults_ = static_cast<std::uint16_t>(check_health(now_ns) | io_faults_);
   io_faults_ = 0;
-  // At start-up nothing has been heard yet: idle, not a fault, for the
-  // longer of the two stale timeouts.
-  const std::int64_t grace_ns = std::max(config_.sensors.array.range_stale_timeout_ns,
-                                         config_.sensors.array.pose_stale_timeout_ns);
+  // At start-up nothing has been heard yet: idle, not a fault, for
+  // safety.boot_grace_s (default: the longer of the two stale timeouts).
+  const std::int64_t grace_ns = config_.safety.boot_grace_s >= 0.0
+                                    ? to_ns(config_.safety.boot_grace_s)
+                                    : std::max(config_.sensors.array.range_stale_timeout_ns,
+                                               config_.sensors.array.pose_stale_timeout_ns);
   const bool booting = !faulted_ && status_ == LoopStatus::kIdle &&
                        now_ns - origin_ns_ < grace_ns &&
                        (faults_ & ~(kFaultSensorMissing | kFaultPoseStale)) == 0;

@@ -612,7 +612,7 @@ void read_safety(const Section& root, SafetySection& safety, const SensorSection
   const auto s = section(root, "safety",
                          {"max_speed_mps", "max_omega_radps", "max_acceleration_mps2",
                           "max_angular_acceleration_radps2", "max_command_interval_s",
-                          "resume_after_s", "min_range_m"});
+                          "resume_after_s", "min_range_m", "boot_grace_s"});
   if (!s)
     return;
   drivers::MotorLimits& motor = safety.motor;
@@ -636,6 +636,8 @@ void read_safety(const Section& root, SafetySection& safety, const SensorSection
   }
   if (const Entry* e = s->find("resume_after_s"))
     safety.resume_after_s = number_in(*e, {0.0, 60.0, false, "s"});
+  if (const Entry* e = s->find("boot_grace_s"))
+    safety.boot_grace_s = number_in(*e, {0.0, 600.0, false, "s"});
   if (const Entry* e = s->find("min_range_m")) {
     const double max_range = sensors.array.max_range_m;
     safety.min_range_m = number_in(*e, {0.0, 10.0, false, "m"});

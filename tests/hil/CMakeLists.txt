@@ -10,11 +10,11 @@ set_tests_properties(hil_cli PROPERTIES LABELS "hil:dds:multiprocess:host-only" 
 
 # The fault tests (hil_faults_test.sh says what each checks); one test per
 # fault so that a failure names it.
-foreach(fault kill bus link cleanup)
+foreach(fault kill bus link cleanup rogue)
   add_test(NAME hil_fault_${fault}
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hil_faults_test.sh $<TARGET_FILE:swarm_sim_cli>
                    $<TARGET_FILE:firmware_app> ${PROJECT_SOURCE_DIR}/sim/scenarios
-                   $<TARGET_FILE:swarm_dds> none ${fault})
+                   $<TARGET_FILE:swarm_dds> $<TARGET_FILE:swarm_pop> ${fault})
   set_tests_properties(hil_fault_${fault} PROPERTIES LABELS "hil:faults:dds:multiprocess:netns:host-only"
                        TIMEOUT 300 ENVIRONMENT "${SWARM_DDS_TEST_ENVIRONMENT}")
 endforeach()

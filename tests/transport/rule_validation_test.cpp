@@ -66,6 +66,9 @@ TEST(RuleValidation, RejectsEveryKindOfBadField) {
       {[](msg::SharedRule& r) { r.policy_parameter_count(9); },
        RuleRejection::kPolicyParameterCount},
       {[](msg::SharedRule& r) { r.policy_parameters()[1] = nan; }, RuleRejection::kNonFinite},
+      {[](msg::SharedRule& r) { r.origin_robot(0); }, RuleRejection::kOriginOutOfRange},
+      {[](msg::SharedRule& r) { r.origin_robot(257); }, RuleRejection::kOriginOutOfRange},
+      {[](msg::SharedRule& r) { r.origin_robot(65535); }, RuleRejection::kOriginOutOfRange},
   };
   for (const Case& c : cases) {
     msg::SharedRule rule = good_rule();

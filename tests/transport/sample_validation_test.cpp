@@ -75,6 +75,28 @@ TEST(SampleValidation, StatesOfEveryKind) {
   EXPECT_EQ(validate_state(sample, 1), SampleRejection::kOutOfRange);
 }
 
+TEST(SampleValidation, IdsNoSwarmRobotCanHaveAreRejected) {
+  for (const std::uint16_t id : {std::uint16_t{0}, std::uint16_t{257}, std::uint16_t{65535}}) {
+    msg::LeaderEstimate estimate = good_estimate();
+    estimate.robot(id);
+    EXPECT_EQ(validate_estimate(estimate, 1), SampleRejection::kRobotIdOutOfRange) << id;
+    msg::RobotState state = good_state();
+    state.robot(id);
+    EXPECT_EQ(validate_state(state, 1), SampleRejection::kRobotIdOutOfRange) << id;
+  }
+  msg::LeaderEstimate estimate = good_estimate();
+  estimate.leader_robot(0);  // nobody to lead
+  EXPECT_EQ(validate_estimate(estimate, 1), SampleRejection::kAccepted);
+  estimate.leader_robot(257);
+  EXPECT_EQ(validate_estimate(estimate, 1), SampleRejection::kRobotIdOutOfRange);
+  estimate = good_estimate();
+  estimate.swarm_size(300);
+  EXPECT_EQ(validate_estimate(estimate, 1), SampleRejection::kRobotIdOutOfRange);
+  msg::RobotState state = good_state();
+  state.robot(256);
+  EXPECT_EQ(validate_state(state, 1), SampleRejection::kAccepted);
+}
+
 TEST(SampleValidation, RejectionsHaveNames) {
   EXPECT_EQ(describe(SampleRejection::kUnknownStatus), "unknown status code");
   EXPECT_EQ(describe(SampleRejection::kOwnRobotId), "sender claims the receiver's robot id");

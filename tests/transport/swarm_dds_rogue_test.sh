@@ -7,8 +7,8 @@
 # state samples, and take in no hostile rule: each robot's control loop gets
 # exactly the other's 20 rules and, after the attack, the 3 of a robot that
 # joins then. Kinds the library's validators accept (the rogue's
-# "accepted_by_validators") are printed as KNOWN GAP lines, with the member
-# ids the robots took from them. Bad flags exit 2.
+# "accepted_by_validators") must be none, and no forged id may become a
+# member. Bad flags exit 2.
 # Runs inside a private network namespace in CI (scripts/in-private-netns.sh);
 # outside one, the loopback participant profile keeps DDS on this machine.
 #   swarm_dds_rogue_test.sh SWARM_DDS SWARM_TEST_ROBOT PROFILES_FILE
@@ -120,9 +120,7 @@ kinds = s["written"]
 assert len(kinds) >= 40 and all(n > 0 for n in kinds.values()), kinds
 assert {k.split("_")[0] for k in kinds} == {"rule", "leader", "state"}, kinds
 assert set(s["verdicts"]) == set(kinds), s["verdicts"]
-for kind in s["accepted_by_validators"]:
-    assert s["verdicts"][kind] == "accepted", (kind, s["verdicts"])
-    assert not kind.startswith("rule_"), "the rogue made a rule the validator accepts: " + kind
+assert s["accepted_by_validators"] == [], "the validators accept: %s" % s["accepted_by_validators"]
 PY
 [ "$failures" -eq 0 ] && echo "ok: rogue wrote 200 samples of every kind, a flood among them"
 
@@ -193,12 +191,9 @@ for prefix, topic in (("leader_", "estimates"), ("state_", "states")):
         if kind.startswith(prefix) and verdict != "accepted":
             seen = sum(s[topic + "_rejected_by_kind"].get(verdict, 0) for _, s in robots.values())
             check(seen >= 1, f"no robot rejected {topic} as '{verdict}' ({kind})")
-for kind in rogue["accepted_by_validators"]:
-    print(f"KNOWN GAP: the validators accept {kind} (no robot id range check)")
 for robot, (lines, s) in robots.items():
     forged = sorted({l["member"] for l in lines if l.get("event") == "joined"} - {1, 2, 3})
-    if forged:
-        print(f"KNOWN GAP: robot {robot} took forged ids {forged} as swarm members")
+    check(not forged, f"robot {robot} took forged ids {forged} as swarm members")
     print(f"robot {robot}: rules rejected {s['rules_rejected']}, estimates rejected "
           f"{sum(s['estimates_rejected_by_kind'].values())}, states rejected "
           f"{sum(s['states_rejected_by_kind'].values())}, estimates accepted "

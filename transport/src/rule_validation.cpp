@@ -32,6 +32,8 @@ std::string_view describe(RuleRejection rejection) noexcept {
       return "negative experience";
     case RuleRejection::kPolicyParameterCount:
       return "too many policy parameters";
+    case RuleRejection::kOriginOutOfRange:
+      return "origin robot id outside 1..256";
   }
   return "unknown rejection";
 }
@@ -39,6 +41,8 @@ std::string_view describe(RuleRejection rejection) noexcept {
 RuleRejection validate_rule(const msg::SharedRule& rule, const RuleLimits& limits) noexcept {
   if (rule.origin_robot() == limits.own_robot)
     return RuleRejection::kOwnRobotId;
+  if (rule.origin_robot() == 0 || rule.origin_robot() > kMaxRobotId)
+    return RuleRejection::kOriginOutOfRange;
   const std::uint16_t length = rule.condition_length();
   if (length != limits.condition_length || length == 0 || length > 64U * msg::kMaxConditionWords) {
     return RuleRejection::kConditionLength;

@@ -118,6 +118,8 @@ std::string_view describe(SampleRejection rejection) noexcept {
       return "value out of range";
     case SampleRejection::kUnknownStatus:
       return "unknown status code";
+    case SampleRejection::kRobotIdOutOfRange:
+      return "robot id outside 1..256";
   }
   return "unknown rejection";
 }
@@ -126,6 +128,10 @@ SampleRejection validate_estimate(const msg::LeaderEstimate& sample,
                                   std::uint16_t own_robot) noexcept {
   if (sample.robot() == own_robot)
     return SampleRejection::kOwnRobotId;
+  // The leader: 0 (nobody to lead) or a robot; the swarm: at most every id.
+  if (sample.robot() == 0 || sample.robot() > kMaxRobotId || sample.leader_robot() > kMaxRobotId ||
+      sample.swarm_size() > kMaxRobotId)
+    return SampleRejection::kRobotIdOutOfRange;
   const double finite[] = {sample.stamp_s(),   sample.position()[0], sample.position()[1],
                            sample.speed(),     sample.azimuth(),     sample.target()[0],
                            sample.target()[1], sample.p_system()};
@@ -146,6 +152,8 @@ SampleRejection validate_estimate(const msg::LeaderEstimate& sample,
 SampleRejection validate_state(const msg::RobotState& sample, std::uint16_t own_robot) noexcept {
   if (sample.robot() == own_robot)
     return SampleRejection::kOwnRobotId;
+  if (sample.robot() == 0 || sample.robot() > kMaxRobotId)
+    return SampleRejection::kRobotIdOutOfRange;
   const double finite[] = {sample.stamp_s(),           sample.pose()[0], sample.pose()[1],
                            sample.pose()[2],           sample.speed(),   sample.turn_rate(),
                            sample.loop_wakeup_p99_us()};

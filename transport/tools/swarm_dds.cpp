@@ -52,7 +52,8 @@
 //     classifiers; robot id 0 and 65535.
 // Everything else in a sample is valid for a robot with --condition-length
 // and --actions (defaults 22 and 7, the navigator's), drawn from --seed; a
-// sample claims --robot-id (default 666) unless its kind forges an id.
+// sample claims --robot-id (default 250: a valid id no test robot has, so
+// that each kind is judged on its own defect) unless its kind forges an id.
 // The marker of a hostile rule: a prediction of 6.66e66 (beyond any
 // max_prediction; RuleLimits' default is 1e6), NaN or -inf. The kinds that
 // the validator checks after the prediction's bound (error, fitness,
@@ -69,7 +70,7 @@
 // where a verdict is what validate_rule / validate_estimate / validate_state
 // say of the kind's last sample, judged as a robot whose id the sample does
 // not claim (robot 1, or 2), and accepted_by_validators lists the kinds they
-// let through (the validators do not range-check robot ids).
+// let through (none: ids outside 1..256 are rejected too).
 // Exit codes: 0 done (also on SIGINT or SIGTERM); 2 bad usage (an unknown
 // topic or flag, a bad value, an unreadable or invalid profiles file, an
 // unknown profile); 1 a failure while running, echo --count ending at
@@ -139,7 +140,7 @@ constexpr int kExitSuccess = 0;
 constexpr int kExitFailure = 1;
 constexpr int kExitBadInput = 2;
 
-// The tool's robot id: robots are 1..65535, so 0 is nobody's and no sample
+// The tool's robot id: robots are 1..256, so 0 is nobody's and no sample
 // is judged as "claims the receiver's id".
 constexpr std::uint16_t kToolRobotId = 0;
 // How often the tool looks at the clock and the stop signal.
@@ -706,7 +707,7 @@ constexpr std::int32_t kAcknowledgementTimeoutS = 2;
 struct RogueOptions {
   std::optional<std::uint64_t> count;
   double rate_hz = 100.0;
-  std::uint16_t robot_id = 666;
+  std::uint16_t robot_id = 250;
   std::uint64_t seed = 1;
   std::optional<double> duration_s;
   std::uint32_t flood = 256;

@@ -165,6 +165,8 @@ std::string FirmwareFleet::config_text(std::size_t i) const {
   y += "  max_angular_acceleration_radps2: " + number(r.max_angular_acceleration_radps2) + "\n";
   // The ramp restarts from standstill only after a real gap, not every step.
   y += "  max_command_interval_s: " + number(std::min(10.0, 3.0 * period)) + "\n";
+  // A robot waits for the plant's first frames (the others start too).
+  y += "  boot_grace_s: 30\n";
   y += "realtime:\n";
   y += std::string("  lock_memory: ") + (s.fifo_priority > 0 ? "true" : "false") + "\n";
   y += "  fifo_priority: " + std::to_string(s.fifo_priority) + "\n";

@@ -132,6 +132,10 @@ struct SafetySection {
   // proximity fault (safe stop) until it clears; 0 disables. [0, 10] and
   // below sensors.max_range_m.
   double min_range_m = 0.0;
+  // safety.boot_grace_s: [0, 600]; at start-up, nothing heard yet is idle,
+  // not a fault, this long. Absent (negative here): the longer of the
+  // sensors' two stale timeouts.
+  double boot_grace_s = -1.0;
 };
 
 struct RealtimeSection {

@@ -10,6 +10,11 @@
 
 namespace swarm::transport {
 
+// Robot ids of a swarm: 1..kMaxRobotId (the leader table's size,
+// core::SwarmFeasibility::kMaxRobots; firmware_app's robot.id). A sample
+// from any other id is nobody's robot: rejected, and never a member.
+inline constexpr std::uint16_t kMaxRobotId = 256;
+
 struct RuleLimits {
   std::uint16_t condition_length = 16;  // the receiving population's length
   std::uint16_t actions = 8;            // actions are 0..actions-1
@@ -30,9 +35,10 @@ enum class RuleRejection : std::uint8_t {
   kNumerosity,
   kNegativeExperience,
   kPolicyParameterCount,
+  kOriginOutOfRange,  // an origin id no robot of a swarm can have (0, or above kMaxRobotId)
 };
 
-inline constexpr std::size_t kRuleRejectionKinds = 12;
+inline constexpr std::size_t kRuleRejectionKinds = 13;
 
 std::string_view describe(RuleRejection rejection) noexcept;
 

@@ -12,6 +12,7 @@
 #include "swarm/core/leader_estimate.hpp"
 #include "swarm/core/shared_rule.hpp"
 #include "swarm/idl/swarm_messages.h"
+#include "swarm/transport/rule_validation.hpp"
 
 namespace swarm::transport {
 
@@ -45,12 +46,13 @@ void from_message(const msg::RobotState& sample, RobotStateRecord& state) noexce
 // Why a swarm/leader or swarm/state sample was rejected.
 enum class SampleRejection : std::uint8_t {
   kAccepted = 0,
-  kOwnRobotId,     // another writer claims the receiver's robot id
-  kNonFinite,      // NaN anywhere, or infinity where a value must be finite
-  kOutOfRange,     // negative speed or time, P_system outside [0, 1], ...
-  kUnknownStatus,  // a status code the receiver does not know
+  kOwnRobotId,         // another writer claims the receiver's robot id
+  kNonFinite,          // NaN anywhere, or infinity where a value must be finite
+  kOutOfRange,         // negative speed or time, P_system outside [0, 1], ...
+  kUnknownStatus,      // a status code the receiver does not know
+  kRobotIdOutOfRange,  // a robot, leader or swarm size no swarm can have (ids 1..kMaxRobotId)
 };
-inline constexpr std::size_t kSampleRejectionKinds = 5;
+inline constexpr std::size_t kSampleRejectionKinds = 6;
 
 std::string_view describe(SampleRejection rejection) noexcept;
 
