@@ -323,6 +323,23 @@ TEST_F(ControlLoopTest, ABusOffBurstOverBeforeTheNextStepIsStillAFault) {
   EXPECT_GE(s.loop.counters().resumes, 1U);
 }
 
+TEST_F(ControlLoopTest, TheBootGraceKeepsALoopThatHeardNothingIdleNotFaulted) {
+  FirmwareConfig config = test_config(bus_, ClockSource::kMonotonic);
+  config.safety.boot_grace_s = 1.0;
+  auto port = open_robot_port(config);
+  testing::Plant plant(bus_);
+  SteppedLoop s(*this, config, *port, plant);
+  for (int k = 0; k < 60; ++k)  // 0.6 s of nothing: longer than the stale timeouts
+    EXPECT_EQ(s.step(false).mode, drivers::MotorMode::kSafeStop);
+  EXPECT_EQ(s.loop.status(), LoopStatus::kIdle);
+  EXPECT_EQ(s.loop.counters().fault_entries, 0U);
+  int driving = 0;
+  for (int k = 0; k < 20; ++k)  // the plant comes up: it drives, no fault on the way
+    driving += s.step().mode == drivers::MotorMode::kDrive ? 1 : 0;
+  EXPECT_GE(driving, 15);
+  EXPECT_EQ(s.loop.counters().fault_entries, 0U);
+}
+
 TEST_F(ControlLoopTest, MotorCommandsAreClampedToTheConfiguredLimits) {
   FirmwareConfig config = test_config(bus_, ClockSource::kMonotonic);
   config.learner.navigator.max_speed = 2.0;  // the learner asks for more than allowed

@@ -118,6 +118,7 @@ safety:
   max_command_interval_s: 0.2
   resume_after_s: 1
   min_range_m: 0.1
+  boot_grace_s: 2.5
 realtime:
   lock_memory: false
   fifo_priority: 99
@@ -205,6 +206,7 @@ realtime:
   EXPECT_DOUBLE_EQ(c.safety.motor.max_command_interval_s, 0.2);
   EXPECT_DOUBLE_EQ(c.safety.resume_after_s, 1.0);
   EXPECT_DOUBLE_EQ(c.safety.min_range_m, 0.1);
+  EXPECT_DOUBLE_EQ(c.safety.boot_grace_s, 2.5);
 
   EXPECT_FALSE(c.realtime.lock_memory);
   EXPECT_EQ(c.realtime.fifo_priority, 99);
@@ -258,6 +260,7 @@ TEST(FirmwareConfig, AbsentKeysKeepTheDefaults) {
   EXPECT_DOUBLE_EQ(c.safety.motor.max_speed_mps, d.safety.motor.max_speed_mps);
   EXPECT_DOUBLE_EQ(c.safety.resume_after_s, d.safety.resume_after_s);
   EXPECT_DOUBLE_EQ(c.safety.min_range_m, 0.0);
+  EXPECT_LT(c.safety.boot_grace_s, 0.0);  // absent: the stale timeouts
   EXPECT_TRUE(c.realtime.lock_memory);
   EXPECT_EQ(c.realtime.fifo_priority, 0);
   EXPECT_EQ(c.realtime.cpu, -1);
@@ -543,6 +546,8 @@ TEST(FirmwareConfigRejects, MotorLimitsFromTheDriver) {
                           {"safety.max_command_interval_s: must be in (0, 10] s", "got 11"}));
   EXPECT_TRUE(rejected_at(kBase + "safety:\n  resume_after_s: -1\n", 7,
                           {"safety.resume_after_s: must be in [0, 60] s, got -1"}));
+  EXPECT_TRUE(rejected_at(kBase + "safety:\n  boot_grace_s: 601\n", 7,
+                          {"safety.boot_grace_s: must be in [0, 600] s, got 601"}));
   EXPECT_TRUE(rejected_at(kBase + "sensors:\n  max_range_m: 2\nsafety:\n  min_range_m: 2\n", 9,
                           {"safety.min_range_m: must be below sensors.max_range_m (2 m), got 2"}));
 }
