@@ -7,7 +7,6 @@
 
 #include <fcntl.h>
 #include <poll.h>
-#include <signal.h>
 #include <spawn.h>
 #include <sys/types.h>
 #include <sys/wait.h>
@@ -16,6 +15,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <charconv>
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -372,13 +372,15 @@ std::string NetworkTopology::remove() noexcept {
     std::string errors;
     std::vector<std::string> kept;
     // Robots first, then the plant: the reverse of creation.
-    for (auto name = made_namespaces_.rbegin(); name != made_namespaces_.rend(); ++name) {
-      const std::string error = run_ip({"ip", "netns", "delete", *name});
+    // (An index: clang-tidy 14 cannot parse libstdc++ 12's views::reverse.)
+    for (std::size_t i = made_namespaces_.size(); i-- > 0;) {
+      const std::string& name = made_namespaces_[i];
+      const std::string error = run_ip({"ip", "netns", "delete", name});
       if (!error.empty()) {
         if (!errors.empty())
           errors += "; ";
         errors += error;
-        kept.push_back(*name);
+        kept.push_back(name);
       }
     }
     std::reverse(kept.begin(), kept.end());  // creation order again
