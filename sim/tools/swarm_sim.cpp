@@ -822,9 +822,10 @@ int execute_run(const RunOptions& o, RunReport& report, const RemoteRunHooks* re
   return 0;
 }
 
-int run_command(const RunOptions& o) {
+// `run` (and `hil`, with its hooks): the run, the figures, the summary line.
+int run_command(const RunOptions& o, const RemoteRunHooks* remote = nullptr) {
   RunReport report;
-  const int code = execute_run(o, report);
+  const int code = execute_run(o, report, remote);
   if (code != 0)
     return code;
   int exit_code = 0;
@@ -1848,20 +1849,7 @@ int hil_command(HilOptions h) {
   sigemptyset(&stop_action.sa_mask);
   sigaction(SIGINT, &stop_action, nullptr);
   sigaction(SIGTERM, &stop_action, nullptr);
-  RunReport report;
-  const int code = execute_run(o, report, &hooks);
-  if (code != 0)
-    return code;
-  int exit_code = 0;
-  if (o.plot) {
-    const int plot_status = run_plot_script({o.out});
-    if (plot_status != 0) {
-      std::fprintf(stderr, "swarm_sim: the plot script failed (status %d)\n", plot_status);
-      exit_code = kExitFailure;
-    }
-  }
-  std::printf("%s\n", report.summary.dump().c_str());
-  return exit_code;
+  return run_command(o, &hooks);
 }
 
 // The options `run` and `experiment` share (the same fields in both).
