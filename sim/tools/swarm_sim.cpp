@@ -1309,7 +1309,7 @@ std::string find_on_path(const std::string& program) {
   while (start <= rest.size()) {
     const std::size_t end = std::min(rest.find(':', start), rest.size());
     const std::string folder = rest.substr(start, end - start);
-    const std::string candidate = (folder.empty() ? std::string(".") : folder) + "/" + program;
+    std::string candidate = (folder.empty() ? std::string(".") : folder) + "/" + program;
     if (::access(candidate.c_str(), X_OK) == 0)
       return candidate;
     start = end + 1;
@@ -1407,7 +1407,7 @@ struct HilSession {
         f.ended = true;
         std::fprintf(stderr, "swarm_sim hil: %.1f s: robot %zu's link is up again\n", now_s,
                      f.robot);
-        const std::string up = topology->set_host_link(f.robot, true);
+        std::string up = topology->set_host_link(f.robot, true);
         if (!up.empty())
           return up;
       }
@@ -1421,7 +1421,7 @@ struct HilSession {
       if (f.kind == swarm::sim::hil::FaultKind::kKill) {
         (void)fleet->signal(i, SIGKILL);
       } else if (f.kind == swarm::sim::hil::FaultKind::kLinkDown) {
-        const std::string down = topology->set_host_link(f.robot, false);
+        std::string down = topology->set_host_link(f.robot, false);
         if (!down.empty())
           return down;
       } else if (f.kind == swarm::sim::hil::FaultKind::kBusOff) {
@@ -1589,7 +1589,7 @@ int hil_command(HilOptions h) {
       }
       session.topology = std::move(topology.topology);
       const swarm::sim::hil::NetworkTopology& net = *session.topology;
-      fleet_settings.wrap = [&net](std::size_t i, std::vector<std::string> argv) {
+      fleet_settings.wrap = [&net](std::size_t i, const std::vector<std::string>& argv) {
         return net.command_in_host(i + 1, argv);
       };
       fleet_settings.namespace_of = [&net](std::size_t i) { return net.host_namespace(i + 1); };

@@ -857,7 +857,7 @@ const std::array kHostileKinds{
                 [](SampleForge& f) -> HostileSample {
                   msg::SharedRule r = marked(f.rule(f.own_id()));
                   const std::size_t length = f.options().condition_length;
-                  if (length < 64U * msg::kMaxConditionWords) {
+                  if (length < std::size_t{64} * msg::kMaxConditionWords) {
                     r.condition_care()[length / 64] |= std::uint64_t{1} << (length % 64);
                   } else {  // nothing past the longest condition: a value bit outside care
                     r.condition_care()[0] &= ~std::uint64_t{1};
@@ -1122,7 +1122,7 @@ Outcome create_writers(const NetworkOptions& network, RogueParticipant& out) {
   auto* publisher = participant->create_publisher(publisher_qos);
   if (publisher == nullptr)
     return {kExitFailure, "cannot create the publisher"};
-  const auto make_writer = [&](std::string_view topic_name, dds::TypeSupport type,
+  const auto make_writer = [&](std::string_view topic_name, const dds::TypeSupport& type,
                                dds::DataWriter*& writer) -> Outcome {
     const std::string name(topic_name);
     if (type.register_type(participant) != ReturnCode_t::RETCODE_OK)

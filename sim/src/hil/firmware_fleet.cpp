@@ -1,7 +1,6 @@
 #include "swarm/sim/hil/firmware_fleet.hpp"
 
 #include <fcntl.h>
-#include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -9,6 +8,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cinttypes>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -87,9 +87,10 @@ std::string last_log_line(const std::string& path) {
 
 }  // namespace
 
-FirmwareFleet::FirmwareFleet(const FirmwareFleetSettings& settings,
-                             std::span<const FirmwareRobot> robots)
-    : settings_(settings), robots_(robots.begin(), robots.end()), processes_(robots.size()) {}
+FirmwareFleet::FirmwareFleet(FirmwareFleetSettings settings, std::span<const FirmwareRobot> robots)
+    : settings_(std::move(settings)),
+      robots_(robots.begin(), robots.end()),
+      processes_(robots.size()) {}
 
 FirmwareFleet::~FirmwareFleet() {
   (void)stop_all(5.0);
@@ -227,6 +228,7 @@ std::string FirmwareFleet::start(std::size_t i) {
   banner += "\n";
   (void)!::write(log, banner.data(), banner.size());
   std::vector<char*> args;
+  args.reserve(argv.size() + 1);
   for (std::string& a : argv)
     args.push_back(a.data());
   args.push_back(nullptr);

@@ -105,8 +105,7 @@ void SwarmMonitor::poll() {
     if (!leader_changed && r.estimates > 1 && t - last_line < 1.0)
       continue;
     last_line = t;
-    std::fprintf(file_,
-                 "{\"t\":%.3f,\"event\":\"estimate\",\"robot\":%u,\"leader\":%u,\"t_leader\":", t,
+    std::fprintf(file_, R"({"t":%.3f,"event":"estimate","robot":%u,"leader":%u,"t_leader":)", t,
                  estimate.robot, estimate.leader_robot);
     print_number(file_, estimate.t_leader);
     std::fputs(",\"p_system\":", file_);

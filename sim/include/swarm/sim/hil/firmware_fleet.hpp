@@ -130,7 +130,7 @@ class FirmwareFleet {
   std::string write_manifest() const;
 
  private:
-  FirmwareFleet(const FirmwareFleetSettings& settings, std::span<const FirmwareRobot> robots);
+  FirmwareFleet(FirmwareFleetSettings settings, std::span<const FirmwareRobot> robots);
   std::string start(std::size_t i);
   // Reaps robot i's process if it exited; true if it did.
   bool reap(std::size_t i, bool block);
