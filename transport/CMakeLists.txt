@@ -1,3 +1,5 @@
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+
 # transport: DDS participants, topics, QoS, validation of received samples
 # and the RT-safe hand-off. May use idl (generated) and core's plain types.
 swarm_folder_library(transport
@@ -5,8 +7,10 @@ swarm_folder_library(transport
     src/participant_qos.cpp
     src/rule_validation.cpp
     src/sample_conversion.cpp
+    src/security_check.cpp
     src/swarm_node.cpp
-  PUBLIC_LINKS swarm::idl swarm::core fastrtps)
+  PUBLIC_LINKS swarm::idl swarm::core fastrtps
+  PRIVATE_LINKS OpenSSL::Crypto)
 
 # swarm_dds: echo a topic as JSON lines, list or watch the swarm's members.
 # With no --profiles it reads the profiles file of this source tree

@@ -540,10 +540,61 @@ bool is_server_address(const std::string& address) {
   return inet_pton(AF_INET, address.substr(0, colon).c_str(), &parsed) == 1;
 }
 
+// Files are checked only while `check_files` (dds.enabled).
+void read_dds_security(const Section& dds_section, DdsSecuritySection& security,
+                       const std::string& config_path, bool check_files) {
+  const Entry* entry = dds_section.find("security");
+  if (entry == nullptr)
+    return;
+  const Section s(entry->value, entry->name, entry->line,
+                  {"enabled", "directory", "identity_ca", "certificate", "private_key",
+                   "permissions_ca", "governance", "permissions"});
+  security.enabled = true;
+  if (const Entry* e = s.find("enabled"))
+    security.enabled = boolean(*e);
+  struct File {
+    const char* key;
+    const char* standard_name;  // in `directory`
+    std::string DdsSecuritySection::*path;
+  };
+  constexpr std::array<File, 6> files{{
+      {"identity_ca", "identity_ca.pem", &DdsSecuritySection::identity_ca},
+      {"certificate", "cert.pem", &DdsSecuritySection::certificate},
+      {"private_key", "key.pem", &DdsSecuritySection::private_key},
+      {"permissions_ca", "permissions_ca.pem", &DdsSecuritySection::permissions_ca},
+      {"governance", "governance.p7s", &DdsSecuritySection::governance},
+      {"permissions", "permissions.p7s", &DdsSecuritySection::permissions},
+  }};
+  const Entry* directory = s.find("directory");
+  std::string folder;
+  if (directory != nullptr)
+    folder = resolve_path(non_empty_text(*directory), config_path);
+  for (const File& file : files) {
+    const Entry* e = s.find(file.key);
+    std::string& path = security.*file.path;
+    if (e != nullptr)
+      path = resolve_path(non_empty_text(*e), config_path);
+    else if (directory != nullptr)
+      path = (std::filesystem::path(folder) / file.standard_name).string();
+    if (!security.enabled || !check_files)
+      continue;
+    const int line = e != nullptr ? e->line : directory != nullptr ? directory->line : s.line();
+    const std::string name = s.dotted(file.key);
+    if (path.empty())
+      fail(line, name +
+                     ": required while dds.security.enabled is true (or give "
+                     "dds.security.directory, an identity folder from "
+                     "scripts/make-swarm-security.sh)");
+    std::error_code error;
+    if (!std::filesystem::is_regular_file(path, error))
+      fail(line, name + ": no such file: " + path);
+  }
+}
+
 void read_dds(const Section& root, DdsSection& dds, const std::string& config_path) {
   const auto s = section(root, "dds",
                          {"enabled", "domain", "partition", "profiles_file", "participant_profile",
-                          "discovery_server"});
+                          "discovery_server", "security"});
   const Entry* profiles = nullptr;
   std::string profiles_as_written;
   if (s) {
@@ -570,6 +621,7 @@ void read_dds(const Section& root, DdsSection& dds, const std::string& config_pa
       profiles_as_written = text(*profiles);
       dds.profiles_file = resolve_path(profiles_as_written, config_path);
     }
+    read_dds_security(*s, dds.security, config_path, dds.enabled);
   }
   if (!dds.enabled)
     return;

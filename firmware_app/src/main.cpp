@@ -170,6 +170,14 @@ int run(const CommandLine& command_line) {
     node_config.profiles_file = config.dds.profiles_file;
     node_config.participant_profile = config.dds.participant_profile;
     node_config.discovery_server = config.dds.discovery_server;
+    if (const auto& security = config.dds.security; security.enabled) {
+      node_config.security.identity_ca = security.identity_ca;
+      node_config.security.certificate = security.certificate;
+      node_config.security.private_key = security.private_key;
+      node_config.security.permissions_ca = security.permissions_ca;
+      node_config.security.governance = security.governance;
+      node_config.security.permissions = security.permissions;
+    }
     node_config.rule_limits.condition_length =
         static_cast<std::uint16_t>(swarm::core::kNavigationConditionBits);
     node_config.rule_limits.actions = static_cast<std::uint16_t>(swarm::core::kMotionPrimitives);
@@ -179,6 +187,11 @@ int run(const CommandLine& command_line) {
       return 1;
     }
     node = std::move(created.node);
+    say("dds: domain " + std::to_string(config.dds.domain) + ", partition " + config.dds.partition +
+        ", security " +
+        (node_config.security.enabled() ? "on (PKI-DH, Access-Permissions, AES-GCM-GMAC; " +
+                                              node_config.security.certificate + ")"
+                                        : std::string("off")));
     node_link = std::make_unique<swarm::transport::SwarmNodeLink<swarm::core::SharedRuleRecord>>(
         *node, static_cast<std::uint16_t>(swarm::core::kNavigationConditionBits),
         swarm::transport::EstimateClock::kReceiver);

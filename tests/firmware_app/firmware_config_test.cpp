@@ -507,6 +507,93 @@ TEST(FirmwareConfigRejects, ProfilesFileMustExistWhileDdsIsEnabled) {
   EXPECT_TRUE(parse("robot: {id: 1, goal: [1, 2]}\ndds: {enabled: false, profiles_file: x.xml}\n"));
 }
 
+// An identity folder with the six files under their standard names (their
+// contents are the security plugins' to check, not the config's).
+class IdentityFolder {
+ public:
+  IdentityFolder()
+      : path_(std::filesystem::temp_directory_path() /
+              ("firmware-config-identity-" + std::to_string(::getpid()))) {
+    std::filesystem::create_directories(path_);
+    for (const char* name : {"identity_ca.pem", "cert.pem", "key.pem", "permissions_ca.pem",
+                             "governance.p7s", "permissions.p7s", "other-cert.pem"}) {
+      std::ofstream(path_ / name) << "x\n";
+    }
+  }
+  ~IdentityFolder() {
+    std::error_code error;
+    std::filesystem::remove_all(path_, error);
+  }
+  IdentityFolder(const IdentityFolder&) = delete;
+  IdentityFolder& operator=(const IdentityFolder&) = delete;
+  [[nodiscard]] std::string path() const { return path_.string(); }
+  [[nodiscard]] std::string file(const char* name) const { return (path_ / name).string(); }
+
+ private:
+  std::filesystem::path path_;
+};
+
+TEST(FirmwareConfig, DdsSecurityFromAnIdentityFolder) {
+  const IdentityFolder folder;
+  const ConfigResult result = parse(kBase + "  security:\n    directory: " + folder.path() + "\n");
+  ASSERT_TRUE(result) << result.error;
+  const DdsSecuritySection& security = result.config.dds.security;
+  EXPECT_TRUE(security.enabled);
+  EXPECT_EQ(security.identity_ca, folder.file("identity_ca.pem"));
+  EXPECT_EQ(security.certificate, folder.file("cert.pem"));
+  EXPECT_EQ(security.private_key, folder.file("key.pem"));
+  EXPECT_EQ(security.permissions_ca, folder.file("permissions_ca.pem"));
+  EXPECT_EQ(security.governance, folder.file("governance.p7s"));
+  EXPECT_EQ(security.permissions, folder.file("permissions.p7s"));
+
+  // A file key overrides its file of the folder.
+  const ConfigResult overridden =
+      parse(kBase + "  security:\n    directory: " + folder.path() +
+            "\n    certificate: " + folder.file("other-cert.pem") + "\n");
+  ASSERT_TRUE(overridden) << overridden.error;
+  EXPECT_EQ(overridden.config.dds.security.certificate, folder.file("other-cert.pem"));
+  EXPECT_EQ(overridden.config.dds.security.private_key, folder.file("key.pem"));
+}
+
+TEST(FirmwareConfig, DdsSecurityIsOffUnlessConfigured) {
+  EXPECT_FALSE(parse(kBase).config.dds.security.enabled);
+  // enabled: false needs no files; nor does a robot without DDS.
+  const ConfigResult off =
+      parse(kBase + "  security:\n    enabled: false\n    directory: /no/such/folder\n");
+  ASSERT_TRUE(off) << off.error;
+  EXPECT_FALSE(off.config.dds.security.enabled);
+  EXPECT_TRUE(
+      parse("robot: {id: 1, goal: [1, 2]}\n"
+            "dds: {enabled: false, security: {directory: /no/such/folder}}\n"));
+}
+
+TEST(FirmwareConfig, DdsSecurityPathsAreTakenFromTheConfigsFolder) {
+  // The example configs' folder has no identity: the message names the
+  // resolved path of the first file.
+  EXPECT_TRUE(rejected_at(
+      kBase + "  security:\n    directory: identity\n", 7,
+      {"dds.security.identity_ca: no such file: " + kConfigDir + "/identity/identity_ca.pem"}));
+}
+
+TEST(FirmwareConfigRejects, DdsSecurity) {
+  const IdentityFolder folder;
+  EXPECT_TRUE(rejected_at(kBase + "  security:\n    enabled: true\n", 6,
+                          {"dds.security.identity_ca: required while dds.security.enabled",
+                           "scripts/make-swarm-security.sh"}));
+  EXPECT_TRUE(rejected_at(kBase + "  security:\n    directory: " + folder.path() +
+                              "\n    permissions: " + folder.file("nope.p7s") + "\n",
+                          8,
+                          {"dds.security.permissions: no such file: " + folder.file("nope.p7s")}));
+  EXPECT_TRUE(rejected_at(kBase + "  security:\n    directroy: x\n", 7,
+                          {"dds.security.directroy: unknown key", "directory"}));
+  EXPECT_TRUE(rejected_at(kBase + "  security:\n    enabled: sure\n", 7,
+                          {"dds.security.enabled: must be true or false"}));
+  EXPECT_TRUE(rejected_at(kBase + "  security: " + folder.path() + "\n", 6,
+                          {"dds.security: must be a map of"}));
+  EXPECT_TRUE(rejected_at(kBase + "  security:\n    directory: \"\"\n", 7,
+                          {"dds.security.directory: must not be empty"}));
+}
+
 TEST(FirmwareConfigRejects, CanPortScheme) {
   EXPECT_TRUE(rejected_at(kBase + "can:\n  port: can0\n", 7,
                           {"can.port: must start with socketcan: or sim:", "got 'can0'"}));

@@ -13,6 +13,18 @@ swarm_add_test(swarm_node_test
 target_compile_definitions(swarm_node_test PRIVATE
   SWARM_PROFILES_FILE="${PROJECT_SOURCE_DIR}/transport/profiles/swarm_profiles.xml")
 
+# DDS Security in one process: security files, OpenSSL's verdicts on
+# identities from scripts/make-swarm-security.sh, two secure robots, refusals.
+swarm_add_test(transport_security_test
+  SOURCES security_test.cpp
+  LINKS swarm::transport swarm::test_allocation_counter
+  LABELS "transport;dds;security;host-only"
+  ENVIRONMENT ${SWARM_DDS_TEST_ENVIRONMENT}
+  TIMEOUT 120)
+target_compile_definitions(transport_security_test PRIVATE
+  SWARM_PROFILES_FILE="${PROJECT_SOURCE_DIR}/transport/profiles/swarm_profiles.xml"
+  SWARM_MAKE_SWARM_SECURITY="${PROJECT_SOURCE_DIR}/scripts/make-swarm-security.sh")
+
 # A stand-in robot process (one SwarmNode) for the multi-process tests and
 # the transport benchmark.
 add_executable(swarm_test_robot swarm_test_robot.cpp)
@@ -49,3 +61,19 @@ add_test(NAME swarm_dds_rogue
                  ${PROJECT_SOURCE_DIR}/transport/profiles/swarm_profiles.xml)
 set_tests_properties(swarm_dds_rogue PROPERTIES LABELS "transport:dds:multiprocess:host-only"
                      TIMEOUT 120 ENVIRONMENT "${SWARM_DDS_TEST_ENVIRONMENT}")
+
+# DDS Security (issue #10): identities from scripts/make-swarm-security.sh;
+# refusals (expired, another swarm's permissions, wrong domain, wrong key,
+# another authority's certificate), a valid exchange with a tshark capture
+# of this namespace's loopback that must hold no payload, attackers without
+# an identity or with another authority's that read and deliver nothing, and
+# the same exchange in the clear as the capture's control. Skipped (77)
+# outside a private network namespace.
+add_test(NAME swarm_security
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/swarm_security_test.sh $<TARGET_FILE:swarm_dds>
+                 $<TARGET_FILE:swarm_test_robot>
+                 ${PROJECT_SOURCE_DIR}/transport/profiles/swarm_profiles.xml
+                 ${PROJECT_SOURCE_DIR}/scripts/make-swarm-security.sh)
+set_tests_properties(swarm_security PROPERTIES
+                     LABELS "transport:dds:security:multiprocess:netns:host-only"
+                     TIMEOUT 300 SKIP_RETURN_CODE 77 ENVIRONMENT "${SWARM_DDS_TEST_ENVIRONMENT}")

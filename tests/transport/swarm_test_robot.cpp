@@ -23,7 +23,12 @@
 // that long after this robot first sees N other members. A rule due while
 // the loop was late is published in that loop (a burst); a full outgoing
 // queue skips it (counted in "attempted", not in "published").
-// Runs until --run-s passes or SIGTERM/SIGINT; exit 0, or 2 on bad flags.
+// Every rule's prediction is --rule-prediction (default 100; a value to look
+// for in packet captures). --security DIR turns DDS Security on with the identity folder DIR
+// (scripts/make-swarm-security.sh); --listen-only makes a listener (no
+// writers, no member).
+// Runs until --run-s passes or SIGTERM/SIGINT; exit 0, 1 if the node cannot
+// be created (the reason on stderr), or 2 on bad flags.
 #include <array>
 #include <atomic>
 #include <chrono>
@@ -64,13 +69,15 @@ double monotonic_seconds() {
 }
 
 int usage(const char* problem) {
-  std::fprintf(stderr,
-               "swarm_test_robot: %s\n"
-               "usage: swarm_test_robot --robot N --domain D --profiles FILE [--partition P]\n"
-               "  [--participant-profile NAME] [--discovery-server ADDR:PORT] [--rules K]\n"
-               "  [--rule-period-ms M] [--start-delay-ms M] [--wait-members N] [--run-s S]\n"
-               "  [--loop-hz H] [--print-rules] [--latency-out FILE]\n",
-               problem);
+  std::fprintf(
+      stderr,
+      "swarm_test_robot: %s\n"
+      "usage: swarm_test_robot --robot N --domain D --profiles FILE [--partition P]\n"
+      "  [--participant-profile NAME] [--discovery-server ADDR:PORT] [--rules K]\n"
+      "  [--rule-period-ms M] [--start-delay-ms M] [--wait-members N] [--run-s S]\n"
+      "  [--loop-hz H] [--print-rules] [--latency-out FILE] [--security DIR] [--listen-only]\n"
+      "  [--rule-prediction P]\n",
+      problem);
   return 2;
 }
 
@@ -82,6 +89,7 @@ int main(int argc, char** argv) {
   config.rule_limits.actions = 7;
   long rules_to_publish = 0;
   double rule_period_s = 0.01;
+  double rule_prediction = 100.0;
   double start_delay_s = 0.0;
   double run_s = 10.0;
   bool print_rules = false;
@@ -118,6 +126,12 @@ int main(int argc, char** argv) {
       loop_hz = std::strtod(argv[++i], nullptr);
     } else if (flag == "--latency-out" && has_value) {
       latency_out = value();
+    } else if (flag == "--rule-prediction" && has_value) {
+      rule_prediction = std::strtod(argv[++i], nullptr);
+    } else if (flag == "--security" && has_value) {
+      config.security = swarm::transport::security_files_in(value());
+    } else if (flag == "--listen-only") {
+      config.listen_only = true;
     } else if (flag == "--print-rules") {
       print_rules = true;
     } else {
@@ -190,7 +204,7 @@ int main(int argc, char** argv) {
       rule.condition_care[0] = static_cast<std::uint64_t>(published) & 0x3fffffU;
       rule.condition_value[0] = rule.condition_care[0] & 0x155555U;
       rule.action = static_cast<std::uint16_t>(published % 7);
-      rule.prediction = 100.0;
+      rule.prediction = rule_prediction;
       rule.prediction_error = 1.0;
       rule.fitness = 0.5;
       rule.numerosity = 1;

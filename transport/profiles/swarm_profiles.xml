@@ -9,6 +9,9 @@
                                    and UDPv4 restricted to 127.0.0.1, discovery
                                    by unicast to 127.0.0.1 (runs outside a
                                    private network namespace)
+       swarm.participant.loopback.udp  as .loopback without shared memory:
+                                   every byte goes through the loopback
+                                   interface (packet captures, qemu-user)
        swarm.participant.udp       UDPv4 only, no shared memory (robots in
                                    separate network namespaces on one host)
      Participants announce themselves every second and are dropped 3 s after
@@ -61,6 +64,26 @@
         </builtin>
         <userTransports>
           <transport_id>swarm.shm</transport_id>
+          <transport_id>swarm.udp.loopback</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+
+    <participant profile_name="swarm.participant.loopback.udp">
+      <rtps>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>3</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+          </discovery_config>
+          <initialPeersList>
+            <locator>
+              <udpv4><address>127.0.0.1</address></udpv4>
+            </locator>
+          </initialPeersList>
+        </builtin>
+        <userTransports>
           <transport_id>swarm.udp.loopback</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>

@@ -5,9 +5,18 @@
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
+#include <algorithm>
+#include <array>
+#include <atomic>
 #include <charconv>
+#include <fastdds/dds/log/Log.hpp>
+#include <filesystem>
+#include <fstream>
 #include <memory>
+#include <mutex>
 #include <optional>
+#include <string_view>
+#include <vector>
 
 namespace swarm::transport {
 
@@ -82,6 +91,174 @@ bool use_discovery_server(dds::DomainParticipantQos& qos, const std::string& add
   discovery.m_DiscoveryServers.push_back(server);
   qos.wire_protocol().builtin.initialPeersList.clear();
   return true;
+}
+
+// ---- DDS Security ----------------------------------------------------------
+
+SecurityFiles security_files_in(const std::string& directory) {
+  const std::filesystem::path folder(directory);
+  SecurityFiles files;
+  files.identity_ca = (folder / "identity_ca.pem").string();
+  files.certificate = (folder / "cert.pem").string();
+  files.private_key = (folder / "key.pem").string();
+  files.permissions_ca = (folder / "permissions_ca.pem").string();
+  files.governance = (folder / "governance.p7s").string();
+  files.permissions = (folder / "permissions.p7s").string();
+  return files;
+}
+
+namespace {
+
+struct SecurityFileField {
+  const char* name;
+  const std::string SecurityFiles::*path;
+};
+
+constexpr std::array<SecurityFileField, 6> kSecurityFileFields{{
+    {"identity_ca", &SecurityFiles::identity_ca},
+    {"certificate", &SecurityFiles::certificate},
+    {"private_key", &SecurityFiles::private_key},
+    {"permissions_ca", &SecurityFiles::permissions_ca},
+    {"governance", &SecurityFiles::governance},
+    {"permissions", &SecurityFiles::permissions},
+}};
+
+std::string file_uri(const std::string& path) {
+  std::error_code error;
+  const auto absolute = std::filesystem::absolute(path, error);
+  std::string uri = "file://";
+  uri.append(error ? path : absolute.string());
+  return uri;
+}
+
+}  // namespace
+
+std::string validate(const SecurityFiles& files) {
+  if (!files.enabled())
+    return {};
+  for (const auto& field : kSecurityFileFields) {
+    const std::string& path = files.*field.path;
+    std::string where = "security.";
+    where.append(field.name);
+    if (path.empty())
+      return where + ": required when security is on (scripts/make-swarm-security.sh makes it)";
+    std::error_code error;
+    if (!std::filesystem::is_regular_file(path, error))
+      return where + ": no such file: " + path;
+    if (!std::ifstream(path))
+      return where + ": cannot read " + path;
+  }
+  return {};
+}
+
+void enable_security(dds::DomainParticipantQos& qos, const SecurityFiles& files) {
+  auto& properties = qos.properties().properties();
+  const auto set = [&properties](const std::string& name, const std::string& value) {
+    for (auto& property : properties) {
+      if (property.name() == name) {
+        property.value(value);
+        return;
+      }
+    }
+    properties.emplace_back(name, value);
+  };
+  const std::string auth = "dds.sec.auth.builtin.PKI-DH.";
+  const std::string access = "dds.sec.access.builtin.Access-Permissions.";
+  set("dds.sec.auth.plugin", "builtin.PKI-DH");
+  set(auth + "identity_ca", file_uri(files.identity_ca));
+  set(auth + "identity_certificate", file_uri(files.certificate));
+  set(auth + "private_key", file_uri(files.private_key));
+  set("dds.sec.access.plugin", "builtin.Access-Permissions");
+  set(access + "permissions_ca", file_uri(files.permissions_ca));
+  set(access + "governance", file_uri(files.governance));
+  set(access + "permissions", file_uri(files.permissions));
+  set("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+}
+
+bool has_security(const dds::DomainParticipantQos& qos) {
+  for (const auto& property : qos.properties().properties()) {
+    if (property.name() == "dds.sec.auth.plugin")
+      return true;
+  }
+  return false;
+}
+
+namespace {
+
+// What DdsLogCapture collects, shared by the capture objects and the
+// consumer that Fast DDS's log owns (should something clear the log's
+// consumers later, captures see nothing instead of a deleted consumer).
+struct SecurityLogState {
+  std::atomic<int> active{0};
+  std::mutex mutex;
+  std::vector<std::string> messages;
+};
+
+class SecurityLogConsumer final : public dds::LogConsumer {
+ public:
+  explicit SecurityLogConsumer(std::shared_ptr<SecurityLogState> state)
+      : state_(std::move(state)) {}
+  void Consume(const dds::Log::Entry& entry) override {
+    if (state_->active.load() == 0)
+      return;
+    const std::string_view category(entry.context.category != nullptr ? entry.context.category
+                                                                      : "");
+    if (category.find("SECURITY") == std::string_view::npos)
+      return;
+    const std::lock_guard<std::mutex> lock(state_->mutex);
+    if (state_->messages.size() < 64)
+      state_->messages.push_back(entry.message);
+  }
+
+ private:
+  std::shared_ptr<SecurityLogState> state_;
+};
+
+SecurityLogState& security_log_state() {
+  static const std::shared_ptr<SecurityLogState> state = [] {
+    auto shared = std::make_shared<SecurityLogState>();
+    dds::Log::RegisterConsumer(std::make_unique<SecurityLogConsumer>(shared));
+    return shared;
+  }();
+  return *state;
+}
+
+}  // namespace
+
+DdsLogCapture::DdsLogCapture() {
+  SecurityLogState& state = security_log_state();
+  const std::lock_guard<std::mutex> lock(state.mutex);
+  if (state.active.fetch_add(1) == 0)
+    state.messages.clear();
+}
+
+DdsLogCapture::~DdsLogCapture() {
+  security_log_state().active.fetch_sub(1);
+}
+
+std::string DdsLogCapture::security_messages(std::size_t limit) const {
+  dds::Log::Flush();
+  SecurityLogState& state = security_log_state();
+  std::string text;
+  const std::lock_guard<std::mutex> lock(state.mutex);
+  std::vector<std::string_view> seen;
+  for (const auto& message : state.messages) {
+    std::string_view line(message);
+    while (!line.empty() && (line.back() == '\n' || line.back() == ' '))
+      line.remove_suffix(1);
+    if (line.empty() || std::find(seen.begin(), seen.end(), line) != seen.end())
+      continue;
+    seen.push_back(line);
+    if (!text.empty())
+      text.append("; ");
+    text.append(line);
+    if (text.size() >= limit) {
+      text.resize(limit);
+      text.append("...");
+      break;
+    }
+  }
+  return text;
 }
 
 }  // namespace swarm::transport

@@ -15,6 +15,7 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -37,6 +38,12 @@ constexpr double kStateRepeatPeriodS = 0.5;
 
 double monotonic_seconds() noexcept {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// A writer's handle, or nil for a listener's writers that do not exist (no
+// received sample has the nil handle).
+dds::InstanceHandle_t own_handle(const dds::DataWriter* writer) {
+  return writer != nullptr ? writer->get_instance_handle() : dds::HANDLE_NIL;
 }
 
 template <typename Counter>
@@ -75,7 +82,7 @@ std::string validate(const SwarmNodeConfig& config) {
     return "poll_period: must be 100 us .. 1 s";
   if (config.rule_limits.condition_length == 0 || config.rule_limits.actions == 0)
     return "rule_limits: condition_length and actions must be positive";
-  return {};
+  return validate(config.security);
 }
 
 struct SwarmNode::Implementation {
@@ -210,9 +217,32 @@ std::string SwarmNode::Implementation::build() {
   participant_qos.name("swarm robot " + std::to_string(config.robot_id));
   if (!config.discovery_server.empty())
     use_discovery_server(participant_qos, config.discovery_server);  // validated above
+  const bool secure = config.security.enabled();
+  if (secure)
+    enable_security(participant_qos, config.security);  // validated above
+  // Why the security plugins refuse an identity or a document is only in
+  // Fast DDS's log.
+  std::optional<DdsLogCapture> security_log;
+  if (secure)
+    security_log.emplace();
+  const auto refused = [&](std::string what) {
+    if (!secure)
+      return what;
+    // OpenSSL's verdict first (Fast DDS logs some refusals, an expired
+    // certificate among them, with no reason), then Fast DDS's.
+    std::string reason = check_security_files(config.security);
+    const std::string logged = security_log->security_messages();
+    if (!logged.empty())
+      reason.append(reason.empty() ? logged : "; " + logged);
+    what.append(reason.empty() ? " (security is on: check the identity, governance and permissions)"
+                               : ": " + reason);
+    return what;
+  };
   participant = factory->create_participant(config.domain_id, participant_qos);
-  if (participant == nullptr)
-    return "cannot create the DDS participant (domain " + std::to_string(config.domain_id) + ")";
+  if (participant == nullptr) {
+    return refused("cannot create the DDS participant (domain " + std::to_string(config.domain_id) +
+                   ")");
+  }
 
   dds::TypeSupport rule_type(new msg::SharedRulePubSubType());
   dds::TypeSupport leader_type(new msg::LeaderEstimatePubSubType());
@@ -227,17 +257,18 @@ std::string SwarmNode::Implementation::build() {
   auto* state_topic = participant->create_topic(std::string(kStateTopic),
                                                 state_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
   if (rules_topic == nullptr || leader_topic == nullptr || state_topic == nullptr)
-    return "cannot create the swarm's topics";
+    return refused("cannot create the swarm's topics");
 
   // The swarm's name is the partition of every publisher and subscriber.
   dds::PublisherQos publisher_qos = dds::PUBLISHER_QOS_DEFAULT;
   publisher_qos.partition().push_back(config.partition.c_str());
   dds::SubscriberQos subscriber_qos = dds::SUBSCRIBER_QOS_DEFAULT;
   subscriber_qos.partition().push_back(config.partition.c_str());
-  publisher = participant->create_publisher(publisher_qos);
+  if (!config.listen_only)
+    publisher = participant->create_publisher(publisher_qos);
   subscriber = participant->create_subscriber(subscriber_qos);
-  if (publisher == nullptr || subscriber == nullptr)
-    return "cannot create the publisher and subscriber";
+  if ((publisher == nullptr && !config.listen_only) || subscriber == nullptr)
+    return refused("cannot create the publisher and subscriber");
 
   const auto make_writer = [&](dds::Topic* topic, std::string_view name) -> dds::DataWriter* {
     dds::DataWriterQos qos;
@@ -255,16 +286,37 @@ std::string SwarmNode::Implementation::build() {
     }
     return subscriber->create_datareader(topic, qos);
   };
-  rules_writer = make_writer(rules_topic, kRulesTopic);
-  leader_writer = make_writer(leader_topic, kLeaderTopic);
-  state_writer = make_writer(state_topic, kStateTopic);
+  const auto has_profile = [&](std::string_view name) {
+    dds::DataReaderQos reader_qos;
+    dds::DataWriterQos writer_qos;
+    return subscriber->get_datareader_qos_from_profile(std::string(name), reader_qos) ==
+               ReturnCode_t::RETCODE_OK &&
+           (publisher == nullptr || publisher->get_datawriter_qos_from_profile(
+                                        std::string(name), writer_qos) == ReturnCode_t::RETCODE_OK);
+  };
+  if (!has_profile(kRulesTopic) || !has_profile(kLeaderTopic) || !has_profile(kStateTopic)) {
+    return "cannot create the writers and readers: the profiles file needs data_writer and "
+           "data_reader profiles named swarm/rules, swarm/leader and swarm/state";
+  }
+  if (!config.listen_only) {
+    rules_writer = make_writer(rules_topic, kRulesTopic);
+    leader_writer = make_writer(leader_topic, kLeaderTopic);
+    state_writer = make_writer(state_topic, kStateTopic);
+    if (rules_writer == nullptr || leader_writer == nullptr || state_writer == nullptr) {
+      return refused(
+          "cannot create the writers of swarm/rules, swarm/leader and swarm/state "
+          "(partition '" +
+          config.partition + "')");
+    }
+  }
   rules_reader = make_reader(rules_topic, kRulesTopic);
   leader_reader = make_reader(leader_topic, kLeaderTopic);
   state_reader = make_reader(state_topic, kStateTopic);
-  if (rules_writer == nullptr || leader_writer == nullptr || state_writer == nullptr ||
-      rules_reader == nullptr || leader_reader == nullptr || state_reader == nullptr) {
-    return "cannot create the writers and readers: the profiles file needs data_writer and "
-           "data_reader profiles named swarm/rules, swarm/leader and swarm/state";
+  if (rules_reader == nullptr || leader_reader == nullptr || state_reader == nullptr) {
+    return refused(
+        "cannot create the readers of swarm/rules, swarm/leader and swarm/state "
+        "(partition '" +
+        config.partition + "')");
   }
   thread = std::thread([this] { run(); });
   return {};
@@ -305,7 +357,7 @@ void SwarmNode::Implementation::run() {
 void SwarmNode::Implementation::take_rules(double /*now*/) {
   msg::SharedRule sample;
   dds::SampleInfo info;
-  const auto own = rules_writer->get_instance_handle();
+  const auto own = own_handle(rules_writer);
   while (rules_reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
     if (!info.valid_data || info.publication_handle == own)
       continue;  // instance news, or this robot's own rule coming back
@@ -350,7 +402,7 @@ void SwarmNode::Implementation::count_sequence_gap(std::uint16_t origin,
 void SwarmNode::Implementation::take_estimates() {
   msg::LeaderEstimate sample;
   dds::SampleInfo info;
-  const auto own = leader_writer->get_instance_handle();
+  const auto own = own_handle(leader_writer);
   while (leader_reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
     if (!info.valid_data || info.publication_handle == own)
       continue;
@@ -369,7 +421,7 @@ void SwarmNode::Implementation::take_estimates() {
 void SwarmNode::Implementation::take_states(double now) {
   msg::RobotState sample;
   dds::SampleInfo info;
-  const auto own = state_writer->get_instance_handle();
+  const auto own = own_handle(state_writer);
   while (state_reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
     if (info.publication_handle == own)
       continue;
@@ -428,6 +480,8 @@ void SwarmNode::Implementation::follow_statuses() {
 }
 
 void SwarmNode::Implementation::write_outgoing(double now) {
+  if (config.listen_only)
+    return;  // no writers; publish_* refused everything
   core::SharedRule rule;
   msg::SharedRule rule_sample;
   while (out_rules.try_pop(rule)) {
@@ -453,8 +507,6 @@ void SwarmNode::Implementation::write_outgoing(double now) {
     have_state = true;
     fresh_state = true;
   }
-  if (config.listen_only)
-    return;
   if (!have_state) {
     // Before the control loop's first state: announce the robot anyway.
     last_state.robot = config.robot_id;

@@ -177,7 +177,31 @@ struct NetworkOptions {
   std::string profiles = SWARM_DEFAULT_PROFILES_FILE;
   std::string participant_profile = "swarm.participant.loopback";
   std::string discovery_server;
+  std::string security;  // an identity folder (scripts/make-swarm-security.sh), "" for none
 };
+
+// While --security is on: the Fast DDS log's security entries, for the
+// reason of a refusal.
+std::optional<swarm::transport::DdsLogCapture>& security_log() {
+  static std::optional<swarm::transport::DdsLogCapture> capture;
+  return capture;
+}
+
+// `what`, and with --security why the plugins refused: OpenSSL's verdict on
+// the identity folder, then Fast DDS's log.
+std::string refused(const NetworkOptions& network, std::string what) {
+  if (network.security.empty())
+    return what;
+  std::string reason =
+      swarm::transport::check_security_files(swarm::transport::security_files_in(network.security));
+  if (security_log()) {
+    const std::string logged = security_log()->security_messages();
+    if (!logged.empty())
+      reason.append(reason.empty() ? logged : "; " + logged);
+  }
+  what.append(reason.empty() ? " (--security is on: check the identity folder)" : ": " + reason);
+  return what;
+}
 
 struct EchoOptions {
   std::string topic;
@@ -201,6 +225,8 @@ SwarmNodeConfig node_config(const NetworkOptions& network) {
   config.participant_profile = network.participant_profile;
   config.discovery_server = network.discovery_server;
   config.listen_only = true;
+  if (!network.security.empty())
+    config.security = swarm::transport::security_files_in(network.security);
   return config;
 }
 
@@ -452,11 +478,17 @@ Outcome create_participant(const NetworkOptions& network, const std::string& nam
   qos.name(name);
   if (!network.discovery_server.empty())
     swarm::transport::use_discovery_server(qos, network.discovery_server);  // checked by the flag
+  if (!network.security.empty()) {
+    if (!security_log())
+      security_log().emplace();
+    swarm::transport::enable_security(qos, swarm::transport::security_files_in(network.security));
+  }
   auto* factory = dds::DomainParticipantFactory::get_instance();
   out.participant = factory->create_participant(network.domain, qos);
-  if (out.participant == nullptr)
-    return {kExitFailure,
-            "cannot create the DDS participant (domain " + std::to_string(network.domain) + ")"};
+  if (out.participant == nullptr) {
+    return {kExitFailure, refused(network, "cannot create the DDS participant (domain " +
+                                               std::to_string(network.domain) + ")")};
+  }
   return {};
 }
 
@@ -483,7 +515,8 @@ Outcome create_reader(const NetworkOptions& network, const std::string& topic_na
   subscriber_qos.partition().push_back(network.partition.c_str());
   auto* subscriber = participant->create_subscriber(subscriber_qos);
   if (topic == nullptr || subscriber == nullptr)
-    return {kExitFailure, "cannot create the topic " + topic_name + " and its subscriber"};
+    return {kExitFailure,
+            refused(network, "cannot create the topic " + topic_name + " and its subscriber")};
   dds::DataReaderQos reader_qos;
   if (subscriber->get_datareader_qos_from_profile(topic_name, reader_qos) !=
       ReturnCode_t::RETCODE_OK) {
@@ -494,7 +527,7 @@ Outcome create_reader(const NetworkOptions& network, const std::string& topic_na
                                              dds::StatusMask::subscription_matched()
                                                  << dds::StatusMask::liveliness_changed());
   if (out.reader == nullptr)
-    return {kExitFailure, "cannot create the reader of " + topic_name};
+    return {kExitFailure, refused(network, "cannot create the reader of " + topic_name)};
   return {};
 }
 
@@ -1121,7 +1154,7 @@ Outcome create_writers(const NetworkOptions& network, RogueParticipant& out) {
   publisher_qos.partition().push_back(network.partition.c_str());
   auto* publisher = participant->create_publisher(publisher_qos);
   if (publisher == nullptr)
-    return {kExitFailure, "cannot create the publisher"};
+    return {kExitFailure, refused(network, "cannot create the publisher")};
   const auto make_writer = [&](std::string_view topic_name, const dds::TypeSupport& type,
                                dds::DataWriter*& writer) -> Outcome {
     const std::string name(topic_name);
@@ -1129,7 +1162,7 @@ Outcome create_writers(const NetworkOptions& network, RogueParticipant& out) {
       return {kExitFailure, "cannot register the type of " + name};
     auto* topic = participant->create_topic(name, type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
     if (topic == nullptr)
-      return {kExitFailure, "cannot create the topic " + name};
+      return {kExitFailure, refused(network, "cannot create the topic " + name)};
     dds::DataWriterQos qos;
     if (publisher->get_datawriter_qos_from_profile(name, qos) != ReturnCode_t::RETCODE_OK)
       return {kExitBadInput,
@@ -1144,7 +1177,7 @@ Outcome create_writers(const NetworkOptions& network, RogueParticipant& out) {
         std::min(qos.resource_limits().allocated_samples, qos.resource_limits().max_samples);
     writer = publisher->create_datawriter(topic, qos);
     if (writer == nullptr)
-      return {kExitFailure, "cannot create the writer of " + name};
+      return {kExitFailure, refused(network, "cannot create the writer of " + name)};
     return {};
   };
   if (Outcome made = make_writer(swarm::transport::kRulesTopic,
@@ -1323,6 +1356,12 @@ void add_network_options(CLI::App* command, NetworkOptions& o) {
                    ? std::string()
                    : std::string("expected IPv4 ADDRESS:PORT");
       });
+  command
+      ->add_option("--security", o.security,
+                   "DDS Security with the identity folder DIR (scripts/make-swarm-security.sh: "
+                   "identity_ca.pem, cert.pem, key.pem, permissions_ca.pem, governance.p7s, "
+                   "permissions.p7s); a monitor identity for echo/members")
+      ->check(CLI::ExistingDirectory);
 }
 
 }  // namespace

@@ -72,6 +72,22 @@ struct SensorSection {
       evenly_spaced_angles_rad(drivers::RangeSensorArrayConfig{}.sensor_count);
 };
 
+// dds.security: DDS Security with this robot's identity (issue #10;
+// scripts/make-swarm-security.sh makes the files). Paths are relative to the
+// config file's folder. `directory` names an identity folder holding the
+// six files under their standard names (identity_ca.pem, cert.pem, key.pem,
+// permissions_ca.pem, governance.p7s, permissions.p7s); a file key given
+// too overrides its file. While enabled every file must exist.
+struct DdsSecuritySection {
+  bool enabled = false;        // dds.security.enabled (default true when the section is given)
+  std::string identity_ca;     // dds.security.identity_ca
+  std::string certificate;     // dds.security.certificate
+  std::string private_key;     // dds.security.private_key
+  std::string permissions_ca;  // dds.security.permissions_ca
+  std::string governance;      // dds.security.governance
+  std::string permissions;     // dds.security.permissions
+};
+
 struct DdsSection {
   bool enabled = true;              // dds.enabled
   std::uint32_t domain = 0;         // dds.domain: 0..232
@@ -79,6 +95,7 @@ struct DdsSection {
   std::string profiles_file;        // dds.profiles_file: required and must exist while enabled
   std::string participant_profile = "swarm.participant";  // dds.participant_profile
   std::string discovery_server;  // dds.discovery_server: "" or ADDRESS:PORT
+  DdsSecuritySection security;   // dds.security
 };
 
 enum class ClockSource : std::uint8_t {

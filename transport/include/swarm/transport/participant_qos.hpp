@@ -4,6 +4,7 @@
 // private network namespace (ENGINEERING.md, "Network safety").
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <string>
@@ -33,5 +34,62 @@ bool is_discovery_server_address(const std::string& address);
 // other discovery peers; false (and `qos` unchanged) if it is malformed.
 bool use_discovery_server(eprosima::fastdds::dds::DomainParticipantQos& qos,
                           const std::string& address);
+
+// ---- DDS Security (issue #10) ---------------------------------------------
+// The files of one participant's identity for the Fast DDS security plugins:
+// authentication builtin.PKI-DH, access control builtin.Access-Permissions
+// and cryptography builtin.AES-GCM-GMAC. scripts/make-swarm-security.sh
+// makes them, one folder per robot. All empty: security off.
+struct SecurityFiles {
+  std::string identity_ca;     // PEM certificate of the authority that signs identities
+  std::string certificate;     // this participant's PEM identity certificate
+  std::string private_key;     // its PEM private key (unencrypted: keep the file 0600)
+  std::string permissions_ca;  // PEM certificate of the authority that signs the documents
+  std::string governance;      // the swarm's signed (S/MIME) governance document
+  std::string permissions;     // this participant's signed permissions document
+
+  [[nodiscard]] bool enabled() const noexcept {
+    return !identity_ca.empty() || !certificate.empty() || !private_key.empty() ||
+           !permissions_ca.empty() || !governance.empty() || !permissions.empty();
+  }
+};
+
+// The standard file names in one identity folder: identity_ca.pem,
+// cert.pem, key.pem, permissions_ca.pem, governance.p7s, permissions.p7s.
+SecurityFiles security_files_in(const std::string& directory);
+
+// Empty if `files` is off (all empty) or every file is named and is a
+// readable regular file; else what is wrong, naming the field and path.
+std::string validate(const SecurityFiles& files);
+
+// Empty if OpenSSL finds nothing wrong with `files` (or they are off); else
+// why the security plugins refuse them, naming the field: the certificate
+// is expired, not yet valid or not issued by identity_ca's authority, the
+// key is not the certificate's, or a document is not signed by
+// permissions_ca's. (What is inside the documents is Fast DDS's to judge:
+// its refusal reasons are in its log, see DdsLogCapture.)
+std::string check_security_files(const SecurityFiles& files);
+
+// Sets the participant properties that enable the three plugins with
+// `files` (absolute file:// URIs). `files` must be valid and enabled.
+void enable_security(eprosima::fastdds::dds::DomainParticipantQos& qos, const SecurityFiles& files);
+
+// True if `qos` has the security plugins enabled.
+bool has_security(const eprosima::fastdds::dds::DomainParticipantQos& qos);
+
+// Collects the Fast DDS log's entries of the security plugins while it lives:
+// creating a secure participant reports why an identity or a document is
+// refused only there. The first capture adds a consumer to Fast DDS's log
+// for the rest of the process (the other consumers stay); captures may
+// overlap (each sees every entry of its lifetime). Not for the control loop.
+class DdsLogCapture {
+ public:
+  DdsLogCapture();
+  ~DdsLogCapture();
+  DdsLogCapture(const DdsLogCapture&) = delete;
+  DdsLogCapture& operator=(const DdsLogCapture&) = delete;
+  // The captured security entries ("; "-separated, at most `limit` characters).
+  [[nodiscard]] std::string security_messages(std::size_t limit = 600) const;
+};
 
 }  // namespace swarm::transport

@@ -24,6 +24,7 @@
 
 #include "swarm/core/leader_estimate.hpp"
 #include "swarm/core/shared_rule.hpp"
+#include "swarm/transport/participant_qos.hpp"
 #include "swarm/transport/rule_validation.hpp"
 #include "swarm/transport/sample_conversion.hpp"
 
@@ -45,9 +46,13 @@ struct SwarmNodeConfig {
   std::size_t queue_depth = 256;                // each of the five queues
   double member_timeout_s = 3.0;                // a robot unheard on swarm/state this long leaves
   std::chrono::microseconds poll_period{1000};  // the communication thread's longest wait
-  // A listener (a tool such as swarm_dds): reads the swarm, writes nothing,
+  // A listener (a tool such as swarm_dds): reads the swarm, has no writers,
   // and so is no member; its publish_* calls return false.
   bool listen_only = false;
+  // DDS Security (authentication, access control, encryption) with this
+  // participant's identity; all empty: off. The domain and partition must
+  // be the ones its permissions grant.
+  SecurityFiles security;
 };
 
 // Empty if usable, else what is wrong (naming the field).

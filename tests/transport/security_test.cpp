@@ -1,0 +1,256 @@
+// DDS Security in transport (issue #10): SecurityFiles (the standard names
+// of an identity folder, validation naming the field, the Fast DDS
+// properties it sets), check_security_files' verdicts on identities made
+// by scripts/make-swarm-security.sh (valid, expired, not yet valid, another
+// authority's, a key that is not the certificate's, documents signed by
+// another authority), and SwarmNode with security: two robots exchange a
+// rule in one process, an expired identity or another swarm's permissions
+// are refused with the reason, and the control-loop side still allocates
+// nothing.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+
+#include "allocation_counter.hpp"
+#include "swarm/transport/participant_qos.hpp"
+#include "swarm/transport/swarm_node.hpp"
+
+namespace swarm::transport {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+constexpr std::uint32_t kSecureDomain = 58;
+const std::string kSwarm = "secure-test";
+
+// The material, made once for the suite by the project's script.
+class SecurityMaterial : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = fs::temp_directory_path() / ("transport-security-" + std::to_string(::getpid()));
+    fs::remove_all(root_);
+    fs::create_directories(root_);
+    const std::string script = SWARM_MAKE_SWARM_SECURITY;
+    const std::string quiet = " > " + (root_ / "script.log").string() + " 2>&1";
+    const std::string swarm = (root_ / "swarm").string();
+    const std::string foreign = (root_ / "foreign").string();
+    made_ =
+        std::system((script + " init --out " + swarm + " --swarm " + kSwarm + " --robots 2 " +
+                     "--domain " + std::to_string(kSecureDomain) + quiet)
+                        .c_str()) == 0 &&
+        std::system((script + " robot --out " + swarm +
+                     " --robot 3 --not-before 2020-01-01 --not-after 2020-01-02" + quiet)
+                        .c_str()) == 0 &&
+        std::system((script + " robot --out " + swarm +
+                     " --robot 4 --not-before '2100-01-01' --not-after '2100-01-02'" + quiet)
+                        .c_str()) == 0 &&
+        std::system((script + " robot --out " + swarm + " --robot 5 --swarm other-swarm" + quiet)
+                        .c_str()) == 0 &&
+        std::system((script + " init --out " + foreign + " --swarm " + kSwarm + " --robots 1 " +
+                     "--domain " + std::to_string(kSecureDomain) + quiet)
+                        .c_str()) == 0;
+  }
+  static void TearDownTestSuite() {
+    std::error_code error;
+    fs::remove_all(root_, error);
+  }
+  void SetUp() override { ASSERT_TRUE(made_) << "make-swarm-security.sh failed: see its log"; }
+
+  static std::string identity(const std::string& authority, const std::string& name) {
+    return (root_ / authority / name).string();
+  }
+  // A copy of `name`'s folder with `file` replaced by `replacement`.
+  static std::string altered(const std::string& name, const std::string& file,
+                             const std::string& replacement) {
+    const fs::path copy = root_ / ("altered-" + name + "-" + file);
+    fs::remove_all(copy);
+    fs::copy(root_ / "swarm" / name, copy);
+    fs::copy_file(replacement, copy / file, fs::copy_options::overwrite_existing);
+    return copy.string();
+  }
+
+  static SwarmNodeConfig node_config(std::uint16_t robot, const std::string& folder) {
+    SwarmNodeConfig config;
+    config.robot_id = robot;
+    config.domain_id = kSecureDomain;
+    config.partition = kSwarm;
+    config.profiles_file = SWARM_PROFILES_FILE;
+    config.rule_limits.condition_length = 22;
+    config.rule_limits.actions = 7;
+    config.security = security_files_in(folder);
+    return config;
+  }
+
+  static inline fs::path root_;
+  static inline bool made_ = false;
+};
+
+TEST(SecurityFiles, StandardNamesOfAnIdentityFolder) {
+  const SecurityFiles files = security_files_in("/etc/swarm/robot-3");
+  EXPECT_EQ(files.identity_ca, "/etc/swarm/robot-3/identity_ca.pem");
+  EXPECT_EQ(files.certificate, "/etc/swarm/robot-3/cert.pem");
+  EXPECT_EQ(files.private_key, "/etc/swarm/robot-3/key.pem");
+  EXPECT_EQ(files.permissions_ca, "/etc/swarm/robot-3/permissions_ca.pem");
+  EXPECT_EQ(files.governance, "/etc/swarm/robot-3/governance.p7s");
+  EXPECT_EQ(files.permissions, "/etc/swarm/robot-3/permissions.p7s");
+  EXPECT_TRUE(files.enabled());
+  EXPECT_FALSE(SecurityFiles{}.enabled());
+}
+
+TEST(SecurityFiles, ValidationNamesTheFieldAndPath) {
+  EXPECT_EQ(validate(SecurityFiles{}), "");  // off
+  SecurityFiles partial;
+  partial.certificate = "/no/such/cert.pem";
+  EXPECT_EQ(validate(partial),
+            "security.identity_ca: required when security is on (scripts/make-swarm-security.sh "
+            "makes it)");
+  const SecurityFiles missing = security_files_in("/no/such/folder");
+  EXPECT_EQ(validate(missing),
+            "security.identity_ca: no such file: /no/such/folder/identity_ca.pem");
+  SwarmNodeConfig config;
+  config.profiles_file = SWARM_PROFILES_FILE;
+  config.security = missing;
+  EXPECT_EQ(validate(config), validate(missing));
+  EXPECT_FALSE(SwarmNode::create(config));
+}
+
+TEST_F(SecurityMaterial, EnablingSetsThePluginsWithAbsoluteFileUris) {
+  eprosima::fastdds::dds::DomainParticipantQos qos;
+  EXPECT_FALSE(has_security(qos));
+  const std::string folder = identity("swarm", "robot-1");
+  enable_security(qos, security_files_in(folder));
+  EXPECT_TRUE(has_security(qos));
+  const auto value = [&](const std::string& name) -> std::string {
+    for (const auto& property : qos.properties().properties()) {
+      if (property.name() == name)
+        return property.value();
+    }
+    return "<absent>";
+  };
+  EXPECT_EQ(value("dds.sec.auth.plugin"), "builtin.PKI-DH");
+  EXPECT_EQ(value("dds.sec.access.plugin"), "builtin.Access-Permissions");
+  EXPECT_EQ(value("dds.sec.crypto.plugin"), "builtin.AES-GCM-GMAC");
+  EXPECT_EQ(value("dds.sec.auth.builtin.PKI-DH.identity_certificate"),
+            "file://" + folder + "/cert.pem");
+  EXPECT_EQ(value("dds.sec.auth.builtin.PKI-DH.private_key"), "file://" + folder + "/key.pem");
+  EXPECT_EQ(value("dds.sec.access.builtin.Access-Permissions.governance"),
+            "file://" + folder + "/governance.p7s");
+  // Enabling twice replaces, never duplicates.
+  const auto count = qos.properties().properties().size();
+  enable_security(qos, security_files_in(folder));
+  EXPECT_EQ(qos.properties().properties().size(), count);
+}
+
+TEST_F(SecurityMaterial, CheckFindsNothingWrongWithAValidIdentity) {
+  EXPECT_EQ(check_security_files(security_files_in(identity("swarm", "robot-1"))), "");
+  EXPECT_EQ(check_security_files(security_files_in(identity("swarm", "monitor"))), "");
+  EXPECT_EQ(check_security_files(SecurityFiles{}), "");
+}
+
+TEST_F(SecurityMaterial, CheckNamesWhatIsWrong) {
+  const auto verdict = [](const std::string& folder) {
+    return check_security_files(security_files_in(folder));
+  };
+  EXPECT_NE(verdict(identity("swarm", "robot-3"))
+                .find("certificate has expired (not after "
+                      "2020-01-02 00:00:00 UTC)"),
+            std::string::npos);
+  EXPECT_NE(verdict(identity("swarm", "robot-4")).find("certificate is not yet valid"),
+            std::string::npos);
+  const std::string foreign_cert =
+      altered("robot-1", "cert.pem", identity("foreign", "robot-1") + "/cert.pem");
+  EXPECT_NE(verdict(foreign_cert).find("not issued by security.identity_ca's authority"),
+            std::string::npos)
+      << verdict(foreign_cert);
+  const std::string wrong_key =
+      altered("robot-1", "key.pem", identity("swarm", "robot-2") + "/key.pem");
+  EXPECT_NE(verdict(wrong_key).find("security.private_key: "), std::string::npos);
+  EXPECT_NE(verdict(wrong_key).find("is not the key of"), std::string::npos);
+  const std::string foreign_governance =
+      altered("robot-1", "governance.p7s", identity("foreign", "robot-1") + "/governance.p7s");
+  EXPECT_NE(verdict(foreign_governance)
+                .find("security.governance: " + foreign_governance +
+                      "/governance.p7s is not signed by security.permissions_ca's authority"),
+            std::string::npos)
+      << verdict(foreign_governance);
+  const std::string not_a_certificate =
+      altered("robot-1", "identity_ca.pem", identity("swarm", "robot-1") + "/permissions.xml");
+  EXPECT_NE(verdict(not_a_certificate).find("security.identity_ca: "), std::string::npos);
+  EXPECT_NE(verdict(not_a_certificate).find("is not a PEM certificate"), std::string::npos);
+}
+
+TEST_F(SecurityMaterial, TwoRobotsExchangeARuleOverDdsSecurity) {
+  auto first = SwarmNode::create(node_config(1, identity("swarm", "robot-1")));
+  ASSERT_TRUE(first) << first.error;
+  auto second = SwarmNode::create(node_config(2, identity("swarm", "robot-2")));
+  ASSERT_TRUE(second) << second.error;
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  while (!first.node->members().contains(2) || !second.node->members().contains(1)) {
+    ASSERT_LT(std::chrono::steady_clock::now(), deadline) << "the robots never met";
+    std::this_thread::sleep_for(10ms);
+  }
+  core::SharedRule rule;
+  rule.condition_length = 22;
+  rule.condition_care[0] = 0x3U;
+  rule.condition_value[0] = 0x1U;
+  rule.action = 4;
+  rule.prediction = 321.0;
+  rule.prediction_error = 2.0;
+  rule.fitness = 0.75;
+  rule.numerosity = 1;
+  rule.experience = 40;
+  core::SharedRule received;
+  bool taken = false;
+  {
+    // The control-loop side allocates nothing with security on either.
+    const long before = swarm::testing::heap_operations_on_this_thread();
+    ASSERT_TRUE(first.node->publish_rule(rule));
+    for (int i = 0; i < 3000 && !taken; ++i) {
+      taken = second.node->take_rule(received);
+      if (!taken)
+        std::this_thread::sleep_for(1ms);
+    }
+    EXPECT_EQ(swarm::testing::heap_operations_on_this_thread() - before, 0);
+  }
+  ASSERT_TRUE(taken) << "the rule never arrived";
+  EXPECT_EQ(received.origin_robot, 1);
+  EXPECT_EQ(received.prediction, 321.0);
+  EXPECT_EQ(received.action, 4);
+}
+
+TEST_F(SecurityMaterial, RefusedIdentitiesSayWhy) {
+  const auto expired = SwarmNode::create(node_config(3, identity("swarm", "robot-3")));
+  ASSERT_FALSE(expired);
+  EXPECT_NE(expired.error.find("cannot create the DDS participant"), std::string::npos);
+  EXPECT_NE(expired.error.find("certificate has expired"), std::string::npos) << expired.error;
+  // Permissions for another swarm: the writers of this one are refused.
+  const auto other_swarm = SwarmNode::create(node_config(5, identity("swarm", "robot-5")));
+  ASSERT_FALSE(other_swarm);
+  EXPECT_NE(other_swarm.error.find("cannot create the writers"), std::string::npos)
+      << other_swarm.error;
+  EXPECT_NE(other_swarm.error.find("partition"), std::string::npos) << other_swarm.error;
+  // As a listener it may not even read.
+  SwarmNodeConfig listener = node_config(5, identity("swarm", "robot-5"));
+  listener.listen_only = true;
+  const auto reader = SwarmNode::create(listener);
+  ASSERT_FALSE(reader);
+  EXPECT_NE(reader.error.find("cannot create the readers"), std::string::npos) << reader.error;
+  // The monitor identity listens; it may not write, and as a listener it has no writers.
+  SwarmNodeConfig monitor = node_config(200, identity("swarm", "monitor"));
+  monitor.listen_only = true;
+  EXPECT_TRUE(SwarmNode::create(monitor));
+  monitor.listen_only = false;
+  const auto writing_monitor = SwarmNode::create(monitor);
+  ASSERT_FALSE(writing_monitor);
+  EXPECT_NE(writing_monitor.error.find("cannot create the writers"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace swarm::transport
