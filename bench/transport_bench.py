@@ -24,6 +24,13 @@ publishing at --rss-rate and, at the same time on another domain, N robots
 with rules off; VmRSS of every process every --rss-interval s, CSV and a
 summary (after warm-up vs end, growth in KiB/min).
 
+--security-compare instead measures rule sharing with DDS Security
+(PKI-DH, Access-Permissions, AES-GCM-GMAC; identities from
+scripts/make-swarm-security.sh) off and on in the same run: for every
+--robots and --rate, --repeats runs per side, alternating, and the medians
+of latency p50/p90/p99/max, the robots' CPU and discovery time with the
+on / off ratios.
+
 Run it inside scripts/in-private-netns.sh (scripts/bench_transport.sh does).
 Output: a table on stdout, one JSON line per configuration (also in
 OUT/results.jsonl), OUT/latency_<config>.csv, OUT/rss_<group>.csv.
@@ -153,7 +160,8 @@ class Robot:
 class Swarm:
     """N robot processes on one domain."""
 
-    def __init__(self, args, n, domain, rate, rules, label, loop_hz, record_latency):
+    def __init__(self, args, n, domain, rate, rules, label, loop_hz, record_latency,
+                 security=None):
         self.robots = []
         self.selector = selectors.DefaultSelector()
         self.label = label
@@ -166,6 +174,8 @@ class Swarm:
                 "--loop-hz", str(loop_hz), "--run-s", "86400",
                 "--wait-members", str(n - 1), "--start-delay-ms", str(args.start_delay_ms),
             ]
+            if security:
+                argv += ["--security", os.path.join(security, f"robot-{robot}")]
             if rate > 0:
                 argv += ["--rules", str(rules), "--rule-period-ms", repr(1000.0 / rate)]
             if record_latency and rate > 0:
@@ -226,14 +236,16 @@ def join_timeout(n):
     return 30.0 + 2.0 * n
 
 
-def run_rules(args, n, rate, domain, label, seconds):
-    """N robots, each publishing rate x seconds rules; the metrics as a dict."""
+def run_rules(args, n, rate, domain, label, seconds, security=None):
+    """N robots, each publishing rate x seconds rules; the metrics as a dict.
+    `security`: a folder from make-swarm-security.sh (robot-K identities), or None."""
     rules = max(1, round(rate * seconds))
-    swarm = Swarm(args, n, domain, rate, rules, label, args.loop_hz, record_latency=True)
+    swarm = Swarm(args, n, domain, rate, rules, label, args.loop_hz, record_latency=True,
+                  security=security)
     result = {"config": label, "robots": n, "rate_per_robot": rate, "seconds": seconds,
               "rules_per_robot": rules, "loop_hz": args.loop_hz, "domain": domain,
               "participant_profile": args.participant_profile, "loadavg_start": loadavg(),
-              "pass": False}
+              "security": bool(security), "pass": False}
     try:
         if not swarm.wait_until(swarm.all_joined, join_timeout(n)):
             result["error"] = "robots did not all see each other within %.0f s" % join_timeout(n)
@@ -527,6 +539,93 @@ def summarize_rss_files(paths, warmup_s):
                          sort_keys=True))
 
 
+def median(values):
+    values = sorted(v for v in values if v is not None)
+    if not values:
+        return None
+    middle = len(values) // 2
+    return values[middle] if len(values) % 2 else (values[middle - 1] + values[middle]) / 2.0
+
+
+def make_security_material(args, robots):
+    """Identities robot-1..robot-N for every benchmark domain, partition "swarm"
+    (swarm_test_robot's default), from scripts/make-swarm-security.sh."""
+    folder = os.path.join(args.out, "security")
+    if os.path.exists(folder):
+        subprocess.run(["rm", "-rf", folder], check=True)
+    subprocess.run([args.make_security, "init", "--out", folder, "--swarm", "swarm",
+                    "--robots", str(robots), "--domain", f"{DOMAINS[0]}-{DOMAINS[-1]}"],
+                   check=True, stdout=subprocess.DEVNULL)
+    return folder
+
+
+def run_security_compare(args, robot_counts, rates, domains, emit):
+    """Security off and on, alternating, --repeats times per (robots, rate)."""
+    material = make_security_material(args, max(robot_counts))
+    summaries = []
+    for n in robot_counts:
+        for rate in rates:
+            runs = {False: [], True: []}
+            for repeat in range(args.repeats):
+                order = (False, True) if repeat % 2 == 0 else (True, False)
+                for secure in order:
+                    label = f"n{n}_r{rate}_security_{'on' if secure else 'off'}_{repeat}"
+                    r = run_rules(args, n, rate, next(domains), label, args.seconds,
+                                  security=material if secure else None)
+                    r["role"] = "security " + ("on" if secure else "off")
+                    emit(r)
+                    runs[secure].append(r)
+
+            def figure(secure, key):
+                if key in ("p50", "p90", "p99", "max", "mean"):
+                    return median([(r.get("latency_us") or {}).get(key) for r in runs[secure]])
+                return median([r.get(key) for r in runs[secure]])
+
+            summary = {"config": f"n{n}_r{rate}_security", "robots": n, "rate_per_robot": rate,
+                       "repeats": args.repeats, "participant_profile": args.participant_profile,
+                       "loop_hz": args.loop_hz, "statistic": "median over repeats"}
+            for secure in (False, True):
+                side = "on" if secure else "off"
+                summary[side] = {
+                    "latency_us": {k: figure(secure, k) for k in ("p50", "p90", "p99", "max")},
+                    "cpu_percent_of_one_core": figure(secure, "cpu_percent_of_one_core"),
+                    "discovery_s": figure(secure, "discovery_s"),
+                    "lost": sum(r.get("lost", 0) for r in runs[secure]),
+                    "errors": [r["error"] for r in runs[secure] if "error" in r],
+                }
+            ratios = {}
+            for key in ("p50", "p99"):
+                off, on = summary["off"]["latency_us"][key], summary["on"]["latency_us"][key]
+                ratios[f"latency_{key}"] = round(on / off, 2) if off and on else None
+            off, on = (summary["off"]["cpu_percent_of_one_core"],
+                       summary["on"]["cpu_percent_of_one_core"])
+            ratios["cpu"] = round(on / off, 2) if off and on else None
+            off, on = summary["off"]["discovery_s"], summary["on"]["discovery_s"]
+            ratios["discovery"] = round(on / off, 2) if off and on else None
+            summary["ratio_on_vs_off"] = ratios
+            emit(summary)
+            summaries.append(summary)
+    print()
+    print("| robots | rules/s per robot | security | p50 ms | p90 ms | p99 ms | max ms "
+          "| CPU % of one core (robots) | discovery s | lost |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for summary in summaries:
+        for side in ("off", "on"):
+            f = summary[side]
+            lat = f["latency_us"]
+            print(f"| {summary['robots']} | {summary['rate_per_robot']} | {side} | "
+                  + " | ".join(fmt(lat[k] / 1000.0 if lat[k] is not None else None, 2)
+                               for k in ("p50", "p90", "p99", "max"))
+                  + f" | {fmt(f['cpu_percent_of_one_core'])} | {fmt(f['discovery_s'], 2)} "
+                  f"| {f['lost']} |")
+        print(f"| | | on / off | {summary['ratio_on_vs_off']['latency_p50']} | | "
+              f"{summary['ratio_on_vs_off']['latency_p99']} | | "
+              f"{summary['ratio_on_vs_off']['cpu']} | {summary['ratio_on_vs_off']['discovery']} | |")
+    print(f"\nmedians over {args.repeats} repeats per side, off and on alternating; latency: "
+          "publisher's stamp before publish_rule to take_rule in each receiver's control loop; "
+          f"profile {args.participant_profile}")
+
+
 def fmt(x, digits=1):
     if x is None:
         return "-"
@@ -586,6 +685,12 @@ def main():
     parser.add_argument("--skip-latency", action="store_true", help="only the RSS run")
     parser.add_argument("--summarize-rss", nargs="+", metavar="CSV",
                         help="only print the summary of RSS CSVs written earlier")
+    parser.add_argument("--security-compare", action="store_true",
+                        help="only rule sharing with DDS Security off vs on, alternating, "
+                             "--repeats times each, for every --robots and --rate")
+    parser.add_argument("--repeats", type=int, default=3, help="runs per side (--security-compare)")
+    parser.add_argument("--make-security", default="scripts/make-swarm-security.sh",
+                        help="the script that makes the identities (--security-compare)")
     parser.add_argument("--out", default="runs/bench_transport")
     args = parser.parse_args()
     if args.summarize_rss:
@@ -620,6 +725,16 @@ def main():
     if args.rss_minutes > 0:
         print(f"# RSS run: {args.rss_minutes:g} min, control loop {args.rss_loop_hz:g} Hz, "
               f"{args.rss_rate:g} rules/s per robot against rules off", flush=True)
+    if args.security_compare:
+        if args.repeats < 1:
+            print("transport_bench: --repeats must be >= 1", file=sys.stderr)
+            return 2
+        print(f"# security off vs on: robots {robot_counts}, rates {rates} rules/s per robot, "
+              f"{args.seconds:g} s each, {args.repeats} repeats per side", flush=True)
+        run_security_compare(args, robot_counts, rates, domains, emit)
+        results.close()
+        print(f"\nresults: {results_path}")
+        return 0
     rows = []
     sustained = {}
     floor_p99 = None

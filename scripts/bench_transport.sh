@@ -8,6 +8,8 @@
 #   scripts/bench_transport.sh [--robots 4,16] [--seconds 20]
 #     [--rate RULES_PER_S_PER_ROBOT | --rate 10,50,100,200,500]
 #     [--rss-minutes 0] [--out runs/bench_transport] [transport_bench.py flags]
+#   scripts/bench_transport.sh --security-compare [--robots 4] [--rate 50] [--repeats 3]
+#     DDS Security off vs on, same run (issue #10)
 # Builds swarm_test_robot (Release) in $SWARM_BENCH_BUILD (default build/h),
 # one compile job at a time (shared machine).
 set -euo pipefail

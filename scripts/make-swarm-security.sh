@@ -3,7 +3,7 @@
 # the swarm's certificate authority, one identity per robot, and the
 # governance and permissions documents, signed by that authority.
 #
-#   make-swarm-security.sh init --out DIR --swarm NAME [--robots N] [--domain D] [--days DAYS]
+#   make-swarm-security.sh init --out DIR --swarm NAME [--robots N] [--domain D|D1-D2] [--days DAYS]
 #       A new authority in DIR/ca, the governance document, identities
 #       robot-1..robot-N (default 4) and a listen-only identity "monitor".
 #   make-swarm-security.sh robot --out DIR --robot K [--swarm NAME] [--days DAYS]
@@ -17,7 +17,8 @@
 #       publish nothing (swarm_dds echo/members, the HIL plant's monitor).
 #
 # The swarm is the DDS partition NAME on domain D (default 0), the same
-# names as the robots' dds.partition and dds.domain. Each identity gets a
+# names as the robots' dds.partition and dds.domain; D1-D2 covers a range
+# of domains (benchmarks and tests that give each run its own). Each identity gets a
 # self-contained folder to copy to its robot, with the file names
 # transport::security_files_in() expects:
 #   DIR/robot-K/identity_ca.pem      the authority's certificate (identities)
@@ -157,7 +158,7 @@ write_governance() {
      xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-Security/20170801/omg_shared_ca_governance.xsd">
   <domain_access_rules>
     <domain_rule>
-      <domains><id>$domain</id></domains>
+      <domains>$(domains_xml)</domains>
       <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
       <enable_join_access_control>true</enable_join_access_control>
       <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
@@ -179,6 +180,15 @@ write_governance() {
 </dds>
 EOF
   sign_document "$out/governance.xml" "$out/governance.p7s"
+}
+
+# The governance's and permissions' <domains>: one id or a range.
+domains_xml() {
+  if [[ "$domain" == *-* ]]; then
+    echo "<id_range><min>${domain%-*}</min><max>${domain#*-}</max></id_range>"
+  else
+    echo "<id>$domain</id>"
+  fi
 }
 
 # topics_block PARTITION: the swarm's three topics in one partition.
@@ -234,7 +244,7 @@ make_identity() {
         <not_after>$(xml_date "$end")</not_after>
       </validity>
       <allow_rule>
-        <domains><id>$domain</id></domains>
+        <domains>$(domains_xml)</domains>
 EOF
     if [ "$may_publish" = yes ]; then
       echo "        <publish>"
@@ -294,7 +304,12 @@ case "$action" in
     [ -n "$swarm" ] || die "--swarm NAME is required (the swarm's DDS partition, dds.partition)"
     check_swarm_name "$swarm"
     domain=${domain:-0}
-    is_whole "$domain" && [ "$domain" -le 232 ] || die "--domain: '$domain' must be 0..232"
+    if [[ "$domain" =~ ^([0-9]{1,3})-([0-9]{1,3})$ ]]; then
+      [ "${BASH_REMATCH[1]}" -le "${BASH_REMATCH[2]}" ] && [ "${BASH_REMATCH[2]}" -le 232 ] ||
+        die "--domain: '$domain' must be D1-D2 with 0 <= D1 <= D2 <= 232"
+    else
+      is_whole "$domain" && [ "$domain" -le 232 ] || die "--domain: '$domain' must be 0..232 or D1-D2"
+    fi
     is_whole "$robots" && [ "$robots" -ge 1 ] && [ "$robots" -le 256 ] ||
       die "--robots: '$robots' must be 1..256"
     [ ! -e "$ca_dir/ca.key" ] || die "$out already has an authority (ca/ca.key); use a new folder"
