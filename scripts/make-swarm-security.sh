@@ -33,9 +33,13 @@
 #     message are encrypted and authenticated (AES-GCM); on swarm/rules,
 #     swarm/leader and swarm/state reads and writes are access-controlled and
 #     both the submessages and the sample payloads are encrypted.
-#   permissions of robot-K: publish and subscribe on the three topics in
-#     partition NAME of domain D, from not-before to not-after; everything
-#     else denied. A monitor may only subscribe.
+#   permissions of robot-K: publish on the three topics in partition NAME
+#     and in its identity partition NAME.robot-K, subscribe in NAME, on
+#     domain D, from not-before to not-after; everything else denied. Each
+#     robot's writers carry its identity partition and the receivers take a
+#     sample only from a writer whose identity partition names the sample's
+#     robot: a robot can publish its own rules, state and estimate and
+#     nobody else's. A monitor may only subscribe.
 # Keys are ECDSA P-256 and certificates ecdsa-with-SHA256, as Fast DDS's
 # PKI-DH plugin wants. DIR/ca/ca.key signs everything: it never goes on a
 # robot (mode 0600); the robots' folders hold no copy of it.
@@ -191,16 +195,17 @@ domains_xml() {
   fi
 }
 
-# topics_block PARTITION: the swarm's three topics in one partition.
+# topics_block PARTITION...: the swarm's three topics in these partitions.
 topics_block() {
-  cat << EOF
-          <topics>
-            <topic>swarm/rules</topic>
-            <topic>swarm/leader</topic>
-            <topic>swarm/state</topic>
-          </topics>
-          <partitions><partition>$1</partition></partitions>
-EOF
+  echo "          <topics>"
+  echo "            <topic>swarm/rules</topic>"
+  echo "            <topic>swarm/leader</topic>"
+  echo "            <topic>swarm/state</topic>"
+  echo "          </topics>"
+  echo "          <partitions>"
+  local name
+  for name in "$@"; do echo "            <partition>$name</partition>"; done
+  echo "          </partitions>"
 }
 
 # make_identity NAME PARTITION MAY_PUBLISH START_EPOCH END_EPOCH
@@ -247,8 +252,10 @@ make_identity() {
         <domains>$(domains_xml)</domains>
 EOF
     if [ "$may_publish" = yes ]; then
+      # The swarm's partition and the robot's identity partition
+      # (transport::identity_partition): only robot-K may write as robot K.
       echo "        <publish>"
-      topics_block "$partition"
+      topics_block "$partition" "$partition.$id"
       echo "        </publish>"
     fi
     echo "        <subscribe>"

@@ -17,10 +17,13 @@
 #     rogue writes hostile samples unauthenticated: they hear each other
 #     (the one without an identity reads the other unauthenticated robot's
 #     rules, the foreign one its fellow's states) but nothing of the swarm,
-#     and the valid robots take no sample of theirs (not even one to
-#     reject) and never count them as members;
+#     and the valid robots take no sample of theirs and never count them as
+#     members; an insider (robot-3's valid identity in the rogue, forging
+#     every robot id) gets every forgery refused as not its sender's, and
+#     robot-3's identity cannot start a robot claiming to be robot 2;
 #  4. control: the same exchange without security, captured the same way,
-#     shows the marker and the type name (the capture would see a payload).
+#     shows the marker and the type name (the capture would see a payload),
+#     and an impersonator's rules claiming robot 2 are taken as robot 2's.
 # Runs inside a private network namespace (scripts/in-private-netns.sh; the
 # README's test command does); it needs tshark and openssl.
 #   swarm_security_test.sh SWARM_DDS SWARM_TEST_ROBOT PROFILES_FILE MAKE_SWARM_SECURITY
@@ -256,9 +259,9 @@ start_robot r2b --robot 2 "${net[@]}" --security "$tmp/swarm/robot-2" --rules 20
 r2=$robot_pid
 start_robot plain3 --robot 3 "${net[@]}" --rules 40 --rule-period-ms 100 --run-s 120 --print-rules
 plain3=$robot_pid
-start_robot foreign6 --robot 6 "${net[@]}" --security "$tmp/foreign/robot-1" --rules 40 \
+start_robot foreign3 --robot 3 "${net[@]}" --security "$tmp/foreign/robot-3" --rules 40 \
   --rule-period-ms 100 --run-s 120 --print-rules
-foreign6=$robot_pid
+foreign3=$robot_pid
 echo_plain_rc=0 echo_foreign_rc=0 rogue_rc=0
 timeout 60 "$dds" echo swarm/rules "${net[@]}" --timeout 10 > "$tmp/echo_plain.out" \
   2> "$tmp/echo_plain.err" &
@@ -268,12 +271,24 @@ timeout 60 "$dds" echo swarm/state "${net[@]}" --security "$tmp/foreign/monitor"
 echo_foreign=$!
 timeout 60 "$dds" rogue "${net[@]}" --duration 6 --rate 50 > "$tmp/rogue.out" 2> "$tmp/rogue.err" ||
   rogue_rc=$?
+# An insider: robot-3's valid identity in the rogue, whose writers carry the
+# swarm's partition only, forging every robot id (its own among them).
+insider_rc=0
+timeout 60 "$dds" rogue "${net[@]}" --security "$tmp/swarm/robot-3" --duration 6 --rate 50 \
+  > "$tmp/insider.out" 2> "$tmp/insider.err" || insider_rc=$?
+# The insider again, now writing valid samples that claim robot 2.
+timeout 60 "$dds" rogue "${net[@]}" --security "$tmp/swarm/robot-3" --impersonate 2 --duration 4 \
+  --rate 50 --flood 0 > "$tmp/impersonator.out" 2> "$tmp/impersonator.err" || insider_rc=$?
+# robot-3's identity cannot start a robot that claims to be robot 2.
+expect_refused impersonation "robot-2 partition not found in rule" --robot 2 "${net[@]}" \
+  --security "$tmp/swarm/robot-3"
 wait "$echo_plain" || echo_plain_rc=$?
 wait "$echo_foreign" || echo_foreign_rc=$?
 wait_rules 60 r1b 2 20 r2b 1 20 ||
   fail "under attack: r1 took $(rules_from r1b 2)/20 of r2's rules, r2 $(rules_from r2b 1)/20 of r1's"
-stop "$r1" "$r2" "$plain3" "$foreign6"
+stop "$r1" "$r2" "$plain3" "$foreign3"
 [ "$rogue_rc" -eq 0 ] || fail "the unauthenticated rogue exited $rogue_rc: $(head -c 300 "$tmp/rogue.err")"
+[ "$insider_rc" -eq 0 ] || fail "the insider rogue exited $insider_rc: $(head -c 300 "$tmp/insider.err")"
 # The attackers hear each other (so they were listening) but never the swarm.
 /usr/bin/python3 - "$tmp/echo_plain.out" "$tmp/echo_foreign.out" << 'PY' ||
 import json, sys
@@ -286,30 +301,37 @@ from_robot_3 = [s for s in plain if s.get("origin_robot") == 3 and s.get("predic
 foreign_robots = {s["robot"] for s in foreign if "robot" in s}
 assert not swarm_rules, ("echo without an identity read the swarm's rules", swarm_rules[:2])
 assert from_robot_3, "echo without an identity did not even read robot 3's rules"
-assert foreign_robots == {6}, ("echo with another authority's identity read states of", sorted(foreign_robots))
+assert foreign_robots == {3}, ("echo with another authority's identity read states of", sorted(foreign_robots))
 print("ok: echo without an identity read none of the swarm's rules (%d of robot 3's and the "
-      "rogue's), echo with another authority's identity only robot 6's states (%d)"
+      "rogue's), echo with another authority's identity only its fellow robot 3's states (%d)"
       % (len(plain), len(foreign)))
 PY
   fail "what the attackers read: exit $echo_plain_rc/$echo_foreign_rc, $(head -c 300 "$tmp/echo_plain.err") $(head -c 300 "$tmp/echo_foreign.err")"
 /usr/bin/python3 - "$(summary_of r1b)" "$(summary_of r2b)" "$(summary_of plain3)" \
-  "$(summary_of foreign6)" << 'PY' || fail "summaries under attack"
+  "$(summary_of foreign3)" << 'PY' || fail "summaries under attack"
 import json, sys
 r1, r2, plain, foreign = (json.loads(text) for text in sys.argv[1:])
+insider = {"rules_rejected_by_kind": "origin is not the sender's authenticated robot",
+           "estimates_rejected_by_kind": "robot id is not the sender's authenticated robot",
+           "states_rejected_by_kind": "robot id is not the sender's authenticated robot"}
 for s, other in ((r1, "2"), (r2, "1")):
     assert s["rules_by_origin"] == {other: 20}, ("a valid robot took", s["rules_by_origin"])
     assert s["members"] == [int(other)], ("members", s["members"])
-    for counts in ("rules_rejected_by_kind", "estimates_rejected_by_kind", "states_rejected_by_kind"):
-        assert sum(s[counts].values()) == 0, ("an attacker's sample reached the validators", counts, s[counts])
+# The insider's samples arrive (its identity is valid): robot 1 refuses
+# every one that claims robot 2 as not its sender's (robot 2 refuses them
+# as claiming its own id).
+for counts, identity_kind in insider.items():
+    assert r1[counts][identity_kind] > 0, ("robot 1 did not refuse the impersonation", counts, r1[counts])
 for s in (plain, foreign):
     assert s["rules_by_origin"] == {} and s["members"] == [], ("an attacker read", s)
     assert s["estimates_received"] == 0 and s["states_received"] == 0, ("an attacker read", s)
     assert s["rules_published"] == 40, ("the attacker did not publish", s)
 PY
-[ "$failures" -eq 0 ] && echo "ok: no identity / another authority: read nothing; their samples and the rogue's never reached the robots"
+[ "$failures" -eq 0 ] && echo "ok: no identity / another authority: read nothing of the swarm and delivered nothing; the insider's forgeries were all refused"
 
 # --- 4. control: the same exchange in the clear ----------------------------------------
 plain_net=(--domain 79 --partition "$partition" "${udp[@]}")
+impersonator_rc=0
 capture_start plain
 start_robot p1 --robot 1 "${plain_net[@]}" --rules 20 --rule-period-ms 100 --wait-members 1 \
   --rule-prediction "$marker" --run-s 120 --print-rules
@@ -318,8 +340,21 @@ start_robot p2 --robot 2 "${plain_net[@]}" --rules 20 --rule-period-ms 100 --wai
   --rule-prediction "$marker" --run-s 120 --print-rules
 p2=$robot_pid
 wait_rules 60 p1 2 20 p2 1 20 || fail "plain robots did not exchange their rules"
+# Without security nothing tells the impersonator's samples from robot 2's.
+timeout 60 "$dds" rogue "${plain_net[@]}" --impersonate 2 --count 30 --rate 50 --flood 0 \
+  --wait-readers 2 > "$tmp/plain_impersonator.out" 2> "$tmp/plain_impersonator.err" ||
+  impersonator_rc=$?
+sleep 1
 stop "$p1" "$p2"
 capture_stop
+[ "$impersonator_rc" -eq 0 ] || fail "the plain impersonator exited $impersonator_rc"
+/usr/bin/python3 - "$(summary_of p1)" << 'PY' || fail "without security the impersonation should have worked"
+import json, sys
+s = json.loads(sys.argv[1])
+assert s["rules_by_origin"].get("2", 0) > 20, s["rules_by_origin"]
+print("ok: control: without security robot 1 took %d rules 'from robot 2' (20 real ones)"
+      % s["rules_by_origin"]["2"])
+PY
 check_capture plain no || fail "the capture of the unprotected exchange does not show its payload"
 [ "$failures" -eq 0 ] && echo "ok: control: without security the same capture shows the payload and the type name"
 

@@ -34,6 +34,8 @@ std::string_view describe(RuleRejection rejection) noexcept {
       return "too many policy parameters";
     case RuleRejection::kOriginOutOfRange:
       return "origin robot id outside 1..256";
+    case RuleRejection::kNotSendersIdentity:
+      return "origin is not the sender's authenticated robot";
   }
   return "unknown rejection";
 }

@@ -120,6 +120,8 @@ std::string_view describe(SampleRejection rejection) noexcept {
       return "unknown status code";
     case SampleRejection::kRobotIdOutOfRange:
       return "robot id outside 1..256";
+    case SampleRejection::kNotSendersIdentity:
+      return "robot id is not the sender's authenticated robot";
   }
   return "unknown rejection";
 }

@@ -1,19 +1,23 @@
 #include "swarm/transport/swarm_node.hpp"
 
+#include <fastdds/rtps/builtin/data/WriterProxyData.h>
 #include <fastrtps/attributes/LibrarySettingsAttributes.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 
 #include <algorithm>
+#include <charconv>
 #include <fastdds/dds/core/condition/WaitSet.hpp>
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <thread>
@@ -85,6 +89,67 @@ std::string validate(const SwarmNodeConfig& config) {
   return validate(config.security);
 }
 
+namespace {
+
+// With DDS Security every robot's writers carry its identity partition,
+// "<swarm>.robot-<id>" (identity_partition), which only that robot's
+// permissions grant and access control enforces on both ends. This
+// listener learns each remote writer's partitions from discovery, so that
+// a sample can be held to the robot its writer may speak for.
+class WriterIdentities final : public dds::DomainParticipantListener {
+ public:
+  explicit WriterIdentities(std::string prefix) : prefix_(std::move(prefix)) {}
+
+  void on_publisher_discovery(dds::DomainParticipant* /*participant*/,
+                              eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERY_STATUS;
+    const dds::InstanceHandle_t writer(info.info.guid());
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (info.status == Status::REMOVED_WRITER) {
+      robots_.erase(writer);
+      return;
+    }
+    std::uint16_t robot = 0;
+    int identities = 0;
+    for (const std::string& name : info.info.m_qos.m_partition.names()) {
+      if (name.size() <= prefix_.size() || name.compare(0, prefix_.size(), prefix_) != 0)
+        continue;
+      unsigned id = 0;
+      const char* first = name.data() + prefix_.size();
+      const char* last = name.data() + name.size();
+      const auto [end, error] = std::from_chars(first, last, id);
+      if (error == std::errc{} && end == last && id >= 1 && id <= kMaxRobotId) {
+        robot = static_cast<std::uint16_t>(id);
+        ++identities;
+      }
+    }
+    // None, or more than one (no permissions document the script makes
+    // grants two): the writer speaks for nobody.
+    robots_[writer] = identities == 1 ? robot : 0;
+  }
+
+  // The robot that writer `writer` speaks for; 0 if none or not yet discovered.
+  [[nodiscard]] std::uint16_t robot_of(const dds::InstanceHandle_t& writer) const {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    const auto found = robots_.find(writer);
+    return found == robots_.end() ? 0 : found->second;
+  }
+
+ private:
+  const std::string prefix_;
+  mutable std::mutex mutex_;
+  std::map<dds::InstanceHandle_t, std::uint16_t> robots_;
+};
+
+}  // namespace
+
+std::string identity_partition(const std::string& swarm, std::uint16_t robot) {
+  std::string name = swarm;
+  name.append(".robot-");
+  name.append(std::to_string(robot));
+  return name;
+}
+
 struct SwarmNode::Implementation {
   struct Member {
     std::uint16_t robot = 0;
@@ -127,7 +192,15 @@ struct SwarmNode::Implementation {
   void expire_members(double now);
   void publish_membership();
 
+  // Whether a sample from `writer` may carry `robot`: always without
+  // security (nothing authenticates a sender then), else only if the
+  // writer carries that robot's identity partition.
+  [[nodiscard]] bool speaks_for(const dds::InstanceHandle_t& writer, std::uint16_t robot) const {
+    return !identities || identities->robot_of(writer) == robot;
+  }
+
   SwarmNodeConfig config;
+  std::unique_ptr<WriterIdentities> identities;  // with security; outlives the participant
   dds::DomainParticipant* participant = nullptr;
   dds::Publisher* publisher = nullptr;
   dds::Subscriber* subscriber = nullptr;
@@ -238,7 +311,11 @@ std::string SwarmNode::Implementation::build() {
                                : ": " + reason);
     return what;
   };
-  participant = factory->create_participant(config.domain_id, participant_qos);
+  if (secure)
+    identities = std::make_unique<WriterIdentities>(config.partition + ".robot-");
+  // The listener only hears discovery (no status: the WaitSet takes those).
+  participant = factory->create_participant(config.domain_id, participant_qos, identities.get(),
+                                            dds::StatusMask::none());
   if (participant == nullptr) {
     return refused("cannot create the DDS participant (domain " + std::to_string(config.domain_id) +
                    ")");
@@ -262,6 +339,11 @@ std::string SwarmNode::Implementation::build() {
   // The swarm's name is the partition of every publisher and subscriber.
   dds::PublisherQos publisher_qos = dds::PUBLISHER_QOS_DEFAULT;
   publisher_qos.partition().push_back(config.partition.c_str());
+  // With security the writers also carry this robot's identity partition
+  // (readers subscribe to the swarm's partition only, so they still match).
+  if (secure)
+    publisher_qos.partition().push_back(
+        identity_partition(config.partition, config.robot_id).c_str());
   dds::SubscriberQos subscriber_qos = dds::SUBSCRIBER_QOS_DEFAULT;
   subscriber_qos.partition().push_back(config.partition.c_str());
   if (!config.listen_only)
@@ -361,7 +443,10 @@ void SwarmNode::Implementation::take_rules(double /*now*/) {
   while (rules_reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
     if (!info.valid_data || info.publication_handle == own)
       continue;  // instance news, or this robot's own rule coming back
-    const RuleRejection verdict = validate_rule(sample, config.rule_limits);
+    RuleRejection verdict = validate_rule(sample, config.rule_limits);
+    if (verdict == RuleRejection::kAccepted &&
+        !speaks_for(info.publication_handle, sample.origin_robot()))
+      verdict = RuleRejection::kNotSendersIdentity;
     if (verdict != RuleRejection::kAccepted) {
       add(counts.rules_rejected[static_cast<std::size_t>(verdict)]);
       continue;
@@ -406,7 +491,10 @@ void SwarmNode::Implementation::take_estimates() {
   while (leader_reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
     if (!info.valid_data || info.publication_handle == own)
       continue;
-    const SampleRejection verdict = validate_estimate(sample, config.robot_id);
+    SampleRejection verdict = validate_estimate(sample, config.robot_id);
+    if (verdict == SampleRejection::kAccepted &&
+        !speaks_for(info.publication_handle, sample.robot()))
+      verdict = SampleRejection::kNotSendersIdentity;
     if (verdict != SampleRejection::kAccepted) {
       add(counts.estimates_rejected[static_cast<std::size_t>(verdict)]);
       continue;
@@ -432,7 +520,10 @@ void SwarmNode::Implementation::take_states(double now) {
         leave_member_by_writer(info.publication_handle);
       continue;
     }
-    const SampleRejection verdict = validate_state(sample, config.robot_id);
+    SampleRejection verdict = validate_state(sample, config.robot_id);
+    if (verdict == SampleRejection::kAccepted &&
+        !speaks_for(info.publication_handle, sample.robot()))
+      verdict = SampleRejection::kNotSendersIdentity;
     if (verdict != SampleRejection::kAccepted) {
       add(counts.states_rejected[static_cast<std::size_t>(verdict)]);
       continue;

@@ -54,6 +54,12 @@
 // and --actions (defaults 22 and 7, the navigator's), drawn from --seed; a
 // sample claims --robot-id (default 250: a valid id no test robot has, so
 // that each kind is judged on its own defect) unless its kind forges an id.
+// With --impersonate ID it writes none of those, but valid samples claiming
+// robot ID instead (rule_impersonated, leader_impersonated,
+// state_impersonated), the validators' blind spot: without DDS Security
+// nothing tells them from robot ID's own; with it a receiver takes a sample
+// only from a writer carrying the claimed robot's identity partition
+// (transport::identity_partition), which this rogue's writers never do.
 // The marker of a hostile rule: a prediction of 6.66e66 (beyond any
 // max_prediction; RuleLimits' default is 1e6), NaN or -inf. The kinds that
 // the validator checks after the prediction's bound (error, fitness,
@@ -747,6 +753,7 @@ struct RogueOptions {
   std::uint32_t wait_readers = 0;
   std::uint16_t condition_length = 22;
   std::uint16_t actions = 7;
+  std::uint16_t impersonate = 0;  // --impersonate ID: only valid samples claiming ID (0: off)
 };
 
 using HostileSample = std::variant<msg::SharedRule, msg::LeaderEstimate, msg::RobotState>;
@@ -1102,7 +1109,21 @@ const std::array kHostileKinds{
     HostileKind{"state_robot_id_zero", [](SampleForge& f) -> HostileSample { return f.state(0); }},
     HostileKind{"state_robot_id_out_of_range",
                 [](SampleForge& f) -> HostileSample { return f.state(kLargestRobotId); }},
+    // --impersonate ID, and only then: valid samples that claim robot ID (a
+    // rule with the late kinds' marker prediction, 666666). The validators
+    // pass them; only DDS Security's identity binding (a writer may speak
+    // for its own robot only) refuses them.
+    HostileKind{"rule_impersonated",
+                [](SampleForge& f) -> HostileSample { return f.rule(f.options().impersonate); }},
+    HostileKind{
+        "leader_impersonated",
+        [](SampleForge& f) -> HostileSample { return f.estimate(f.options().impersonate); }},
+    HostileKind{"state_impersonated",
+                [](SampleForge& f) -> HostileSample { return f.state(f.options().impersonate); }},
 };
+// The kinds of a plain rogue are [0, kFirstImpersonationKind); those of
+// --impersonate the rest.
+constexpr std::size_t kFirstImpersonationKind = kHostileKinds.size() - 3;
 
 struct Verdict {
   std::string_view rejection;  // describe(...) of the validator's answer
@@ -1234,10 +1255,10 @@ Json summary_json(const RogueTally& tally, double seconds) {
   Json verdicts = Json::object();
   Json accepted = Json::array();
   for (std::size_t k = 0; k < kHostileKinds.size(); ++k) {
+    if (tally.written[k] == 0)
+      continue;  // the other mode's kinds (or a run too short for a round)
     const std::string name(kHostileKinds[k].name);
     written[name] = tally.written[k];
-    if (tally.written[k] == 0)
-      continue;
     verdicts[name] = std::string(tally.verdicts[k].rejection);
     if (tally.verdicts[k].accepted)
       accepted.push_back(name);
@@ -1263,10 +1284,13 @@ Outcome rogue(const NetworkOptions& network, const RogueOptions& options) {
   }
   SampleForge forge(options);
   RogueTally tally;
-  std::size_t next_kind = 0;
+  const std::size_t first_kind = options.impersonate != 0 ? kFirstImpersonationKind : 0;
+  const std::size_t end_kind =
+      options.impersonate != 0 ? kHostileKinds.size() : kFirstImpersonationKind;
+  std::size_t next_kind = first_kind;
   std::uint64_t round = 0;
   const auto write_next = [&](bool flood) {
-    if (next_kind == 0)
+    if (next_kind == first_kind)
       forge.start_round(round++);
     HostileSample sample = kHostileKinds[next_kind].make(forge);
     bool written = false;
@@ -1285,7 +1309,7 @@ Outcome rogue(const NetworkOptions& network, const RogueOptions& options) {
     } else {
       ++tally.write_failures;
     }
-    next_kind = (next_kind + 1) % kHostileKinds.size();
+    next_kind = next_kind + 1 == end_kind ? first_kind : next_kind + 1;
   };
   // Attempts, not writes, bound the run: a failing writer cannot keep it going.
   std::uint64_t attempts = 0;
@@ -1450,6 +1474,12 @@ int main(int argc, char** argv) {
   rogue_cmd->add_option("--actions", rogue_options.actions, "the receivers' actions are 0..A-1")
       ->check(CLI::Range(std::uint16_t{1}, std::uint16_t{65535}))
       ->capture_default_str();
+  rogue_cmd
+      ->add_option("--impersonate", rogue_options.impersonate,
+                   "write only valid samples claiming robot ID (rules, estimates, states): the "
+                   "validators pass them; with DDS Security the receivers refuse them unless "
+                   "the rogue's identity is robot ID's")
+      ->check(CLI::Range(std::uint16_t{1}, std::uint16_t{256}));
   add_network_options(rogue_cmd, network);
 
   try {

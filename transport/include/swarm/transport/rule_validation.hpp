@@ -36,9 +36,12 @@ enum class RuleRejection : std::uint8_t {
   kNegativeExperience,
   kPolicyParameterCount,
   kOriginOutOfRange,  // an origin id no robot of a swarm can have (0, or above kMaxRobotId)
+  // With DDS Security: the origin is not the robot whose identity the
+  // sender's writer carries (SwarmNode checks it; validate_rule cannot).
+  kNotSendersIdentity,
 };
 
-inline constexpr std::size_t kRuleRejectionKinds = 13;
+inline constexpr std::size_t kRuleRejectionKinds = 14;
 
 std::string_view describe(RuleRejection rejection) noexcept;
 

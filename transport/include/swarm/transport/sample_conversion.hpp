@@ -51,8 +51,11 @@ enum class SampleRejection : std::uint8_t {
   kOutOfRange,         // negative speed or time, P_system outside [0, 1], ...
   kUnknownStatus,      // a status code the receiver does not know
   kRobotIdOutOfRange,  // a robot, leader or swarm size no swarm can have (ids 1..kMaxRobotId)
+  // With DDS Security: the sample's robot is not the one whose identity the
+  // sender's writer carries (SwarmNode checks it; the validators cannot).
+  kNotSendersIdentity,
 };
-inline constexpr std::size_t kSampleRejectionKinds = 6;
+inline constexpr std::size_t kSampleRejectionKinds = 7;
 
 std::string_view describe(SampleRejection rejection) noexcept;
 

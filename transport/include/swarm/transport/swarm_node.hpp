@@ -58,6 +58,15 @@ struct SwarmNodeConfig {
 // Empty if usable, else what is wrong (naming the field).
 std::string validate(const SwarmNodeConfig& config);
 
+// With DDS Security a robot's writers carry, besides the swarm's partition,
+// its identity partition "<swarm>.robot-<robot>": only its permissions
+// grant publishing there (scripts/make-swarm-security.sh), and access
+// control enforces that on both ends. A receiver takes a rule, estimate or
+// state only from a writer whose identity partition names the sample's
+// robot (RuleRejection / SampleRejection kNotSendersIdentity otherwise), so
+// a robot with a valid identity still cannot speak for another.
+std::string identity_partition(const std::string& swarm, std::uint16_t robot);
+
 // Robots currently in the swarm (this one not included), sorted by id.
 struct MembershipSnapshot {
   std::array<std::uint16_t, kMaxSwarmMembers> robots{};
