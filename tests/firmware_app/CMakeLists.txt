@@ -42,6 +42,7 @@ if(SWARM_WITH_DDS)
   add_dependencies(firmware_app_swarm_test firmware_app swarm_dds)
   target_compile_definitions(firmware_app_swarm_test PRIVATE
     FIRMWARE_APP_PATH="$<TARGET_FILE:firmware_app>"
+    SWARM_MAKE_SWARM_SECURITY="${PROJECT_SOURCE_DIR}/scripts/make-swarm-security.sh"
     SWARM_DDS_PATH="$<TARGET_FILE:swarm_dds>"
     SWARM_TEST_EMULATOR="${swarm_test_emulator}"
     SWARM_PROFILES_FILE="${PROJECT_SOURCE_DIR}/transport/profiles/swarm_profiles.xml")

@@ -3,15 +3,21 @@
 // profiles (multicast discovery; inside the private network namespace the
 // test suite runs in, so nothing leaves the machine): each publishes
 // swarm/state with its loop statistics, and each takes in rules the other
-// published.
+// published. Then the same with DDS Security (issue #10): identities from
+// scripts/make-swarm-security.sh in each robot's dds.security, a monitor
+// identity for swarm_dds echo, and an echo without an identity that hears
+// nothing.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "firmware_process.hpp"
 #include "sim_plant.hpp"
@@ -23,6 +29,7 @@ namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
 constexpr int kDomain = 90;
+constexpr int kSecureDomain = 91;
 
 class FirmwareSwarmTest : public ::testing::Test {
  protected:
@@ -36,18 +43,22 @@ class FirmwareSwarmTest : public ::testing::Test {
     ::unsetenv("SWARM_CAN_SIM_DIR");
     fs::remove_all(folder_);
   }
-  fs::path write_config(int robot) {
+  // With `secure`, the identities of this test's swarm (make_identities).
+  fs::path write_config(int robot, bool secure = false) {
     fs::path path = folder_ / ("robot" + std::to_string(robot) + ".yaml");
     std::ofstream(path) << "robot:\n  id: " << robot << "\n  goal: [50.0, 0.0]\n"
                         << "can:\n  port: \"sim:swarm" << robot << "?node=robot\"\n"
                         << "sensors:\n  count: " << int{testing::kPlantSensors} << "\n"
-                        << "dds:\n  enabled: true\n  domain: " << kDomain
+                        << "dds:\n  enabled: true\n  domain: " << (secure ? kSecureDomain : kDomain)
                         << "\n  partition: firmware-test\n  profiles_file: "
                         << SWARM_PROFILES_FILE
                         // The robots' network profiles: UDPv4 with multicast
                         // discovery (and shared memory), UDPv4 only.
                         << "\n  participant_profile: "
                         << (robot == 1 ? "swarm.participant" : "swarm.participant.udp") << "\n"
+                        << (secure ? "  security:\n    directory: identities/robot-" +
+                                         std::to_string(robot) + "\n"
+                                   : std::string())
                         << "control:\n  clock: sync\n  sync_timeout_s: 30.0\n"
                         // Share early: rules with little experience, often.
                         << "learner:\n  sharing:\n    publish_period_s: 0.5\n"
@@ -56,18 +67,48 @@ class FirmwareSwarmTest : public ::testing::Test {
                         << "realtime:\n  lock_memory: false\n";
     return path;
   }
+  // The swarm's identities in folder_/identities (robot-1, robot-2, monitor).
+  [[nodiscard]] bool make_identities() const {
+    const std::string command = std::string(SWARM_MAKE_SWARM_SECURITY) + " init --out " +
+                                (folder_ / "identities").string() +
+                                " --swarm firmware-test --robots 2 --domain " +
+                                std::to_string(kSecureDomain) + " > /dev/null";
+    return std::system(command.c_str()) == 0;
+  }
+  // Lock-steps two robots and checks what they published and took.
+  void exchange(bool secure);
   fs::path folder_;
 };
 
 TEST_F(FirmwareSwarmTest, TwoRobotsPublishTheirLoopStateAndTakeEachOthersRules) {
+  exchange(false);
+}
+
+TEST_F(FirmwareSwarmTest, TwoSecureRobotsDoTheSameUnheardByAParticipantWithoutIdentity) {
+  ASSERT_TRUE(make_identities());
+  exchange(true);
+}
+
+void FirmwareSwarmTest::exchange(bool secure) {
   testing::Plant plant1("swarm1");
   testing::Plant plant2("swarm2");
-  testing::FirmwareProcess robot1(folder_, write_config(1), "robot1");
-  testing::FirmwareProcess robot2(folder_, write_config(2), "robot2");
-  testing::FirmwareProcess echo(
-      folder_, "echo", false,
-      {SWARM_DDS_PATH, "echo", "swarm/state", "--domain", std::to_string(kDomain), "--partition",
-       "firmware-test", "--profiles", SWARM_PROFILES_FILE, "--timeout", "60"});
+  testing::FirmwareProcess robot1(folder_, write_config(1, secure), "robot1");
+  testing::FirmwareProcess robot2(folder_, write_config(2, secure), "robot2");
+  const std::string domain = std::to_string(secure ? kSecureDomain : kDomain);
+  std::vector<std::string> echo_command{
+      SWARM_DDS_PATH,  "echo",       "swarm/state",       "--domain",  domain, "--partition",
+      "firmware-test", "--profiles", SWARM_PROFILES_FILE, "--timeout", "60"};
+  std::vector<std::string> outsider_command = echo_command;
+  if (secure) {
+    echo_command.emplace_back("--security");
+    echo_command.push_back((folder_ / "identities" / "monitor").string());
+  }
+  testing::FirmwareProcess echo(folder_, "echo", false, echo_command);
+  // With security, a participant without an identity on the same domain
+  // and partition: it must hear neither robot.
+  std::optional<testing::FirmwareProcess> outsider;
+  if (secure)
+    outsider.emplace(folder_, "outsider", false, outsider_command);
   // Lock-step both robots, each in its own surroundings (so that their
   // rules differ); first until both are heard on swarm/state, then for
   // 40 s of plant time.
@@ -102,6 +143,15 @@ TEST_F(FirmwareSwarmTest, TwoRobotsPublishTheirLoopStateAndTakeEachOthersRules) 
   ASSERT_EQ(robot2.wait(), 0) << robot2.err();
   echo.signal(SIGTERM);
   echo.wait();
+  if (outsider) {
+    outsider->signal(SIGTERM);
+    outsider->wait();
+    EXPECT_EQ(outsider->out().find("\"robot\""), std::string::npos)
+        << "a participant without an identity heard the swarm: " << outsider->out().substr(0, 500);
+    EXPECT_NE(robot1.err().find("security on (PKI-DH, Access-Permissions, AES-GCM-GMAC"),
+              std::string::npos)
+        << robot1.err();
+  }
 
   // swarm/state: both robots, driving, with their loop statistics.
   std::set<int> driving;
