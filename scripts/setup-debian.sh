@@ -24,7 +24,7 @@ host_packages=(
   clang clang-format clang-tidy libclang-rt-14-dev lld
   # libraries (ENGINEERING.md, "Dependencies")
   libeigen3-dev libgtest-dev libgmock-dev googletest libbenchmark-dev
-  libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
+  libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools libssl-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   libreaderwriterqueue-dev libosrf-testing-tools-cpp-dev
   # tools used by tests, CI and the experiment scripts
