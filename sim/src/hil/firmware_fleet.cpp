@@ -143,6 +143,14 @@ std::string FirmwareFleet::config_text(std::size_t i) const {
     y += "  partition: " + quoted(s.dds_partition) + "\n";
     y += "  profiles_file: " + quoted(s.dds_profiles_file) + "\n";
     y += "  participant_profile: " + quoted(s.dds_participant_profile) + "\n";
+    if (!s.dds_security_folder.empty()) {
+      y += "  security:\n";
+      y += "    enabled: true\n";
+      y += "    directory: " +
+           quoted((std::filesystem::path(s.dds_security_folder) / ("robot-" + std::to_string(r.id)))
+                      .string()) +
+           "\n";
+    }
   }
   y += "control:\n";
   y += "  rate_hz: " + number(s.rate_hz) + "\n";

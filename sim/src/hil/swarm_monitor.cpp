@@ -35,6 +35,8 @@ SwarmMonitor::CreateResult SwarmMonitor::create(const SwarmMonitorSettings& sett
   config.partition = settings.partition;
   config.profiles_file = settings.profiles_file;
   config.participant_profile = settings.participant_profile;
+  if (!settings.security_folder.empty())
+    config.security = transport::security_files_in(settings.security_folder);
   // The robots' rules, judged as a robot judges them.
   config.rule_limits.condition_length = static_cast<std::uint16_t>(core::kNavigationConditionBits);
   config.rule_limits.actions = static_cast<std::uint16_t>(core::kMotionPrimitives);

@@ -64,6 +64,9 @@ struct FirmwareFleetSettings {
   std::string dds_partition = "swarm";
   std::string dds_profiles_file;
   std::string dds_participant_profile = "swarm.participant.loopback";
+  // DDS Security: a folder from scripts/make-swarm-security.sh; robot K's
+  // config gets dds.security.directory FOLDER/robot-K. Empty: off.
+  std::string dds_security_folder;
   std::string initial_population;  // copied to every robot's population file before its first start
   std::size_t max_restarts = 3;
   // realtime.fifo_priority (0: SCHED_OTHER); with a priority the firmware

@@ -30,6 +30,9 @@ struct SwarmMonitorSettings {
   std::string profiles_file;
   std::string participant_profile = "swarm.participant.loopback";
   std::string path;  // the JSON lines file
+  // DDS Security: the monitor's identity folder (make-swarm-security.sh's
+  // "monitor", subscribe-only). Empty: off.
+  std::string security_folder;
 };
 
 // Per origin robot, what the monitor heard.
