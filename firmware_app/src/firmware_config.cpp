@@ -587,7 +587,7 @@ void read_dds_security(const Section& dds_section, DdsSecuritySection& security,
                      "scripts/make-swarm-security.sh)");
     std::error_code error;
     if (!std::filesystem::is_regular_file(path, error))
-      fail(line, name + ": no such file: " + path);
+      fail(line, std::string(name).append(": no such file: ").append(path));
   }
 }
 

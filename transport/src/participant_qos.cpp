@@ -144,9 +144,9 @@ std::string validate(const SecurityFiles& files) {
       return where + ": required when security is on (scripts/make-swarm-security.sh makes it)";
     std::error_code error;
     if (!std::filesystem::is_regular_file(path, error))
-      return where + ": no such file: " + path;
+      return where.append(": no such file: ").append(path);
     if (!std::ifstream(path))
-      return where + ": cannot read " + path;
+      return where.append(": cannot read ").append(path);
   }
   return {};
 }
