@@ -293,6 +293,7 @@ def run_rules(args, n, rate, domain, label, seconds, security=None):
     result["outgoing_queue_drops"] = sum(s["rules_dropped_outgoing"] for s in summaries.values())
     result["incoming_queue_drops"] = sum(s["rules_dropped_incoming"] for s in summaries.values())
     result["write_failures"] = sum(s["write_failures"] for s in summaries.values())
+    result["rule_write_retries"] = sum(s.get("rule_write_retries", 0) for s in summaries.values())
     result["loop_overruns"] = sum(s["loop_overruns"] for s in summaries.values())
     result["loops"] = round(args.loop_hz * (swarm.stopped - swarm.spawned) * n)  # approx.
 
@@ -591,6 +592,7 @@ def run_security_compare(args, robot_counts, rates, domains, emit):
                     "cpu_percent_of_one_core": figure(secure, "cpu_percent_of_one_core"),
                     "discovery_s": figure(secure, "discovery_s"),
                     "lost": sum(r.get("lost", 0) for r in runs[secure]),
+                    "rule_write_retries": sum(r.get("rule_write_retries", 0) for r in runs[secure]),
                     "errors": [r["error"] for r in runs[secure] if "error" in r],
                 }
             ratios = {}
@@ -607,8 +609,8 @@ def run_security_compare(args, robot_counts, rates, domains, emit):
             summaries.append(summary)
     print()
     print("| robots | rules/s per robot | security | p50 ms | p90 ms | p99 ms | max ms "
-          "| CPU % of one core (robots) | discovery s | lost |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "| CPU % of one core (robots) | discovery s | lost | write retries |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for summary in summaries:
         for side in ("off", "on"):
             f = summary[side]
@@ -617,10 +619,10 @@ def run_security_compare(args, robot_counts, rates, domains, emit):
                   + " | ".join(fmt(lat[k] / 1000.0 if lat[k] is not None else None, 2)
                                for k in ("p50", "p90", "p99", "max"))
                   + f" | {fmt(f['cpu_percent_of_one_core'])} | {fmt(f['discovery_s'], 2)} "
-                  f"| {f['lost']} |")
+                  f"| {f['lost']} | {f['rule_write_retries']} |")
         print(f"| | | on / off | {summary['ratio_on_vs_off']['latency_p50']} | | "
               f"{summary['ratio_on_vs_off']['latency_p99']} | | "
-              f"{summary['ratio_on_vs_off']['cpu']} | {summary['ratio_on_vs_off']['discovery']} | |")
+              f"{summary['ratio_on_vs_off']['cpu']} | {summary['ratio_on_vs_off']['discovery']} | | |")
     print(f"\nmedians over {args.repeats} repeats per side, off and on alternating; latency: "
           "publisher's stamp before publish_rule to take_rule in each receiver's control loop; "
           f"profile {args.participant_profile}")

@@ -92,6 +92,7 @@ std::string loop_statistics_json(const ControlLoop& loop, const RunFacts& facts)
         {"rules_dropped_incoming", facts.dds_rules_dropped_incoming},
         {"rules_dropped_outgoing", facts.dds_rules_dropped_outgoing},
         {"write_failures", facts.dds_write_failures},
+        {"rule_write_retries", facts.dds_rule_write_retries},
         {"estimates_received", facts.dds_estimates_received},
         {"states_published", facts.dds_states_published},
         {"members", facts.dds_members}}},

@@ -353,6 +353,7 @@ int run(const CommandLine& command_line) {
     facts.dds_rules_dropped_incoming = c.rules_dropped_incoming;
     facts.dds_rules_dropped_outgoing = c.rules_dropped_outgoing;
     facts.dds_write_failures = c.write_failures;
+    facts.dds_rule_write_retries = c.rule_write_retries;
     facts.dds_estimates_received = c.estimates_received;
     facts.dds_states_published = c.states_published;
     facts.dds_members = node->members().count;

@@ -307,13 +307,14 @@ int main(int argc, char** argv) {
   std::printf(
       ",\"rules_published\":%llu,\"rules_received\":%llu,\"rules_rejected\":%llu,"
       "\"rules_dropped_incoming\":%llu,\"rules_dropped_outgoing\":%llu,\"rules_attempted\":%ld,"
-      "\"write_failures\":%llu,\"loop_hz\":%.1f,\"loop_overruns\":%lld,\"t\":%.6f}\n",
+      "\"write_failures\":%llu,\"rule_write_retries\":%llu,\"loop_hz\":%.1f,\"loop_overruns\":%lld,\"t\":%.6f}\n",
       static_cast<unsigned long long>(counters.rules_published),
       static_cast<unsigned long long>(counters.rules_received),
       static_cast<unsigned long long>(counters.rules_rejected_total()),
       static_cast<unsigned long long>(counters.rules_dropped_incoming),
       static_cast<unsigned long long>(counters.rules_dropped_outgoing), attempted,
-      static_cast<unsigned long long>(counters.write_failures), loop_hz, loop_overruns,
+      static_cast<unsigned long long>(counters.write_failures),
+      static_cast<unsigned long long>(counters.rule_write_retries), loop_hz, loop_overruns,
       monotonic_seconds());
   std::fflush(stdout);
   return 0;

@@ -44,6 +44,9 @@ double monotonic_seconds() noexcept {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
+// Passes of the communication thread a refused rule write is tried.
+constexpr int kRuleWriteAttempts = 50;
+
 // A writer's handle, or nil for a listener's writers that do not exist (no
 // received sample has the nil handle).
 dds::InstanceHandle_t own_handle(const dds::DataWriter* writer) {
@@ -232,6 +235,7 @@ struct SwarmNode::Implementation {
     std::atomic<std::uint64_t> states_published{0}, states_received{0};
     std::array<std::atomic<std::uint64_t>, kSampleRejectionKinds> states_rejected{};
     std::atomic<std::uint64_t> leader_deadlines_missed{0}, write_failures{0};
+    std::atomic<std::uint64_t> rule_write_retries{0};
     std::atomic<std::uint64_t> members_joined{0}, members_left{0};
     std::atomic<std::uint64_t> rules_lost_in_transit{0};
   } counts;
@@ -257,6 +261,9 @@ struct SwarmNode::Implementation {
   bool have_state = false;
   double last_state_written = -1e300;
   std::uint32_t deadline_missed_seen = 0;
+  // The refused rule being retried (write_outgoing), and the passes so far.
+  core::SharedRule rule_to_retry{};
+  int rule_retry_attempts = 0;
 
   std::atomic<bool> running{true};
   std::thread thread;
@@ -573,14 +580,32 @@ void SwarmNode::Implementation::follow_statuses() {
 void SwarmNode::Implementation::write_outgoing(double now) {
   if (config.listen_only)
     return;  // no writers; publish_* refused everything
+  // A refused rule is written again on the next passes, before any newer
+  // one (origins number their rules, receivers count gaps), and given up
+  // only after kRuleWriteAttempts passes (at least that many poll periods).
+  // Measured: with DDS Security about one write in 3,000 is refused once.
   core::SharedRule rule;
   msg::SharedRule rule_sample;
-  while (out_rules.try_pop(rule)) {
+  for (;;) {
+    if (rule_retry_attempts > 0) {
+      rule = rule_to_retry;
+    } else if (!out_rules.try_pop(rule)) {
+      break;
+    }
     to_message(rule, rule_sample);
-    if (rules_writer->write(&rule_sample))
+    if (rules_writer->write(&rule_sample)) {
       add(counts.rules_published);
-    else
-      add(counts.write_failures);
+      rule_retry_attempts = 0;
+      continue;
+    }
+    if (++rule_retry_attempts >= kRuleWriteAttempts) {
+      add(counts.write_failures);  // given up
+      rule_retry_attempts = 0;
+      continue;
+    }
+    add(counts.rule_write_retries);
+    rule_to_retry = rule;
+    break;  // the next pass tries it again
   }
   core::SwarmEstimate estimate;
   msg::LeaderEstimate leader_sample;
@@ -787,6 +812,7 @@ SwarmNodeCounters SwarmNode::counters() const noexcept {
   out.states_dropped_outgoing = impl_->out_states.dropped();
   out.leader_deadlines_missed = c.leader_deadlines_missed.load();
   out.write_failures = c.write_failures.load();
+  out.rule_write_retries = c.rule_write_retries.load();
   out.members_joined = c.members_joined.load();
   out.members_left = c.members_left.load();
   out.rules_lost_in_transit = c.rules_lost_in_transit.load();

@@ -27,6 +27,7 @@ struct RunFacts {
   std::uint64_t dds_rules_dropped_incoming = 0;  // the loop did not take them in time
   std::uint64_t dds_rules_dropped_outgoing = 0;  // the loop's outgoing queue was full
   std::uint64_t dds_write_failures = 0;
+  std::uint64_t dds_rule_write_retries = 0;  // refused rule writes tried again
   std::uint64_t dds_estimates_received = 0;
   std::uint64_t dds_states_published = 0;
   std::size_t dds_members = 0;  // other robots in the swarm at exit

@@ -101,7 +101,10 @@ struct SwarmNodeCounters {
   std::array<std::uint64_t, kSampleRejectionKinds> states_rejected{};
   std::uint64_t states_dropped_outgoing = 0;
   std::uint64_t leader_deadlines_missed = 0;  // swarm/leader instances silent past the deadline
+  // Writes DDS refused: estimates and states (the next one supersedes
+  // them) and rules given up after SwarmNode's retries.
   std::uint64_t write_failures = 0;
+  std::uint64_t rule_write_retries = 0;  // refused rule writes tried again
   std::uint64_t members_joined = 0;
   std::uint64_t members_left = 0;
 
