@@ -7,6 +7,7 @@
 #include <ctime>
 
 #include "swarm/drivers/bus_error.hpp"
+#include "swarm/drivers/frame_id.hpp"
 #include "swarm/drivers/heartbeat_frame.hpp"
 #include "swarm/drivers/pose_frame.hpp"
 #include "swarm/drivers/sync_frame.hpp"
@@ -38,12 +39,6 @@ drivers::NodeState node_state(LoopStatus status) noexcept {
       return drivers::NodeState::kFault;
   }
   return drivers::NodeState::kFault;
-}
-
-// A frame with this 11-bit id (remote and error frames included: their
-// decoders reject them and say why).
-bool has_standard_id(const can_frame& frame, canid_t id) noexcept {
-  return (frame.can_id & CAN_EFF_FLAG) == 0 && (frame.can_id & CAN_SFF_MASK) == id;
 }
 
 std::int64_t realtime_now_ns() noexcept {
@@ -118,7 +113,7 @@ ControlLoop::Drain ControlLoop::drain_port(std::int64_t now_ns, bool stop_at_syn
     }
     ++counters_.frames_read;
     const can_frame& frame = received.frame;
-    if (has_standard_id(frame, drivers::kSyncFrameId)) {
+    if (drivers::has_standard_id(frame, drivers::kSyncFrameId)) {
       const drivers::SyncDecodeResult sync = drivers::decode_sync(frame);
       if (!sync) {
         ++counters_.bad_sync_frames;
@@ -171,7 +166,7 @@ ControlLoop::Drain ControlLoop::drain_port(std::int64_t now_ns, bool stop_at_syn
 }
 
 void ControlLoop::accept_frame(const can_frame& frame, std::int64_t now_ns) noexcept {
-  if (has_standard_id(frame, drivers::kGoalFrameId)) {
+  if (drivers::has_standard_id(frame, drivers::kGoalFrameId)) {
     const drivers::GoalDecodeResult goal = drivers::decode_goal(frame);
     if (!goal) {
       ++counters_.bad_goal_frames;

@@ -1,6 +1,7 @@
 # Device codecs, the sensor-array and motor drivers: pure, no ports.
 swarm_add_test(drivers_codec_test
-  SOURCES range_frame_test.cpp frame_codecs_test.cpp range_sensor_array_test.cpp motor_driver_test.cpp
+  SOURCES range_frame_test.cpp frame_codecs_test.cpp frame_id_test.cpp range_sensor_array_test.cpp
+          motor_driver_test.cpp
   LINKS swarm::drivers swarm::test_allocation_counter
   LABELS drivers)
 

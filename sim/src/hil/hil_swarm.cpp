@@ -7,6 +7,7 @@
 #include <cmath>
 #include <ctime>
 
+#include "swarm/drivers/frame_id.hpp"
 #include "swarm/drivers/motor_frame.hpp"
 #include "swarm/drivers/pose_frame.hpp"
 #include "swarm/drivers/range_frame.hpp"
@@ -30,18 +31,15 @@ std::int64_t to_ns(double seconds) noexcept {
   return static_cast<std::int64_t>(std::llround(seconds * 1e9));
 }
 
-bool is_standard(const can_frame& frame, canid_t id) noexcept {
-  return (frame.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG)) == 0 &&
-         (frame.can_id & CAN_SFF_MASK) == id;
-}
-
 // The frames the plant itself writes (it hears them back for the log).
 bool sent_by_plant(const can_frame& frame) noexcept {
-  if (is_standard(frame, drivers::kSyncFrameId) || is_standard(frame, drivers::kPoseFrameId) ||
-      is_standard(frame, drivers::kGoalFrameId))
+  using drivers::is_standard_data_frame;
+  if (is_standard_data_frame(frame, drivers::kSyncFrameId) ||
+      is_standard_data_frame(frame, drivers::kPoseFrameId) ||
+      is_standard_data_frame(frame, drivers::kGoalFrameId))
     return true;
   const canid_t id = frame.can_id & CAN_SFF_MASK;
-  return is_standard(frame, id) && id >= drivers::kRangeFrameBaseId &&
+  return is_standard_data_frame(frame, id) && id >= drivers::kRangeFrameBaseId &&
          id < drivers::kRangeFrameBaseId + drivers::kMaxRangeSensors;
 }
 
@@ -206,7 +204,7 @@ bool HilSwarm::drain(RobotBus& bus) {
     if (status == drivers::ReadStatus::kErrorFrame)
       continue;
     const can_frame& f = received.frame;
-    if (is_standard(f, drivers::kMotorFrameId)) {
+    if (drivers::is_standard_data_frame(f, drivers::kMotorFrameId)) {
       ++bus.counters.motor_frames;
       (void)bus.receiver.accept(f, plant_now_ns());
       motor = true;
