@@ -103,9 +103,7 @@ ControlLoop::Drain ControlLoop::drain_port(std::int64_t now_ns, bool stop_at_syn
         // report is a fault of this step even if the controller is back by
         // the time the loop looks (a burst shorter than a step, or a
         // lock-step loop that heard no SYNC while it lasted).
-        if (received.error.bus_off || (received.error.state_known &&
-                                       (received.error.state == drivers::BusState::kBusOff ||
-                                        received.error.state == drivers::BusState::kErrorPassive)))
+        if (received.error.is_bus_off_or_error_passive())
           io_faults_ |= kFaultBusErrorState;
         continue;
       case drivers::ReadStatus::kFrame:
@@ -209,8 +207,7 @@ std::uint16_t ControlLoop::check_health(std::int64_t now_ns) noexcept {
   }
   if (!pose_.valid)
     faults |= kFaultPoseStale;
-  const drivers::BusState bus = port_.bus_state();
-  if (bus == drivers::BusState::kErrorPassive || bus == drivers::BusState::kBusOff)
+  if (drivers::is_bus_off_or_error_passive(port_.bus_state()))
     faults |= kFaultBusErrorState;
   if (sync_lost_)
     faults |= kFaultSyncLost;

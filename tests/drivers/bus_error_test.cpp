@@ -78,6 +78,36 @@ TEST(BusError, ShortErrorFrameHasNoDetails) {
   EXPECT_FALSE(report.state_known);
 }
 
+TEST(BusError, BusOffAndErrorPassiveAreTheStatesNotToRelyOn) {
+  EXPECT_TRUE(is_bus_off_or_error_passive(BusState::kBusOff));
+  EXPECT_TRUE(is_bus_off_or_error_passive(BusState::kErrorPassive));
+  EXPECT_FALSE(is_bus_off_or_error_passive(BusState::kErrorWarning));
+  EXPECT_FALSE(is_bus_off_or_error_passive(BusState::kErrorActive));
+}
+
+TEST(BusError, AReportSaysIfItPutsTheControllerBusOffOrErrorPassive) {
+  const auto reports = [](const can_frame& frame) {
+    return decode_error_frame(frame).is_bus_off_or_error_passive();
+  };
+  EXPECT_TRUE(reports(make_bus_off_frame()));
+  EXPECT_TRUE(reports(error_frame(CAN_ERR_CRTL, CAN_ERR_CRTL_TX_PASSIVE)));
+  EXPECT_TRUE(reports(error_frame(CAN_ERR_CRTL, CAN_ERR_CRTL_RX_PASSIVE)));
+  EXPECT_FALSE(reports(error_frame(CAN_ERR_CRTL, CAN_ERR_CRTL_TX_WARNING)));
+  EXPECT_FALSE(reports(error_frame(CAN_ERR_CRTL, CAN_ERR_CRTL_ACTIVE)));
+  EXPECT_FALSE(reports(make_restarted_frame()));
+  EXPECT_FALSE(reports(error_frame(CAN_ERR_TX_TIMEOUT | CAN_ERR_ACK)));  // says no state
+  can_frame short_frame = error_frame(CAN_ERR_CRTL, CAN_ERR_CRTL_TX_PASSIVE);
+  short_frame.can_dlc = 2;  // the passive flag is not there to read
+  EXPECT_FALSE(reports(short_frame));
+  // The bus-off class alone counts; a state the frame did not give does not.
+  BusErrorReport bus_off_only;
+  bus_off_only.bus_off = true;
+  EXPECT_TRUE(bus_off_only.is_bus_off_or_error_passive());
+  BusErrorReport state_unknown;
+  state_unknown.state = BusState::kErrorPassive;
+  EXPECT_FALSE(state_unknown.is_bus_off_or_error_passive());
+}
+
 TEST(BusError, StatesHaveNames) {
   EXPECT_EQ(describe(BusState::kBusOff), "bus-off");
   EXPECT_EQ(describe(BusState::kErrorPassive), "error-passive");

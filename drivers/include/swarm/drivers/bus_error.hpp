@@ -21,6 +21,14 @@ enum class BusState : std::uint8_t {
 
 std::string_view describe(BusState state) noexcept;
 
+// True for the states in which a robot must not rely on its bus: the
+// controller is error-passive (its error counters are high, it is close to
+// bus-off) or bus-off (it does not transmit at all). The firmware faults on
+// these (bus_error_state).
+constexpr bool is_bus_off_or_error_passive(BusState state) noexcept {
+  return state == BusState::kBusOff || state == BusState::kErrorPassive;
+}
+
 // What one error frame reports. `classes` is the frame's CAN_ERR_* class mask
 // (can_id without CAN_ERR_FLAG).
 struct BusErrorReport {
@@ -41,6 +49,12 @@ struct BusErrorReport {
   // The state this frame moves the controller to, if it says (else `known` false).
   BusState state = BusState::kErrorActive;
   bool state_known = false;
+
+  // True if the frame reports bus-off, or moves the controller to bus-off
+  // or error-passive.
+  [[nodiscard]] constexpr bool is_bus_off_or_error_passive() const noexcept {
+    return bus_off || (state_known && drivers::is_bus_off_or_error_passive(state));
+  }
 };
 
 // True if the frame is an error frame.
