@@ -29,7 +29,7 @@ set_tests_properties(swarm_sim_cli PROPERTIES LABELS "sim:dds:host-only" TIMEOUT
 # The HIL plant's CAN side against stand-in firmware threads on simulated buses.
 swarm_add_test(hil_swarm_test
   SOURCES hil_swarm_test.cpp
-  LINKS swarm::sim Threads::Threads
+  LINKS swarm::sim Threads::Threads swarm::test_allocation_counter
   LABELS sim:hil)
 
 # Multi-host HIL network: namespaces, bridge and veth pairs (needs root and

@@ -1,7 +1,7 @@
 // The HIL plant's CAN side (sim/hil/hil_swarm) against stand-in firmware
 // threads on simulated buses: what it sends each step, how it waits in
-// lock-step, what it does when a robot is silent or late, real-time pacing
-// and the candump log.
+// lock-step (allocating nothing), what it does when a robot is silent or
+// late, real-time pacing and the candump log.
 #include "swarm/sim/hil/hil_swarm.hpp"
 
 #include <gtest/gtest.h>
@@ -19,6 +19,7 @@
 #include <thread>
 #include <vector>
 
+#include "allocation_counter.hpp"
 #include "swarm/drivers/motor_frame.hpp"
 #include "swarm/drivers/pose_frame.hpp"
 #include "swarm/drivers/range_frame.hpp"
@@ -192,6 +193,27 @@ TEST_F(HilSwarmTest, LockStepSendsReadingsPoseGoalAndSyncAndTakesEachRobotsAnswe
   ASSERT_TRUE(swarm->start_episode(obs, true));
   ASSERT_TRUE(swarm->exchange(obs, commands));
   EXPECT_EQ(one.seen().goals.back().episode, 2);  // the next episode's number
+}
+
+TEST_F(HilSwarmTest, ALockStepExchangeAllocatesNothingAfterTheFirst) {
+  auto swarm = make(3);
+  FakeFirmware one("r1");
+  FakeFirmware two("r2");
+  FakeFirmware three("r3");
+  ASSERT_EQ(swarm->wait_for_robots(5.0), "");
+  std::vector<Observation> obs{observation(1.0), observation(2.0), observation(3.0)};
+  std::vector<MotionCommand> commands(3);
+  ASSERT_TRUE(swarm->start_episode(obs, true));
+  ASSERT_TRUE(swarm->exchange(obs, commands)) << swarm->error();
+  // Counted on this thread only: the stand-in firmware threads allocate.
+  const long before = swarm::testing::heap_operations_on_this_thread();
+  bool exchanged = true;
+  for (int step = 0; step < 20; ++step)
+    exchanged = swarm->exchange(obs, commands) && exchanged;
+  const long heap_operations = swarm::testing::heap_operations_on_this_thread() - before;
+  ASSERT_TRUE(exchanged) << swarm->error();
+  EXPECT_EQ(heap_operations, 0);
+  EXPECT_EQ(swarm->counters(2).responses, 21U);  // every step waited for its answers
 }
 
 TEST_F(HilSwarmTest, ASilentRobotTimesOutThenStopsWhileTheOthersGoOn) {

@@ -99,6 +99,7 @@ HilSwarm::CreateResult HilSwarm::create(const HilSwarmSettings& settings,
     }
     swarm->buses_.push_back(std::move(bus));
   }
+  swarm->poll_set_.reserve(swarm->buses_.size());
   result.swarm = std::move(swarm);
   return result;
 }
@@ -225,8 +226,6 @@ bool HilSwarm::start_episode(std::span<const Observation> first, bool traced) {
 
 bool HilSwarm::wait_for_responses(std::size_t robots) {
   const std::int64_t started = monotonic_now_ns();
-  std::vector<pollfd> poll_set;
-  poll_set.reserve(robots);
   for (;;) {
     bool all = true;
     for (std::size_t i = 0; i < robots; ++i) {
@@ -271,12 +270,12 @@ bool HilSwarm::wait_for_responses(std::size_t robots) {
         return false;
       }
     }
-    poll_set.clear();
+    poll_set_.clear();  // keeps its capacity: one entry per robot
     for (std::size_t i = 0; i < robots; ++i) {
       if (!buses_[i]->answered)
-        poll_set.push_back({buses_[i]->port->poll_fd(), POLLIN, 0});
+        poll_set_.push_back({buses_[i]->port->poll_fd(), POLLIN, 0});
     }
-    (void)::poll(poll_set.data(), poll_set.size(), 20);
+    (void)::poll(poll_set_.data(), poll_set_.size(), 20);
   }
 }
 

@@ -24,6 +24,8 @@
 // in a candump -L log.
 #pragma once
 
+#include <poll.h>
+
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -134,6 +136,9 @@ class HilSwarm final : public RemoteSwarm {
 
   HilSwarmSettings settings_;
   std::vector<std::unique_ptr<RobotBus>> buses_;
+  // The ports a lock-step wait polls, one entry per robot at most: sized at
+  // create(), so that a step does not allocate.
+  std::vector<pollfd> poll_set_;
   HilWaitHook wait_hook_;
   HilWaitHook step_hook_;
   std::string error_;
