@@ -9,20 +9,11 @@
 #   swarm_can_cli_test.sh SWARM_CAN
 set -euo pipefail
 can=$1
-tmp=$(mktemp -d)
-pids=()
-cleanup() {
-  for pid in "${pids[@]}"; do kill "$pid" 2> /dev/null || true; done
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
+# shellcheck source=SCRIPTDIR/../support/cli_test_helpers.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../support/cli_test_helpers.sh"
+cli_test_init
 export SWARM_CAN_SIM_DIR="$tmp/bus"
 bus="swarm_can_cli_$$"
-failures=0
-fail() {
-  echo "FAIL: $*"
-  failures=$((failures + 1))
-}
 
 # start_receiver NAME ARGS...: runs `swarm_can ARGS` in the background with
 # stdout in $tmp/NAME.out and stderr in $tmp/NAME.err, and waits until it has
@@ -163,8 +154,4 @@ else
   echo "skip: unshare -n not permitted here (needs root); the cross-namespace check did not run"
 fi
 
-if [ "$failures" -ne 0 ]; then
-  echo "$failures failure(s)"
-  exit 1
-fi
-echo "all swarm_can checks passed"
+finish_checks "all swarm_can checks passed"

@@ -9,22 +9,14 @@ set -u
 sim=$1
 firmware=$2
 scenarios=$3
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-failures=0
-fail() {
-  echo "FAIL: $*"
-  failures=$((failures + 1))
-}
+# shellcheck source=SCRIPTDIR/../support/cli_test_helpers.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../support/cli_test_helpers.sh"
+cli_test_init
 hil() {  # hil NAME FLAGS...: a run into $tmp/NAME, stdout and stderr kept
   local name=$1
   shift
   "$sim" hil --scenario "$scenarios/u_trap.yaml" --firmware "$firmware" --out "$tmp/$name" \
     --no-progress --bus-prefix "hiltest$$-$name" "$@" > "$tmp/$name.stdout" 2> "$tmp/$name.stderr"
-}
-# json FILE EXPRESSION: prints EXPRESSION evaluated on the JSON file as d.
-json() {
-  python3 -c 'import json, sys; d = json.load(open(sys.argv[1])); print(eval(sys.argv[2]))' "$1" "$2"
 }
 
 # 1. Lock-step, 3 robots, 3 episodes of at most 150 steps, saving populations.
@@ -125,8 +117,4 @@ expect_bad "rate out of range" "rate-hz" --rate-hz 0.5
 expect_bad "unreadable population" "cannot read" --load "$tmp/no-such.pop"
 ls /dev/shm/swarm-can-*/hiltest$$-* > /dev/null 2>&1 && echo "note: bus files stay in /dev/shm until reused"
 
-if [ "$failures" -gt 0 ]; then
-  echo "$failures failure(s)"
-  exit 1
-fi
-echo "hil_cli: all checks passed"
+finish_checks "hil_cli: all checks passed"

@@ -22,16 +22,9 @@ swarm_pop=$5
 shift 5
 cases=("$@")
 [ "${#cases[@]}" -gt 0 ] || cases=(kill bus link rogue)
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-failures=0
-fail() {
-  echo "FAIL: $*"
-  failures=$((failures + 1))
-}
-json() {  # json FILE EXPRESSION: EXPRESSION evaluated on the JSON file as d
-  python3 -c 'import json, sys; d = json.load(open(sys.argv[1])); print(eval(sys.argv[2]))' "$1" "$2"
-}
+# shellcheck source=SCRIPTDIR/../support/cli_test_helpers.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../support/cli_test_helpers.sh"
+cli_test_init
 hil() {  # hil NAME FLAGS...
   local name=$1
   shift
@@ -78,7 +71,7 @@ case_bus() {
   [ "$(wc -l < "$tmp/bus/episodes.csv")" -eq 13 ] || fail "bus: the run did not finish"
   entries=$(robot bus 3 'r["loop"]["fault_entries"]')
   resumes=$(robot bus 3 'r["loop"]["resumes"]')
-  bus_fault_steps=$(python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["fault_steps"]["bus_error_state"])' "$tmp/bus/hil/robot-3-stats.json")
+  bus_fault_steps=$(json "$tmp/bus/hil/robot-3-stats.json" 'd["fault_steps"]["bus_error_state"]')
   [ "${entries:-0}" -ge 1 ] || fail "bus: robot 3 never safe-stopped"
   [ "${resumes:-0}" -ge 1 ] || fail "bus: robot 3 never recovered"
   [ "${bus_fault_steps:-0}" -ge 1 ] || fail "bus: robot 3 did not see the bus-off"
@@ -199,8 +192,4 @@ case_rogue() {
 for c in "${cases[@]}"; do
   "case_$c"
 done
-if [ "$failures" -gt 0 ]; then
-  echo "$failures failure(s)"
-  exit 1
-fi
-echo "hil_faults (${cases[*]}): all checks passed"
+finish_checks "hil_faults (${cases[*]}): all checks passed"

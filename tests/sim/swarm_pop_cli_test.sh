@@ -11,34 +11,16 @@ set -u
 pop=$1
 sim=$2
 scenarios=$3
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-failures=0
-fail() {
-  echo "FAIL: $*"
-  failures=$((failures + 1))
-}
+# shellcheck source=SCRIPTDIR/../support/cli_test_helpers.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../support/cli_test_helpers.sh"
+cli_test_init
 
 # run NAME ARGS...: swarm_pop ARGS, stdout in $tmp/NAME.out, stderr in
 # $tmp/NAME.err, its exit code in rc.
-run() {
-  local name=$1
-  shift
-  rc=0
-  "$pop" "$@" > "$tmp/$name.out" 2> "$tmp/$name.err" || rc=$?
-}
+run() { run_captured "$1" "$pop" "${@:2}"; }
 
 # expect NAME CODE FRAGMENT ARGS...: swarm_pop ARGS exits CODE with FRAGMENT on stderr.
-expect() {
-  local name=$1 code=$2 fragment=$3
-  shift 3
-  run "$name" "$@"
-  if [ "$rc" -ne "$code" ] || ! grep -qF -- "$fragment" "$tmp/$name.err"; then
-    fail "swarm_pop $* -> exit $rc, stderr: $(head -c 300 "$tmp/$name.err") (wanted exit $code and '$fragment')"
-  else
-    echo "ok: exit $code: $(head -n 1 "$tmp/$name.err")"
-  fi
-}
+expect() { expect_exit_saying "$1" "$2" "$3" "$pop" "${@:4}"; }
 
 "$sim" run --scenario "$scenarios/static.yaml" --controller xcsgd --episodes 3 --save-populations \
   --out "$tmp/run" --no-progress > "$tmp/sim.out" 2> "$tmp/sim.err" ||
@@ -133,8 +115,4 @@ expect usage_flag 2 "--bogus" check "$population" --bogus
 expect usage_bound 2 "--max-prediction" check "$population" --max-prediction 0
 expect usage_dump_bound 2 "--max-prediction" dump "$population" --max-prediction 5
 
-if [ "$failures" -ne 0 ]; then
-  echo "$failures failure(s)"
-  exit 1
-fi
-echo "all swarm_pop checks passed"
+finish_checks "all swarm_pop checks passed"

@@ -7,13 +7,9 @@
 set -u
 sim=$1
 scenarios=$2
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-failures=0
-fail() {
-  echo "FAIL: $*"
-  failures=$((failures + 1))
-}
+# shellcheck source=SCRIPTDIR/../support/cli_test_helpers.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../support/cli_test_helpers.sh"
+cli_test_init
 
 run() {  # run OUT_DIR SEED EXTRA_FLAGS...
   local out=$1
@@ -70,17 +66,8 @@ assert line["robots"] == 4 and line["rays"] == 24 and line["obstacles"] == 4, li
 assert line["robot_steps_per_s"] > 0, line
 PY
 
-expect_bad_input() {  # expect_bad_input "FRAGMENT" ARGS...
-  local fragment=$1
-  shift
-  "$sim" "$@" > "$tmp/out" 2> "$tmp/err"
-  local rc=$?
-  if [ "$rc" -ne 2 ] || ! grep -qF -- "$fragment" "$tmp/err"; then
-    fail "swarm_sim $* -> exit $rc, stderr: $(head -c 300 "$tmp/err") (wanted exit 2 and '$fragment')"
-  else
-    echo "ok: exit 2: $(head -n 1 "$tmp/err")"
-  fi
-}
+# expect_bad_input "FRAGMENT" ARGS...: swarm_sim ARGS exits 2 with FRAGMENT on stderr.
+expect_bad_input() { expect_exit_saying bad 2 "$1" "$sim" "${@:2}"; }
 printf 'arena: {width: 10, height: 5}\nstep_limit: 100\nrobots:\n  - {start: [1, 1, 0], goal: [8, 4]}\n  - {start: [1, 1.2, 0], goal: [8, 4]}\n' > "$tmp/overlap.yaml"
 printf 'arena: {width: 10, height: 5}\nstep_limit: 100\nrobots:\n  - {start: [1, 1, 0], goal: [8, 4], sped: 2}\n' > "$tmp/typo.yaml"
 printf 'arena: {width: 10, height: 5\n' > "$tmp/syntax.yaml"
@@ -163,8 +150,4 @@ if "$sim" run --help | grep -q -- "--transport"; then
 fi
 
 [ -e "$tmp/x" ] && fail "a rejected run created its output folder"
-if [ "$failures" -ne 0 ]; then
-  echo "$failures failure(s)"
-  exit 1
-fi
-echo "all swarm_sim checks passed"
+finish_checks "all swarm_sim checks passed"

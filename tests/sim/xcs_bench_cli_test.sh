@@ -6,9 +6,9 @@
 set -u
 bench=$1
 mazes=$2
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-failures=0
+# shellcheck source=SCRIPTDIR/../support/cli_test_helpers.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../support/cli_test_helpers.sh"
+cli_test_init
 
 expect_usage_error() {  # expect_usage_error "FRAGMENT" ARGS...
   local fragment=$1
@@ -16,8 +16,7 @@ expect_usage_error() {  # expect_usage_error "FRAGMENT" ARGS...
   "$bench" "$@" > "$tmp/out" 2> "$tmp/err"
   local rc=$?
   if [ "$rc" -ne 2 ] || ! grep -qF -- "$fragment" "$tmp/err"; then
-    echo "FAIL: xcs_bench $* -> exit $rc, stderr: $(head -c 300 "$tmp/err") (wanted exit 2 and '$fragment')"
-    failures=$((failures + 1))
+    fail "xcs_bench $* -> exit $rc, stderr: $(head -c 300 "$tmp/err") (wanted exit 2 and '$fragment')"
   else
     echo "ok: xcs_bench $* -> exit 2: $(head -n 1 "$tmp/err")"
   fi
@@ -58,8 +57,7 @@ for key in ("env", "seed", "N", "trials", "gradient", "final_steps", "optimal_st
 assert r["env"] == "woods1" and r["seed"] == 3 and r["N"] == 200 and r["trials"] == 50
 assert abs(r["optimal_steps"] - 1.6875) < 1e-9
 '; then
-  echo "FAIL: good maze run (exit $rc): $(tail -n 1 "$tmp/out")"
-  failures=$((failures + 1))
+  fail "good maze run (exit $rc): $(tail -n 1 "$tmp/out")"
 fi
 "$bench" mux --bits 6 --problems 200 --seed 4 > "$tmp/out" 2> "$tmp/err"
 rc=$?
@@ -71,8 +69,7 @@ for key in ("env", "seed", "N", "problems", "gradient", "final_accuracy", "macro
     assert key in r, key
 assert r["env"] == "mux6" and r["problems"] == 200 and 0.0 <= r["final_accuracy"] <= 1.0
 '; then
-  echo "FAIL: good mux run (exit $rc): $(tail -n 1 "$tmp/out")"
-  failures=$((failures + 1))
+  fail "good mux run (exit $rc): $(tail -n 1 "$tmp/out")"
 fi
 
 echo "$((19 - failures)) passed, $failures failed"

@@ -13,32 +13,18 @@ set -euo pipefail
 dds=$1
 robot=$2
 profiles=$3
-tmp=$(mktemp -d)
-pids=()
-cleanup() {
-  for pid in "${pids[@]}"; do kill "$pid" 2> /dev/null || true; done
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
+# shellcheck source=SCRIPTDIR/../support/cli_test_helpers.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../support/cli_test_helpers.sh"
+cli_test_init
 domain=74        # the robots
 empty_domain=75  # nobody publishes here
 watch_domain=76  # a robot that joins and leaves
 partition="dds_cli_$$"
 net=(--domain "$domain" --partition "$partition" --profiles "$profiles")
-failures=0
-fail() {
-  echo "FAIL: $*"
-  failures=$((failures + 1))
-}
 
 # run NAME ARGS...: swarm_dds ARGS with stdout in $tmp/NAME.out and stderr
 # in $tmp/NAME.err; its exit code in rc.
-run() {
-  local name=$1
-  shift
-  rc=0
-  "$dds" "$@" > "$tmp/$name.out" 2> "$tmp/$name.err" || rc=$?
-}
+run() { run_captured "$1" "$dds" "${@:2}"; }
 
 # check NAME PYTHON: runs the Python snippet with `lines`, the JSON lines of
 # $tmp/NAME.out (each must parse).
@@ -51,16 +37,8 @@ exec(sys.argv[2])
 PY
 }
 
-expect_bad_usage() {  # expect_bad_usage "FRAGMENT" ARGS...
-  local fragment=$1
-  shift
-  run bad "$@"
-  if [ "$rc" -ne 2 ] || ! grep -qF -- "$fragment" "$tmp/bad.err"; then
-    fail "swarm_dds $* -> exit $rc, stderr: $(head -c 300 "$tmp/bad.err") (wanted exit 2 and '$fragment')"
-  else
-    echo "ok: exit 2: $(head -n 1 "$tmp/bad.err")"
-  fi
-}
+# expect_bad_usage "FRAGMENT" ARGS...: swarm_dds ARGS exits 2 with FRAGMENT on stderr.
+expect_bad_usage() { expect_exit_saying bad 2 "$1" "$dds" "${@:2}"; }
 
 # start_robot NAME ARGS...: a swarm_test_robot in the background (its pid in
 # robot_pid), waiting for its "ready" line.
@@ -217,8 +195,4 @@ run default members --timeout 0.5 "${empty_net[@]}"
 check default 'assert lines == [{"members": [], "count": 0}], lines'
 [ "$failures" -eq 0 ] && echo "ok: --count timeout exits 1; SIGTERM and SIGINT exit 0; default profiles"
 
-if [ "$failures" -ne 0 ]; then
-  echo "$failures failure(s)"
-  exit 1
-fi
-echo "all swarm_dds checks passed"
+finish_checks "all swarm_dds checks passed"

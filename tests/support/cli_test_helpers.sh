@@ -1,0 +1,71 @@
+# shellcheck shell=bash
+# Helpers the command-line tools' shell tests share (bash; sourced, not run).
+# A test script sources it by a path relative to itself, so that ctest can
+# run the script from the source tree whatever the working folder:
+#   source "$(dirname "${BASH_SOURCE[0]}")/../support/cli_test_helpers.sh"
+#   cli_test_init
+# and ends with `finish_checks "all TOOL checks passed"`.
+
+# cli_test_init: a fresh temporary folder in tmp, removed on exit together
+# with the background processes listed in pids (add them with pids+=("$!"));
+# failures counts the failed checks.
+cli_test_init() {
+  tmp=$(mktemp -d)
+  pids=()
+  failures=0
+  trap cli_test_cleanup EXIT
+}
+
+cli_test_cleanup() {
+  for pid in "${pids[@]}"; do kill "$pid" 2> /dev/null || true; done
+  rm -rf "$tmp"
+}
+
+# fail MESSAGE...: reports a failed check and counts it; the script goes on.
+fail() {
+  echo "FAIL: $*"
+  failures=$((failures + 1))
+}
+
+# finish_checks MESSAGE: exits 1 with the number of failures if a check
+# failed, else prints MESSAGE.
+finish_checks() {
+  if [ "$failures" -ne 0 ]; then
+    echo "$failures failure(s)"
+    exit 1
+  fi
+  echo "$1"
+}
+
+# json FILE EXPRESSION: prints the Python EXPRESSION evaluated with d, the
+# JSON value in FILE.
+json() {
+  python3 -c 'import json, sys; d = json.load(open(sys.argv[1])); print(eval(sys.argv[2]))' "$1" "$2"
+}
+
+# run_captured NAME COMMAND [ARGS...]: runs COMMAND with stdout in
+# $tmp/NAME.out and stderr in $tmp/NAME.err; its exit code in rc.
+run_captured() {
+  local name=$1
+  shift
+  rc=0
+  "$@" > "$tmp/$name.out" 2> "$tmp/$name.err" || rc=$?
+}
+
+# expect_exit_saying NAME CODE FRAGMENT COMMAND [ARGS...]: COMMAND (run as
+# run_captured NAME) must exit with CODE and say FRAGMENT on stderr; prints
+# "ok: exit CODE: " and the first stderr line, or fails naming the program
+# (COMMAND's file name) and ARGS.
+expect_exit_saying() {
+  local name=$1 code=$2 fragment=$3
+  shift 3
+  local program
+  program=$(basename "$1")
+  run_captured "$name" "$@"
+  shift
+  if [ "$rc" -ne "$code" ] || ! grep -qF -- "$fragment" "$tmp/$name.err"; then
+    fail "$program $* -> exit $rc, stderr: $(head -c 300 "$tmp/$name.err") (wanted exit $code and '$fragment')"
+  else
+    echo "ok: exit $code: $(head -n 1 "$tmp/$name.err")"
+  fi
+}
