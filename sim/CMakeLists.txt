@@ -29,9 +29,10 @@ swarm_folder_library(sim
 add_executable(xcs_bench tools/xcs_bench.cpp)
 target_link_libraries(xcs_bench PRIVATE swarm::sim CLI11::CLI11 nlohmann_json::nlohmann_json swarm::warnings)
 
-# swarm_sim: the simulator program (run, bench). The target is swarm_sim_cli
+# swarm_sim: the simulator program (run, experiment, bench; hil in its own
+# file, the two share swarm_sim_commands.hpp). The target is swarm_sim_cli
 # because swarm_sim is the folder's library.
-add_executable(swarm_sim_cli tools/swarm_sim.cpp)
+add_executable(swarm_sim_cli tools/swarm_sim.cpp tools/swarm_sim_hil.cpp)
 set_target_properties(swarm_sim_cli PROPERTIES OUTPUT_NAME swarm_sim)
 target_compile_definitions(swarm_sim_cli PRIVATE
   SWARM_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/tools/plot_run.py")
