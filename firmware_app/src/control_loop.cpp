@@ -7,6 +7,7 @@
 #include <ctime>
 
 #include "swarm/drivers/bus_error.hpp"
+#include "swarm/drivers/frame_id.hpp"
 #include "swarm/drivers/heartbeat_frame.hpp"
 #include "swarm/drivers/pose_frame.hpp"
 #include "swarm/drivers/sync_frame.hpp"
@@ -38,12 +39,6 @@ drivers::NodeState node_state(LoopStatus status) noexcept {
       return drivers::NodeState::kFault;
   }
   return drivers::NodeState::kFault;
-}
-
-// A frame with this 11-bit id (remote and error frames included: their
-// decoders reject them and say why).
-bool has_standard_id(const can_frame& frame, canid_t id) noexcept {
-  return (frame.can_id & CAN_EFF_FLAG) == 0 && (frame.can_id & CAN_SFF_MASK) == id;
 }
 
 std::int64_t realtime_now_ns() noexcept {
@@ -108,9 +103,7 @@ ControlLoop::Drain ControlLoop::drain_port(std::int64_t now_ns, bool stop_at_syn
         // report is a fault of this step even if the controller is back by
         // the time the loop looks (a burst shorter than a step, or a
         // lock-step loop that heard no SYNC while it lasted).
-        if (received.error.bus_off || (received.error.state_known &&
-                                       (received.error.state == drivers::BusState::kBusOff ||
-                                        received.error.state == drivers::BusState::kErrorPassive)))
+        if (received.error.is_bus_off_or_error_passive())
           io_faults_ |= kFaultBusErrorState;
         continue;
       case drivers::ReadStatus::kFrame:
@@ -118,7 +111,7 @@ ControlLoop::Drain ControlLoop::drain_port(std::int64_t now_ns, bool stop_at_syn
     }
     ++counters_.frames_read;
     const can_frame& frame = received.frame;
-    if (has_standard_id(frame, drivers::kSyncFrameId)) {
+    if (drivers::has_standard_id(frame, drivers::kSyncFrameId)) {
       const drivers::SyncDecodeResult sync = drivers::decode_sync(frame);
       if (!sync) {
         ++counters_.bad_sync_frames;
@@ -171,7 +164,7 @@ ControlLoop::Drain ControlLoop::drain_port(std::int64_t now_ns, bool stop_at_syn
 }
 
 void ControlLoop::accept_frame(const can_frame& frame, std::int64_t now_ns) noexcept {
-  if (has_standard_id(frame, drivers::kGoalFrameId)) {
+  if (drivers::has_standard_id(frame, drivers::kGoalFrameId)) {
     const drivers::GoalDecodeResult goal = drivers::decode_goal(frame);
     if (!goal) {
       ++counters_.bad_goal_frames;
@@ -214,8 +207,7 @@ std::uint16_t ControlLoop::check_health(std::int64_t now_ns) noexcept {
   }
   if (!pose_.valid)
     faults |= kFaultPoseStale;
-  const drivers::BusState bus = port_.bus_state();
-  if (bus == drivers::BusState::kErrorPassive || bus == drivers::BusState::kBusOff)
+  if (drivers::is_bus_off_or_error_passive(port_.bus_state()))
     faults |= kFaultBusErrorState;
   if (sync_lost_)
     faults |= kFaultSyncLost;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <ctime>
 
+#include "swarm/drivers/frame_id.hpp"
 #include "swarm/drivers/motor_frame.hpp"
 #include "swarm/drivers/pose_frame.hpp"
 #include "swarm/drivers/range_frame.hpp"
@@ -30,18 +31,15 @@ std::int64_t to_ns(double seconds) noexcept {
   return static_cast<std::int64_t>(std::llround(seconds * 1e9));
 }
 
-bool is_standard(const can_frame& frame, canid_t id) noexcept {
-  return (frame.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG)) == 0 &&
-         (frame.can_id & CAN_SFF_MASK) == id;
-}
-
 // The frames the plant itself writes (it hears them back for the log).
 bool sent_by_plant(const can_frame& frame) noexcept {
-  if (is_standard(frame, drivers::kSyncFrameId) || is_standard(frame, drivers::kPoseFrameId) ||
-      is_standard(frame, drivers::kGoalFrameId))
+  using drivers::is_standard_data_frame;
+  if (is_standard_data_frame(frame, drivers::kSyncFrameId) ||
+      is_standard_data_frame(frame, drivers::kPoseFrameId) ||
+      is_standard_data_frame(frame, drivers::kGoalFrameId))
     return true;
   const canid_t id = frame.can_id & CAN_SFF_MASK;
-  return is_standard(frame, id) && id >= drivers::kRangeFrameBaseId &&
+  return is_standard_data_frame(frame, id) && id >= drivers::kRangeFrameBaseId &&
          id < drivers::kRangeFrameBaseId + drivers::kMaxRangeSensors;
 }
 
@@ -101,6 +99,7 @@ HilSwarm::CreateResult HilSwarm::create(const HilSwarmSettings& settings,
     }
     swarm->buses_.push_back(std::move(bus));
   }
+  swarm->poll_set_.reserve(swarm->buses_.size());
   result.swarm = std::move(swarm);
   return result;
 }
@@ -206,7 +205,7 @@ bool HilSwarm::drain(RobotBus& bus) {
     if (status == drivers::ReadStatus::kErrorFrame)
       continue;
     const can_frame& f = received.frame;
-    if (is_standard(f, drivers::kMotorFrameId)) {
+    if (drivers::is_standard_data_frame(f, drivers::kMotorFrameId)) {
       ++bus.counters.motor_frames;
       (void)bus.receiver.accept(f, plant_now_ns());
       motor = true;
@@ -227,8 +226,6 @@ bool HilSwarm::start_episode(std::span<const Observation> first, bool traced) {
 
 bool HilSwarm::wait_for_responses(std::size_t robots) {
   const std::int64_t started = monotonic_now_ns();
-  std::vector<pollfd> poll_set;
-  poll_set.reserve(robots);
   for (;;) {
     bool all = true;
     for (std::size_t i = 0; i < robots; ++i) {
@@ -273,12 +270,12 @@ bool HilSwarm::wait_for_responses(std::size_t robots) {
         return false;
       }
     }
-    poll_set.clear();
+    poll_set_.clear();  // keeps its capacity: one entry per robot
     for (std::size_t i = 0; i < robots; ++i) {
       if (!buses_[i]->answered)
-        poll_set.push_back({buses_[i]->port->poll_fd(), POLLIN, 0});
+        poll_set_.push_back({buses_[i]->port->poll_fd(), POLLIN, 0});
     }
-    (void)::poll(poll_set.data(), poll_set.size(), 20);
+    (void)::poll(poll_set_.data(), poll_set_.size(), 20);
   }
 }
 
