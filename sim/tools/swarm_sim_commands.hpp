@@ -123,6 +123,10 @@ struct HilOptions {
   int realtime_priority = 0;         // SCHED_FIFO for the firmware and the plant; 0: none
   std::optional<double> duration_s;  // no episode starts after this many wall seconds
   double memory_interval_s = 10.0;   // between samples of the processes' resident memory
+  // DDS Security: a folder from scripts/make-swarm-security.sh init; robot K
+  // uses FOLDER/robot-K, the swarm monitor FOLDER/monitor, and the DDS
+  // partition is the folder's swarm name. Empty: off.
+  std::string security;
 };
 
 // Adds the `hil` subcommand and its flags to the program's command line;

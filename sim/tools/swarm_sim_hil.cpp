@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -37,6 +38,7 @@
 #include "swarm_sim_commands.hpp"
 #ifdef SWARM_SIM_WITH_DDS
 #include "swarm/sim/hil/swarm_monitor.hpp"
+#include "swarm/transport/participant_qos.hpp"
 #endif
 
 namespace swarm::tools::sim_cli {
@@ -231,6 +233,62 @@ struct HilSession {
 
 }  // namespace
 
+// A make-swarm-security.sh folder, as swarm_sim hil uses it.
+struct SecurityFolder {
+  std::string path;   // absolute
+  std::string swarm;  // its swarm name: the DDS partition
+};
+
+// Empty if `folder` has swarm.conf, a governance covering `domain`, and the
+// identities robot-1..robot-N and monitor; else what is wrong.
+std::string read_security_folder(const std::string& folder, std::size_t robots,
+                                 std::uint32_t domain, SecurityFolder& out) {
+  const std::filesystem::path root = std::filesystem::absolute(folder);
+  std::ifstream conf(root / "swarm.conf");
+  if (!conf)
+    return folder + " has no swarm.conf (make it with scripts/make-swarm-security.sh init)";
+  std::string swarm;
+  std::string domains;
+  for (std::string line; std::getline(conf, line);) {
+    if (line.rfind("swarm=", 0) == 0)
+      swarm = line.substr(6);
+    else if (line.rfind("domain=", 0) == 0)
+      domains = line.substr(7);
+  }
+  if (swarm.empty() || domains.empty())
+    return (root / "swarm.conf").string() + " names no swarm or domain";
+  unsigned low = 0;
+  unsigned high = 0;
+  const auto dash = domains.find('-');
+  const std::string first = domains.substr(0, dash);
+  const std::string last = dash == std::string::npos ? first : domains.substr(dash + 1);
+  const auto low_parsed = std::from_chars(first.data(), first.data() + first.size(), low);
+  const auto high_parsed = std::from_chars(last.data(), last.data() + last.size(), high);
+  if (low_parsed.ec != std::errc{} || high_parsed.ec != std::errc{})
+    return (root / "swarm.conf").string() + ": unreadable domain '" + domains + "'";
+  if (domain < low || domain > high) {
+    return folder + "'s governance covers DDS domain " + domains + ", not --dds-domain " +
+           std::to_string(domain);
+  }
+#ifdef SWARM_SIM_WITH_DDS
+  std::vector<std::string> names{"monitor"};
+  for (std::size_t k = 1; k <= robots; ++k)
+    names.push_back("robot-" + std::to_string(k));
+  for (const std::string& name : names) {
+    const std::string problem =
+        swarm::transport::validate(swarm::transport::security_files_in((root / name).string()));
+    if (!problem.empty())
+      return name + ": " + problem;
+  }
+  out.path = root.string();
+  out.swarm = swarm;
+  return {};
+#else
+  (void)robots;
+  return "this build has no DDS";
+#endif
+}
+
 int hil_command(HilOptions h) {
   RunOptions& o = h.run;
   if (o.controller != "xcsgd" && o.controller != "xcs") {
@@ -286,6 +344,19 @@ int hil_command(HilOptions h) {
   const std::string firmware = find_on_path(find_firmware(h.firmware));
   const std::string prefix =
       h.bus_prefix.empty() ? "hil" + std::to_string(::getpid()) : h.bus_prefix;
+  // The DDS partition: the bus prefix, or with --security the swarm's name.
+  std::string dds_partition = prefix;
+  std::string security_folder;
+  if (!h.security.empty()) {
+    SecurityFolder folder;
+    if (const std::string problem = read_security_folder(h.security, robot_count, o.dds_domain, folder);
+        !problem.empty()) {
+      std::fprintf(stderr, "swarm_sim hil: --security: %s\n", problem.c_str());
+      return kExitBadInput;
+    }
+    dds_partition = folder.swarm;
+    security_folder = folder.path;
+  }
 
   // The populations are the firmware's own files, copied by the finish hook.
   const bool save_populations = o.save_populations;
@@ -338,7 +409,8 @@ int hil_command(HilOptions h) {
     fleet_settings.evaluation = o.evaluation;
     fleet_settings.share_rules = o.share == "on";
     fleet_settings.dds_domain = o.dds_domain;
-    fleet_settings.dds_partition = prefix;
+    fleet_settings.dds_partition = dds_partition;
+    fleet_settings.dds_security_folder = security_folder;
     fleet_settings.dds_profiles_file = std::filesystem::absolute(o.dds_profiles).string();
     fleet_settings.dds_participant_profile = h.participant_profile;
     fleet_settings.initial_population = o.load;
@@ -441,7 +513,9 @@ int hil_command(HilOptions h) {
     // member): DIR/hil/swarm.jsonl.
     swarm::sim::hil::SwarmMonitorSettings monitor_settings;
     monitor_settings.domain_id = o.dds_domain;
-    monitor_settings.partition = prefix;
+    monitor_settings.partition = dds_partition;
+    if (!security_folder.empty())
+      monitor_settings.security_folder = (std::filesystem::path(security_folder) / "monitor").string();
     monitor_settings.profiles_file = fleet_settings.dds_profiles_file;
     monitor_settings.participant_profile = fleet_settings.dds_participant_profile;
     monitor_settings.path = (hil_dir / "swarm.jsonl").string();
@@ -591,6 +665,11 @@ int hil_command(HilOptions h) {
                 {"times_s", session.memory_times_s},
                 {"robots", std::move(memory)}}},
               {"network", std::move(network)},
+              {"dds",
+               {{"domain", o.dds_domain},
+                {"partition", dds_partition},
+                {"security", !security_folder.empty()},
+                {"security_folder", security_folder}}},
               {"swarm_heard", std::move(heard)},
               {"robots", std::move(robots)}};
     if (save_populations) {
@@ -720,6 +799,12 @@ CLI::App* add_hil_command(CLI::App& app, HilOptions& hil) {
       ->capture_default_str();
   hil_cmd->add_option("--dds-profiles", hil.run.dds_profiles, "Fast DDS XML profiles")
       ->capture_default_str();
+  hil_cmd
+      ->add_option("--security", hil.security,
+                   "DDS Security: a folder from scripts/make-swarm-security.sh init (robot-K "
+                   "identities for the firmware, monitor for the plant's listener); the DDS "
+                   "partition becomes its swarm name")
+      ->check(CLI::ExistingDirectory);
   return hil_cmd;
 }
 

@@ -32,18 +32,9 @@ dds=$1
 robot=$2
 profiles=$3
 make_security=$4
-tmp=$(mktemp -d)
-pids=()
-cleanup() {
-  for pid in "${pids[@]}"; do kill "$pid" 2> /dev/null || true; done
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
-failures=0
-fail() {
-  echo "FAIL: $*"
-  failures=$((failures + 1))
-}
+# shellcheck source=SCRIPTDIR/../support/cli_test_helpers.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../support/cli_test_helpers.sh"
+cli_test_init
 for tool in tshark openssl python3; do
   command -v "$tool" > /dev/null || {
     echo "FAIL: $tool is not installed (scripts/setup-debian.sh installs it)"
@@ -358,8 +349,4 @@ PY
 check_capture plain no || fail "the capture of the unprotected exchange does not show its payload"
 [ "$failures" -eq 0 ] && echo "ok: control: without security the same capture shows the payload and the type name"
 
-if [ "$failures" -ne 0 ]; then
-  echo "$failures check(s) failed"
-  exit 1
-fi
-echo "PASS"
+finish_checks "all DDS Security checks passed"

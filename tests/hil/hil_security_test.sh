@@ -1,0 +1,63 @@
+#!/usr/bin/env bash
+# swarm_sim hil --security (issue #10): the firmware processes and the
+# plant's swarm monitor run with identities from make-swarm-security.sh; the
+# robots share every rule (received = expected, none rejected), the summary
+# names the swarm's partition and says security is on, each robot's config
+# and log show its identity; a folder without an identity for every robot,
+# or whose governance covers another domain, is refused with exit 2.
+#   hil_security_test.sh SWARM_SIM FIRMWARE_APP SCENARIOS_DIR MAKE_SWARM_SECURITY
+set -u
+sim=$1
+firmware=$2
+scenarios=$3
+make_security=$4
+# shellcheck source=SCRIPTDIR/../support/cli_test_helpers.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../support/cli_test_helpers.sh"
+cli_test_init
+swarm="hilsec$$"
+domain=71
+"$make_security" init --out "$tmp/keys" --swarm "$swarm" --robots 3 --domain "$domain" > /dev/null ||
+  fail "make-swarm-security.sh init failed"
+hil() { # hil NAME FLAGS...: a run into $tmp/NAME
+  local name=$1
+  shift
+  "$sim" hil --scenario "$scenarios/u_trap.yaml" --firmware "$firmware" --out "$tmp/$name" \
+    --no-progress --bus-prefix "hilsec$$-$name" "$@" > "$tmp/$name.stdout" 2> "$tmp/$name.stderr"
+}
+
+hil a --robots 3 --episodes 6 --seed 4 --dds-domain "$domain" \
+  --security "$tmp/keys" || fail "secure run exited $?: $(tail -5 "$tmp/a.stderr")"
+/usr/bin/python3 - "$tmp/a/summary.json" "$swarm" << 'PY' || fail "secure run's summary"
+import json, sys
+hil = json.load(open(sys.argv[1]))["hil"]
+assert hil["dds"]["security"] is True and hil["dds"]["partition"] == sys.argv[2], hil["dds"]
+delivery = hil["rules_delivery"]
+assert delivery["written"] > 0, delivery
+assert delivery["received"] == delivery["expected_receptions"], delivery
+for robot in hil["robots"]:
+    dds = robot["loop"]["dds"]
+    assert dds["rules_rejected"] == 0 and dds["members"] == 2, (robot["id"], dds)
+assert hil["swarm_heard"]["members_at_end"] == [1, 2, 3], hil["swarm_heard"]
+print("ok: secure HIL: %d rules written, %d of %d receptions" %
+      (delivery["written"], delivery["received"], delivery["expected_receptions"]))
+PY
+grep -q "directory: \"$tmp/keys/robot-2\"" "$tmp/a/hil/robot-2.yaml" ||
+  fail "robot-2.yaml has no dds.security.directory: $(grep -A3 security "$tmp/a/hil/robot-2.yaml")"
+grep -q "security on (PKI-DH, Access-Permissions, AES-GCM-GMAC" "$tmp/a/hil/robot-3.log" ||
+  fail "robot 3's log does not say security is on: $(head -5 "$tmp/a/hil/robot-3.log")"
+
+expect_bad() { # expect_bad WHAT PATTERN FLAGS...
+  local what=$1 pattern=$2
+  shift 2
+  hil bad "$@"
+  local code=$?
+  [ "$code" -eq 2 ] || fail "$what: exit $code, want 2"
+  grep -q -- "$pattern" "$tmp/bad.stderr" || fail "$what: stderr does not say '$pattern': $(cat "$tmp/bad.stderr")"
+}
+expect_bad "a robot without an identity" "robot-4: security.identity_ca: no such file" \
+  --robots 4 --episodes 1 --dds-domain "$domain" --security "$tmp/keys"
+expect_bad "another domain" "covers DDS domain $domain, not --dds-domain 3" \
+  --robots 3 --episodes 1 --dds-domain 3 --security "$tmp/keys"
+expect_bad "not a security folder" "has no swarm.conf" --robots 3 --episodes 1 --security "$tmp"
+
+finish_checks "hil_security: all checks passed"
