@@ -349,7 +349,8 @@ int hil_command(HilOptions h) {
   std::string security_folder;
   if (!h.security.empty()) {
     SecurityFolder folder;
-    if (const std::string problem = read_security_folder(h.security, robot_count, o.dds_domain, folder);
+    if (const std::string problem =
+            read_security_folder(h.security, robot_count, o.dds_domain, folder);
         !problem.empty()) {
       std::fprintf(stderr, "swarm_sim hil: --security: %s\n", problem.c_str());
       return kExitBadInput;
@@ -515,7 +516,8 @@ int hil_command(HilOptions h) {
     monitor_settings.domain_id = o.dds_domain;
     monitor_settings.partition = dds_partition;
     if (!security_folder.empty())
-      monitor_settings.security_folder = (std::filesystem::path(security_folder) / "monitor").string();
+      monitor_settings.security_folder =
+          (std::filesystem::path(security_folder) / "monitor").string();
     monitor_settings.profiles_file = fleet_settings.dds_profiles_file;
     monitor_settings.participant_profile = fleet_settings.dds_participant_profile;
     monitor_settings.path = (hil_dir / "swarm.jsonl").string();

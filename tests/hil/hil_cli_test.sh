@@ -12,12 +12,7 @@ scenarios=$3
 # shellcheck source=SCRIPTDIR/../support/cli_test_helpers.sh
 source "$(dirname "${BASH_SOURCE[0]}")/../support/cli_test_helpers.sh"
 cli_test_init
-hil() {  # hil NAME FLAGS...: a run into $tmp/NAME, stdout and stderr kept
-  local name=$1
-  shift
-  "$sim" hil --scenario "$scenarios/u_trap.yaml" --firmware "$firmware" --out "$tmp/$name" \
-    --no-progress --bus-prefix "hiltest$$-$name" "$@" > "$tmp/$name.stdout" 2> "$tmp/$name.stderr"
-}
+hil_bus_prefix="hiltest$$" # hil NAME FLAGS...: cli_test_helpers.sh's run into $tmp/NAME
 
 # 1. Lock-step, 3 robots, 3 episodes of at most 150 steps, saving populations.
 hil a --robots 3 --episodes 3 --step-limit 150 --seed 4 --save-populations ||
@@ -100,21 +95,13 @@ wait "$robot1" || fail "attach: robot 1 did not stop cleanly: $(tail -3 "$tmp/d-
 wait "$robot2" || fail "attach: robot 2 did not stop cleanly"
 
 # 4. Bad flags: exit 2 and the reason.
-expect_bad() {  # expect_bad WHAT PATTERN FLAGS...
-  local what=$1 pattern=$2
-  shift 2
-  hil bad "$@"
-  local code=$?
-  [ "$code" -eq 2 ] || fail "$what: exit $code, want 2"
-  grep -q -- "$pattern" "$tmp/bad.stderr" || fail "$what: stderr does not say '$pattern': $(cat "$tmp/bad.stderr")"
-}
-expect_bad "unknown fault" "unknown fault kind 'unplug'" --fault unplug:1@2
-expect_bad "fault robot out of range" "K must be a robot number 1..4" --fault kill:9@2
-expect_bad "bad probability" "P must be a probability" --fault drop:1=1.5
-expect_bad "link-down without multi-host" "link-down needs --multi-host" --fault link-down:1@1+2
-expect_bad "a learner firmware_app does not have" "method" --method lcs
-expect_bad "rate out of range" "rate-hz" --rate-hz 0.5
-expect_bad "unreadable population" "cannot read" --load "$tmp/no-such.pop"
+expect_hil_refused "unknown fault" "unknown fault kind 'unplug'" --fault unplug:1@2
+expect_hil_refused "fault robot out of range" "K must be a robot number 1..4" --fault kill:9@2
+expect_hil_refused "bad probability" "P must be a probability" --fault drop:1=1.5
+expect_hil_refused "link-down without multi-host" "link-down needs --multi-host" --fault link-down:1@1+2
+expect_hil_refused "a learner firmware_app does not have" "method" --method lcs
+expect_hil_refused "rate out of range" "rate-hz" --rate-hz 0.5
+expect_hil_refused "unreadable population" "cannot read" --load "$tmp/no-such.pop"
 ls /dev/shm/swarm-can-*/hiltest$$-* > /dev/null 2>&1 && echo "note: bus files stay in /dev/shm until reused"
 
 finish_checks "hil_cli: all checks passed"

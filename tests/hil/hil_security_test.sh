@@ -18,12 +18,7 @@ swarm="hilsec$$"
 domain=71
 "$make_security" init --out "$tmp/keys" --swarm "$swarm" --robots 3 --domain "$domain" > /dev/null ||
   fail "make-swarm-security.sh init failed"
-hil() { # hil NAME FLAGS...: a run into $tmp/NAME
-  local name=$1
-  shift
-  "$sim" hil --scenario "$scenarios/u_trap.yaml" --firmware "$firmware" --out "$tmp/$name" \
-    --no-progress --bus-prefix "hilsec$$-$name" "$@" > "$tmp/$name.stdout" 2> "$tmp/$name.stderr"
-}
+hil_bus_prefix="hilsec$$" # hil NAME FLAGS...: cli_test_helpers.sh's run into $tmp/NAME
 
 hil a --robots 3 --episodes 6 --seed 4 --dds-domain "$domain" \
   --security "$tmp/keys" || fail "secure run exited $?: $(tail -5 "$tmp/a.stderr")"
@@ -46,18 +41,10 @@ grep -q "directory: \"$tmp/keys/robot-2\"" "$tmp/a/hil/robot-2.yaml" ||
 grep -q "security on (PKI-DH, Access-Permissions, AES-GCM-GMAC" "$tmp/a/hil/robot-3.log" ||
   fail "robot 3's log does not say security is on: $(head -5 "$tmp/a/hil/robot-3.log")"
 
-expect_bad() { # expect_bad WHAT PATTERN FLAGS...
-  local what=$1 pattern=$2
-  shift 2
-  hil bad "$@"
-  local code=$?
-  [ "$code" -eq 2 ] || fail "$what: exit $code, want 2"
-  grep -q -- "$pattern" "$tmp/bad.stderr" || fail "$what: stderr does not say '$pattern': $(cat "$tmp/bad.stderr")"
-}
-expect_bad "a robot without an identity" "robot-4: security.identity_ca: no such file" \
+expect_hil_refused "a robot without an identity" "robot-4: security.identity_ca: no such file" \
   --robots 4 --episodes 1 --dds-domain "$domain" --security "$tmp/keys"
-expect_bad "another domain" "covers DDS domain $domain, not --dds-domain 3" \
+expect_hil_refused "another domain" "covers DDS domain $domain, not --dds-domain 3" \
   --robots 3 --episodes 1 --dds-domain 3 --security "$tmp/keys"
-expect_bad "not a security folder" "has no swarm.conf" --robots 3 --episodes 1 --security "$tmp"
+expect_hil_refused "not a security folder" "has no swarm.conf" --robots 3 --episodes 1 --security "$tmp"
 
 finish_checks "hil_security: all checks passed"

@@ -1,4 +1,5 @@
 # shellcheck shell=bash
+# shellcheck disable=SC2154 # robot, sim, firmware, scenarios and hil_bus_prefix: set by the sourcing script
 # Helpers the command-line tools' shell tests share (bash; sourced, not run).
 # A test script sources it by a path relative to itself, so that ctest can
 # run the script from the source tree whatever the working folder:
@@ -68,4 +69,44 @@ expect_exit_saying() {
   else
     echo "ok: exit $code: $(head -n 1 "$tmp/$name.err")"
   fi
+}
+
+# start_robot NAME ARGS...: the stand-in robot "$robot" (swarm_test_robot)
+# with ARGS in the background, stdout in $tmp/NAME.out and stderr in
+# $tmp/NAME.err, its pid in robot_pid (and pids); waits up to 15 s for its
+# "ready" line, and fails if it exits or never gets there.
+start_robot() {
+  local name=$1
+  shift
+  "$robot" "$@" > "$tmp/$name.out" 2> "$tmp/$name.err" &
+  robot_pid=$!
+  pids+=("$robot_pid")
+  for _ in $(seq 300); do
+    grep -q '"event":"ready"' "$tmp/$name.out" && return 0
+    kill -0 "$robot_pid" 2> /dev/null || break
+    sleep 0.05
+  done
+  fail "robot $name did not start: $(cat "$tmp/$name.err")"
+  return 1
+}
+
+# hil NAME FLAGS...: swarm_sim hil ("$sim", with "$firmware" and the
+# scenario "$scenarios/u_trap.yaml") into $tmp/NAME, buses named
+# $hil_bus_prefix-NAME, stdout and stderr in $tmp/NAME.stdout and .stderr.
+hil() {
+  local name=$1
+  shift
+  "$sim" hil --scenario "$scenarios/u_trap.yaml" --firmware "$firmware" --out "$tmp/$name" \
+    --no-progress --bus-prefix "$hil_bus_prefix-$name" "$@" > "$tmp/$name.stdout" 2> "$tmp/$name.stderr"
+}
+
+# expect_hil_refused WHAT PATTERN FLAGS...: `hil bad FLAGS...` exits 2 and
+# its stderr has PATTERN.
+expect_hil_refused() {
+  local what=$1 pattern=$2
+  shift 2
+  hil bad "$@"
+  local code=$?
+  [ "$code" -eq 2 ] || fail "$what: exit $code, want 2"
+  grep -q -- "$pattern" "$tmp/bad.stderr" || fail "$what: stderr does not say '$pattern': $(cat "$tmp/bad.stderr")"
 }

@@ -30,22 +30,7 @@ run() { run_captured "$1" "$dds" "${@:2}"; }
 # expect_bad_usage "FRAGMENT" ARGS...: swarm_dds ARGS exits 2 with FRAGMENT on stderr.
 expect_bad_usage() { expect_exit_saying bad 2 "$1" "$dds" "${@:2}"; }
 
-# start_robot NAME ARGS...: a swarm_test_robot in the background (its pid in
-# robot_pid), waiting for its "ready" line.
-start_robot() {
-  local name=$1
-  shift
-  "$robot" "$@" > "$tmp/$name.out" 2> "$tmp/$name.err" &
-  robot_pid=$!
-  pids+=("$robot_pid")
-  for _ in $(seq 200); do
-    grep -q '"event":"ready"' "$tmp/$name.out" && return 0
-    kill -0 "$robot_pid" 2> /dev/null || break
-    sleep 0.05
-  done
-  fail "robot $name did not start: $(cat "$tmp/$name.err")"
-  return 1
-}
+# start_robot NAME ARGS...: cli_test_helpers.sh's, with robot=$robot.
 
 # rules_from NAME ORIGIN: rules robot NAME's control loop took from ORIGIN.
 rules_from() {

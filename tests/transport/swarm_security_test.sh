@@ -121,22 +121,6 @@ timeout 60 "$dds" echo swarm/rules "${net[@]}" --security "$tmp/swarm/robot-5" -
   fail "swarm_dds echo with another swarm's permissions: exit $echo_rc, $(head -c 400 "$tmp/echo5.err")"
 
 # --- helpers for the running swarm --------------------------------------------------
-# start_robot NAME ARGS...: a swarm_test_robot in the background (pid in
-# robot_pid), waiting for its "ready" line.
-start_robot() {
-  local name=$1
-  shift
-  "$robot" "$@" > "$tmp/$name.out" 2> "$tmp/$name.err" &
-  robot_pid=$!
-  pids+=("$robot_pid")
-  for _ in $(seq 300); do
-    grep -q '"event":"ready"' "$tmp/$name.out" && return 0
-    kill -0 "$robot_pid" 2> /dev/null || break
-    sleep 0.05
-  done
-  fail "robot $name did not start: $(cat "$tmp/$name.err")"
-  return 1
-}
 rules_from() { # rules_from NAME ORIGIN: rules robot NAME's control loop took from ORIGIN
   grep -c "\"event\":\"rule\",\"robot\":[0-9]*,\"origin\":$2," "$tmp/$1.out" || true
 }

@@ -307,7 +307,8 @@ int main(int argc, char** argv) {
   std::printf(
       ",\"rules_published\":%llu,\"rules_received\":%llu,\"rules_rejected\":%llu,"
       "\"rules_dropped_incoming\":%llu,\"rules_dropped_outgoing\":%llu,\"rules_attempted\":%ld,"
-      "\"write_failures\":%llu,\"rule_write_retries\":%llu,\"loop_hz\":%.1f,\"loop_overruns\":%lld,\"t\":%.6f}\n",
+      "\"write_failures\":%llu,\"rule_write_retries\":%llu,\"loop_hz\":%.1f,\"loop_overruns\":%lld,"
+      "\"t\":%.6f}\n",
       static_cast<unsigned long long>(counters.rules_published),
       static_cast<unsigned long long>(counters.rules_received),
       static_cast<unsigned long long>(counters.rules_rejected_total()),
