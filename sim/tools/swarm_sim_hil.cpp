@@ -38,7 +38,6 @@
 #include "swarm_sim_commands.hpp"
 #ifdef SWARM_SIM_WITH_DDS
 #include "swarm/sim/hil/swarm_monitor.hpp"
-#include "swarm/transport/participant_qos.hpp"
 #endif
 
 namespace swarm::tools::sim_cli {
@@ -275,8 +274,7 @@ std::string read_security_folder(const std::string& folder, std::size_t robots,
   for (std::size_t k = 1; k <= robots; ++k)
     names.push_back("robot-" + std::to_string(k));
   for (const std::string& name : names) {
-    const std::string problem =
-        swarm::transport::validate(swarm::transport::security_files_in((root / name).string()));
+    const std::string problem = swarm::sim::hil::identity_folder_problem((root / name).string());
     if (!problem.empty())
       return name + ": " + problem;
   }

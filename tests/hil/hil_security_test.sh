@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # swarm_sim hil --security (issue #10): the firmware processes and the
 # plant's swarm monitor run with identities from make-swarm-security.sh; the
-# robots share every rule (received = expected, none rejected), the summary
+# robots share their rules (at least 95 % of the receptions, none rejected), the summary
 # names the swarm's partition and says security is on, each robot's config
 # and log show its identity; a folder without an identity for every robot,
 # or whose governance covers another domain, is refused with exit 2.
@@ -27,11 +27,16 @@ import json, sys
 hil = json.load(open(sys.argv[1]))["hil"]
 assert hil["dds"]["security"] is True and hil["dds"]["partition"] == sys.argv[2], hil["dds"]
 delivery = hil["rules_delivery"]
-assert delivery["written"] > 0, delivery
-assert delivery["received"] == delivery["expected_receptions"], delivery
+rejected = [robot["loop"]["dds"]["rules_rejected"] for robot in hil["robots"]]
+# The identity binding never refuses a robot's own rules.
+assert rejected == [0, 0, 0], ("rules rejected", rejected, delivery)
 for robot in hil["robots"]:
-    dds = robot["loop"]["dds"]
-    assert dds["rules_rejected"] == 0 and dds["members"] == 2, (robot["id"], dds)
+    assert robot["loop"]["dds"]["members"] == 2, (robot["id"], robot["loop"]["dds"])
+# Lock-step HIL delivers about 99 % of the receptions with or without
+# security (rules in flight when a process stops; README, "Hardware in
+# the loop"): at least 95 % here, sanitizer builds included.
+assert delivery["written"] > 0, delivery
+assert delivery["received"] >= 0.95 * delivery["expected_receptions"], delivery
 assert hil["swarm_heard"]["members_at_end"] == [1, 2, 3], hil["swarm_heard"]
 print("ok: secure HIL: %d rules written, %d of %d receptions" %
       (delivery["written"], delivery["received"], delivery["expected_receptions"]))

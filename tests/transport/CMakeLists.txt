@@ -74,6 +74,9 @@ add_test(NAME swarm_security
                  $<TARGET_FILE:swarm_test_robot>
                  ${PROJECT_SOURCE_DIR}/transport/profiles/swarm_profiles.xml
                  ${PROJECT_SOURCE_DIR}/scripts/make-swarm-security.sh)
+# Fast DDS 2.9's authentication plugin leaks when it refuses a participant
+# of another authority (tests/support/lsan_fastdds_security.supp says what).
 set_tests_properties(swarm_security PROPERTIES
                      LABELS "transport:dds:security:multiprocess:netns:host-only"
-                     TIMEOUT 300 SKIP_RETURN_CODE 77 ENVIRONMENT "${SWARM_DDS_TEST_ENVIRONMENT}")
+                     TIMEOUT 300 SKIP_RETURN_CODE 77
+                     ENVIRONMENT "ASAN_OPTIONS=new_delete_type_mismatch=0:fast_unwind_on_malloc=0;LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/support/lsan_fastdds_security.supp")

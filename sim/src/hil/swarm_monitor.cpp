@@ -26,6 +26,10 @@ void print_number(std::FILE* file, double value) {
 
 }  // namespace
 
+std::string identity_folder_problem(const std::string& folder) {
+  return transport::validate(transport::security_files_in(folder));
+}
+
 SwarmMonitor::CreateResult SwarmMonitor::create(const SwarmMonitorSettings& settings) {
   CreateResult result;
   transport::SwarmNodeConfig config;

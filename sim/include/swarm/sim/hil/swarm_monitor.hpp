@@ -43,6 +43,11 @@ struct MonitoredRobot {
   std::uint16_t last_leader = 0;
 };
 
+// Empty if `folder` is a usable DDS Security identity folder (the six files
+// of transport::security_files_in), else what is wrong. swarm_sim hil
+// checks --security's robot and monitor folders with it.
+std::string identity_folder_problem(const std::string& folder);
+
 class SwarmMonitor {
  public:
   struct CreateResult {
