@@ -276,7 +276,7 @@ std::string read_security_folder(const std::string& folder, std::size_t robots,
   for (const std::string& name : names) {
     const std::string problem = swarm::sim::hil::identity_folder_problem((root / name).string());
     if (!problem.empty())
-      return name + ": " + problem;
+      return std::string(name).append(": ").append(problem);
   }
   out.path = root.string();
   out.swarm = swarm;
