@@ -261,4 +261,15 @@ std::string DdsLogCapture::security_messages(std::size_t limit) const {
   return text;
 }
 
+std::string security_refusal(const SecurityFiles& files, const DdsLogCapture& log) {
+  std::string reason = check_security_files(files);
+  const std::string logged = log.security_messages();
+  if (!logged.empty()) {
+    if (!reason.empty())
+      reason.append("; ");
+    reason.append(logged);
+  }
+  return reason;
+}
+
 }  // namespace swarm::transport

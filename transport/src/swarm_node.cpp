@@ -308,12 +308,7 @@ std::string SwarmNode::Implementation::build() {
   const auto refused = [&](std::string what) {
     if (!secure)
       return what;
-    // OpenSSL's verdict first (Fast DDS logs some refusals, an expired
-    // certificate among them, with no reason), then Fast DDS's.
-    std::string reason = check_security_files(config.security);
-    const std::string logged = security_log->security_messages();
-    if (!logged.empty())
-      reason.append(reason.empty() ? logged : "; " + logged);
+    const std::string reason = security_refusal(config.security, *security_log);
     what.append(reason.empty() ? " (security is on: check the identity, governance and permissions)"
                                : ": " + reason);
     return what;

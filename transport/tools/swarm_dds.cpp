@@ -198,13 +198,10 @@ std::optional<swarm::transport::DdsLogCapture>& security_log() {
 std::string refused(const NetworkOptions& network, std::string what) {
   if (network.security.empty())
     return what;
-  std::string reason =
-      swarm::transport::check_security_files(swarm::transport::security_files_in(network.security));
-  if (security_log()) {
-    const std::string logged = security_log()->security_messages();
-    if (!logged.empty())
-      reason.append(reason.empty() ? logged : "; " + logged);
-  }
+  const auto files = swarm::transport::security_files_in(network.security);
+  const std::string reason = security_log()
+                                 ? swarm::transport::security_refusal(files, *security_log())
+                                 : swarm::transport::check_security_files(files);
   what.append(reason.empty() ? " (--security is on: check the identity folder)" : ": " + reason);
   return what;
 }

@@ -92,4 +92,10 @@ class DdsLogCapture {
   [[nodiscard]] std::string security_messages(std::size_t limit = 600) const;
 };
 
+// Why the security plugins refused `files`' participant or its endpoints:
+// OpenSSL's verdict (check_security_files) first, since Fast DDS logs some
+// refusals (an expired certificate among them) with no reason, then the
+// SECURITY entries `log` captured; "" if neither says anything.
+std::string security_refusal(const SecurityFiles& files, const DdsLogCapture& log);
+
 }  // namespace swarm::transport
