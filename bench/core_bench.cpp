@@ -104,11 +104,16 @@ namespace {
 // XCS-GD navigator (N = 4000, GA gated by eq. 16), the strength LCS and
 // tabular Q-learning on the same encoding. With `sharing`, also what a
 // robot does for the public rule set at each decision: pick rules to
-// publish (eq. 16's gate) and take up to 4 received ones.
+// publish (eq. 16's gate) and take up to 4 received ones. The navigator
+// steers by its own map (guidance_map.hpp; the random readings change the
+// map at every decision, so it plans as often as it may) unless `guidance`
+// is false (the goal's bearing and the escape memory).
 template <class Navigator, class AfterDecision>
-void run_navigator_decisions(benchmark::State& state, AfterDecision after_decision) {
+void run_navigator_decisions(benchmark::State& state, AfterDecision after_decision,
+                             bool guidance = true) {
   using swarm::core::NavigationObservation;
   swarm::core::NavigatorSettings settings = swarm::core::default_navigator_settings();
+  settings.guidance.enabled = guidance;
   swarm::core::learner_parameters<typename Navigator::LearnerParameters>(settings).seed = 9;
   auto navigator = std::make_unique<Navigator>(settings);
   NavigationObservation o;
@@ -143,6 +148,11 @@ void BM_XcsNavigatorDecision(benchmark::State& state) {
   run_navigator_decisions<swarm::core::XcsNavigator<4096>>(state, kNothingElse);
 }
 BENCHMARK(BM_XcsNavigatorDecision);
+
+void BM_XcsNavigatorDecisionByGoalBearing(benchmark::State& state) {
+  run_navigator_decisions<swarm::core::XcsNavigator<4096>>(state, kNothingElse, false);
+}
+BENCHMARK(BM_XcsNavigatorDecisionByGoalBearing);
 
 void BM_XcsNavigatorDecisionWithRuleSharing(benchmark::State& state) {
   using Navigator = swarm::core::XcsNavigator<4096>;

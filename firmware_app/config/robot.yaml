@@ -66,6 +66,7 @@ learner:
   swarm_fitness: false     # default false: gate the GA by the paper's eq. (16)
   shield: true             # default true: choose only among the safe motion primitives
   evade: true              # default true: evade readings that come closer (needs shield)
+  guidance: map            # default map: steer by the way through the robot's own map; goal: the goal's bearing
   evaluation: false        # default false: exploit only, no learning
   share_rules: true        # default true: publish good rules and take in the others'
   sharing:

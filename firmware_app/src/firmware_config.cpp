@@ -743,6 +743,7 @@ void read_learner(const Section& root, LearnerSection& learner, const ControlSec
                           "swarm_fitness",
                           "shield",
                           "evade",
+                          "guidance",
                           "evaluation",
                           "share_rules",
                           "sharing"});
@@ -787,6 +788,8 @@ void read_learner(const Section& root, LearnerSection& learner, const ControlSec
       nav.shield = boolean(*e);
     if (const Entry* e = s->find("evade"))
       nav.evade = boolean(*e);
+    if (const Entry* e = s->find("guidance"))
+      nav.guidance.enabled = choice(*e, {"map", "goal"}) == "map";
     if (const Entry* e = s->find("evaluation"))
       learner.evaluation = boolean(*e);
     if (const Entry* e = s->find("share_rules"))

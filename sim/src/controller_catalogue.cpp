@@ -67,6 +67,7 @@ std::unique_ptr<RobotController> make_controller(std::string_view name, std::uin
   options.evaluation = context.evaluation;
   options.board = context.board;
   options.share_rules = context.share_rules;
+  options.map_guidance = context.map_guidance;
   if (name == "xcsgd" || name == "xcs") {
     options.gradient_descent = name == "xcsgd";
     options.initial_population = context.initial_population;

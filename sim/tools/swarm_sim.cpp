@@ -209,6 +209,7 @@ UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
   swarm::sim::ControllerContext controller_context;
   controller_context.board = board.get();
   controller_context.share_rules = context.share_rules && !context.evaluation;
+  controller_context.map_guidance = context.map_guidance;
   controller_context.evaluation = context.evaluation;
   controller_context.initial_population = context.initial_population;
   std::vector<std::unique_ptr<RobotController>> owned;
@@ -432,6 +433,7 @@ nlohmann::ordered_json summarise(const RunOptions& o, const Scenario& s, std::si
       {"seeds", seeds},
       {"step_limit", step_limit},
       {"share", o.share},
+      {"guidance", o.guidance},
       {"transport", o.transport},
       {"evaluation", o.evaluation},
       {"loaded_population", o.load},
@@ -584,6 +586,7 @@ int execute_run(const RunOptions& o, RunReport& report, const RemoteRunHooks* re
     context.moving.push_back(m.obstacle);
   context.controller = o.controller;
   context.share_rules = o.share == "on";
+  context.map_guidance = o.guidance == "map";
   context.evaluation = o.evaluation;
   context.dds = o.transport == "dds";
   context.dds_domain = o.dds_domain;
@@ -779,6 +782,7 @@ struct ExperimentOptions {
   std::string out;
   std::size_t jobs = 1;
   std::string share = "on";
+  std::string guidance = "map";
   std::string transport = "inprocess";
   std::uint32_t dds_domain = 0;
   std::string dds_profiles = kDefaultDdsProfiles;
@@ -1029,6 +1033,7 @@ int experiment_command(const ExperimentOptions& o, const std::string& command_li
   table["episodes"] = o.episodes;
   table["robots"] = o.robots.value_or(scenario->robots.size());
   table["command"] = command_line;
+  table["guidance"] = o.guidance;
   table["controllers"] = nlohmann::ordered_json::array();
   std::vector<std::string> run_dirs;
   for (const std::string& name : names) {
@@ -1046,6 +1051,7 @@ int experiment_command(const ExperimentOptions& o, const std::string& command_li
     run.trace = o.trace;
     run.trace_every = o.trace_every;
     run.share = kind->shares_rules ? o.share : "off";
+    run.guidance = o.guidance;
     run.transport = o.transport;
     run.dds_domain = o.dds_domain;
     run.dds_profiles = o.dds_profiles;
@@ -1204,6 +1210,13 @@ void add_episode_options(CLI::App* command, Options& o) {
       ->capture_default_str();
   command->add_option("--share", o.share, "learning controllers share rules (public rule set)")
       ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  command
+      ->add_option("--guidance", o.guidance,
+                   "learning controllers steer by: map (the way to the goal through the robot's "
+                   "own map of the episode) or goal (the goal's bearing, with a Bug-like escape "
+                   "memory)")
+      ->check(CLI::IsMember({"map", "goal"}))
       ->capture_default_str();
   command
       ->add_option("--transport", o.transport,

@@ -54,6 +54,7 @@ struct RunOptions {
   std::uint32_t trace_every = 1;
   double comm_range = 0.0;
   std::string share = "on";
+  std::string guidance = "map";         // map | goal (learning controllers' goal bits)
   std::string transport = "inprocess";  // inprocess | dds (rules and estimates over Fast DDS)
   std::uint32_t dds_domain = 0;
   std::string dds_profiles = kDefaultDdsProfiles;
@@ -71,6 +72,7 @@ struct RunContext {
   std::vector<swarm::sim::MovingObstacle> moving;
   std::string controller;
   bool share_rules = true;
+  bool map_guidance = true;  // --guidance map
   bool evaluation = false;
   bool dds = false;  // --transport dds
   std::uint32_t dds_domain = 0;

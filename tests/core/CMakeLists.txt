@@ -37,6 +37,10 @@ swarm_add_test(core_tabular_q_test
   SOURCES tabular_q_test.cpp
   LINKS swarm::core swarm::test_allocation_counter
   LABELS core)
+swarm_add_test(core_guidance_map_test
+  SOURCES guidance_map_test.cpp
+  LINKS swarm::core
+  LABELS core)
 swarm_add_test(core_scan_motion_test
   SOURCES scan_motion_test.cpp
   LINKS swarm::core

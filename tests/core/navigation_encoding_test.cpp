@@ -118,6 +118,29 @@ TEST(NavigationEncoding, RewardsOfADecision) {
   EXPECT_TRUE(out.ends_trial);
 }
 
+// Guided: the bearing bits give the guidance point's sector, and progress
+// is the distance driven towards it (not the goal's distance).
+TEST(NavigationEncoding, GuidedBearingAndProgressFollowTheGuidancePoint) {
+  const NavigationEncodingSettings s;
+  const NavigationRewardSettings r;
+  EscapeMemory escape;
+  escape.reset(5.0, 0.0);
+  NavigationObservation before = open_field();  // goal straight ahead at (5, 0)
+  const GuidancePoint left{0.0, 1.5};           // the way turns left
+  const EncodedSituation eb = encode_situation(before, escape, s, &left);
+  EXPECT_TRUE(eb.guided);
+  EXPECT_EQ(eb.goal_sector, 2U);
+  EXPECT_EQ(encode_situation(before, escape, s).goal_sector, 0U);
+  NavigationObservation now = before;
+  now.y = 0.25;  // a full reach towards the guidance point
+  EncodedSituation en = encode_situation(now, escape, s, &left);
+  EXPECT_DOUBLE_EQ(decision_reward(eb, before, en, now, false, false, 0.25, s, r).reward, 600.0);
+  now.y = 0.0;
+  now.x = 0.25;  // towards the goal, across the way: no progress
+  en = encode_situation(now, escape, s, &left);
+  EXPECT_NEAR(decision_reward(eb, before, en, now, false, false, 0.25, s, r).reward, 200.0, 1e-9);
+}
+
 TEST(NavigationEncoding, MotionPrimitivesRespectTheLimits) {
   for (std::size_t a = 0; a < kMotionPrimitives; ++a) {
     const VelocityCommand c = command_for(static_cast<MotionPrimitive>(a), 0.5, 2.0);

@@ -98,6 +98,7 @@ learner:
   swarm_fitness: true
   shield: false
   evade: false
+  guidance: goal
   evaluation: true
   share_rules: false
   sharing:
@@ -183,6 +184,7 @@ realtime:
   EXPECT_TRUE(nav.swarm_fitness);
   EXPECT_FALSE(nav.shield);
   EXPECT_FALSE(nav.evade);
+  EXPECT_FALSE(nav.guidance.enabled);
   EXPECT_TRUE(c.learner.evaluation);
   EXPECT_FALSE(c.learner.share_rules);
   EXPECT_DOUBLE_EQ(c.learner.sharing.publish_period, 1.5);

@@ -95,6 +95,15 @@ expect_bad_input "not a population file" run --scenario "$scenarios/static.yaml"
 expect_bad_input "does not learn" run --scenario "$scenarios/static.yaml" --controller bug2 --load "$tmp/learn/populations/seed1_robot0.swxcs" --out "$tmp/x"
 expect_bad_input "--eval needs a learning controller" run --scenario "$scenarios/static.yaml" --controller apf --eval --out "$tmp/x"
 
+# --guidance: the learners steer by their own map (default) or the goal's
+# bearing; the summary says which.
+tail -n 1 "$tmp/eval.out" | grep -q '"guidance":"map"' || fail "guidance map not in the summary"
+"$sim" run --scenario "$scenarios/u_trap.yaml" --controller xcsgd --episodes 2 --step-limit 300 \
+  --guidance goal --out "$tmp/goal" --no-progress > "$tmp/goal.out" 2> "$tmp/goal.err" ||
+  fail "--guidance goal exited $?: $(cat "$tmp/goal.err")"
+tail -n 1 "$tmp/goal.out" | grep -q '"guidance":"goal"' || fail "--guidance goal not in the summary"
+expect_bad_input "--guidance" run --scenario "$scenarios/static.yaml" --controller xcsgd --guidance gps --out "$tmp/x"
+
 expect_bad_input "has no population file format" run --scenario "$scenarios/static.yaml" --controller qlearn --load "$tmp/learn/populations/seed1_robot0.swxcs" --out "$tmp/x"
 
 # experiment: two learners and a baseline on the same two seeds; the table,
@@ -110,7 +119,7 @@ lines = [json.loads(l) for l in open(stdout).read().splitlines()]
 assert [l["controller"] for l in lines] == ["xcsgd", "qlearn", "lcs", "bug2"], lines
 assert lines[0]["share"] == "on" and lines[1]["share"] == "n/a", lines
 table = json.load(open(os.path.join(folder, "comparison.json")))
-assert table["seeds"] == 2 and table["episodes"] == 3, table
+assert table["seeds"] == 2 and table["episodes"] == 3 and table["guidance"] == "map", table
 assert [c["controller"] for c in table["controllers"]] == ["xcsgd", "qlearn", "lcs", "bug2"]
 for c in table["controllers"]:
     for key in ("episodes_to_95pct_median", "success_last50_median", "mean_steps_last50_median",

@@ -17,6 +17,7 @@
 #include <string>
 #include <type_traits>
 
+#include "swarm/core/guidance_map.hpp"
 #include "swarm/core/navigation_encoding.hpp"
 #include "swarm/core/scan_motion.hpp"
 #include "swarm/core/strength_lcs.hpp"
@@ -50,6 +51,10 @@ struct NavigatorSettings {
   // own motion explains (scan_motion.hpp), choose among evasive_actions().
   bool evade = true;
   ScanMotionSettings motion;
+  // The way to the goal through the robot's own map of this episode
+  // (guidance_map.hpp) instead of the goal's bearing; off: the goal's
+  // bearing and the Bug-like escape memory.
+  GuidanceSettings guidance;
 };
 
 // The settings the navigator works with: the defaults tuned for navigation
@@ -137,6 +142,9 @@ class LearningNavigator {
     motion_.reset();
     motion_.update(first, settings_.motion);
     escape_.reset(std::hypot(first.goal_x - first.x, first.goal_y - first.y), first.time);
+    if (settings_.guidance.enabled)
+      map_.start_episode(first.x, first.y, first.goal_x, first.goal_y, first.robot_radius,
+                         settings_.guidance);
     pending_ = false;
     learner_.set_explore_probability(explore_probability());
   }
@@ -148,7 +156,18 @@ class LearningNavigator {
                          double feasibility = 1.0) noexcept {
     // Encoded once: the reward reads the ranges and the goal, the decision
     // the input with the escape bits after this decision's update.
-    EncodedSituation situation = encode_situation(now, escape_, settings_.encoding);
+    std::optional<Guidance> way;
+    if (settings_.guidance.enabled && !now.at_goal) {
+      map_.integrate(now);
+      way = map_.guide(now.x, now.y, now.time);
+    }
+    GuidancePoint point;
+    if (way) {
+      point.x = way->x;
+      point.y = way->y;
+    }
+    EncodedSituation situation =
+        encode_situation(now, escape_, settings_.encoding, way ? &point : nullptr);
     if (pending_) {
       last_outcome_ =
           decision_reward(previous_, previous_pose_, situation, now, previous_escaping_,
@@ -164,8 +183,10 @@ class LearningNavigator {
     // Escape memory: left and right space from the side sectors.
     const auto& r = situation.sector_range;
     const bool goal_way_blocked = r[situation.goal_sector] < settings_.encoding.caution_distance;
-    escape_.update(situation.distance_to_goal, now.time, goal_way_blocked, r[1] + r[2], r[6] + r[7],
-                   settings_.encoding);
+    if (!way) {
+      escape_.update(situation.distance_to_goal, now.time, goal_way_blocked, r[1] + r[2],
+                     r[6] + r[7], settings_.encoding);
+    }
     set_escape_bits(situation, escape_);
     learner_.set_action_mask(allowed_actions(situation.sector_range, now));
     const int action = learner_.decide(situation.input, mode);
@@ -208,6 +229,7 @@ class LearningNavigator {
   const Learner& learner() const noexcept { return learner_; }
   const NavigatorSettings& settings() const noexcept { return settings_; }
   bool escaping() const noexcept { return escape_.escaping(); }
+  const GuidanceMap<>& guidance_map() const noexcept { return map_; }
   MotionPrimitive last_action() const noexcept { return last_action_; }
   DecisionOutcome last_outcome() const noexcept { return last_outcome_; }
   // The situation of the last decision (its nearest reading is fit1's d).
@@ -235,6 +257,7 @@ class LearningNavigator {
   NavigatorSettings settings_;
   Learner learner_;
   EscapeMemory escape_;
+  GuidanceMap<> map_;
   ScanMotionDetector motion_;
   EncodedSituation previous_{};
   NavigationObservation previous_pose_{};

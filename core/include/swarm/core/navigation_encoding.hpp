@@ -10,16 +10,22 @@
 //               below the safety radius R of eq. 11) and "close" (below the
 //               caution distance). A sector without a ray copies the nearer
 //               of its neighbours' readings.
-//   bits 16-18  the goal's bearing relative to the heading, 8 sectors of 45
+//   bits 16-18  the bearing, relative to the heading, of the guidance point
+//               (guidance_map.hpp: the way to the goal through the robot's
+//               own map) or, without guidance, of the goal; 8 sectors of 45
 //               degrees centred on straight ahead, Gray-coded (neighbouring
 //               sectors differ in one bit, so '#' can cover two).
 //   bit 19      the goal is within goal_near_distance.
-//   bit 20      escape mode: the robot made no progress towards its goal for
+//   bit 20      (without guidance; 0 with it) escape mode: the robot made no progress towards its
+//   goal for
 //               stall_time and follows the boundary in its way (a Bug-like
 //               memory that makes traps such as the U-shape learnable: inside
 //               the trap "goal ahead, wall ahead" means "follow the wall"
 //               only in this mode).
-//   bit 21      the side the boundary is kept on in escape mode (1: left).
+//   bit 21      (without guidance; 0 with it) the side the boundary is kept
+//               on in escape mode (1: left).
+//   With guidance the robot needs no escape memory: the way leads out of a
+//   trap once the robot has seen it.
 //
 // Actions (motion primitives, kMotionPrimitives = 7): forward, forward-left
 // arc, forward-right arc, turn left on the spot, turn right on the spot,
@@ -29,6 +35,10 @@
 // its own observations:
 //   goal reached                        1000, the trial ends
 //   a contact during the decision          0, the trial ends
+//   otherwise, guided                   200 + 400 * progress, progress the
+//                                       distance driven towards the guidance
+//                                       point of the decision over the most a
+//                                       decision can drive (in [-1, 1])
 //   otherwise, seeking the goal         200 + 400 * progress, progress the
 //                                       decrease of the distance to the goal
 //                                       over the most a decision can drive
@@ -224,6 +234,10 @@ struct EncodedSituation {
   double distance_to_goal = 0.0;
   std::size_t goal_sector = 0;
   double nearest_range = 0.0;  // shortest reading (fit1's d)
+  // Guided (guidance_map.hpp): bits 16-18 give the bearing of the guidance
+  // point, whose direction (world frame, rad) progress is measured along.
+  bool guided = false;
+  double guide_direction = 0.0;
 };
 
 inline constexpr std::array<std::uint8_t, kNavigationSectors> kGrayCode{0, 1, 3, 2, 6, 7, 5, 4};
@@ -234,9 +248,16 @@ inline void set_escape_bits(EncodedSituation& e, const EscapeMemory& escape) noe
   e.input.set_bit(21, escape.keep_left());
 }
 
-// The 22-bit input of a decision (layout above).
+// The 22-bit input of a decision (layout above). With a guidance point
+// (x, y in the world frame) bits 16-18 give its bearing instead of the
+// goal's.
+struct GuidancePoint {
+  double x = 0.0;
+  double y = 0.0;
+};
 inline EncodedSituation encode_situation(const NavigationObservation& o, const EscapeMemory& escape,
-                                         const NavigationEncodingSettings& s) noexcept {
+                                         const NavigationEncodingSettings& s,
+                                         const GuidancePoint* guide = nullptr) noexcept {
   EncodedSituation e;
   e.sector_range = sector_ranges(o);
   e.nearest_range = o.max_range;
@@ -249,7 +270,13 @@ inline EncodedSituation encode_situation(const NavigationObservation& o, const E
   const double dx = o.goal_x - o.x;
   const double dy = o.goal_y - o.y;
   e.distance_to_goal = std::hypot(dx, dy);
-  e.goal_sector = sector_of(std::atan2(dy, dx) - o.heading);
+  double bearing = std::atan2(dy, dx);
+  if (guide != nullptr && (guide->x != o.x || guide->y != o.y)) {
+    bearing = std::atan2(guide->y - o.y, guide->x - o.x);
+    e.guided = true;
+    e.guide_direction = bearing;
+  }
+  e.goal_sector = sector_of(bearing - o.heading);
   const std::uint8_t gray = kGrayCode[e.goal_sector];
   for (std::size_t b = 0; b < 3; ++b)
     e.input.set_bit(16 + b, ((gray >> b) & 1U) != 0);
@@ -316,7 +343,13 @@ inline DecisionOutcome decision_reward(const EncodedSituation& before,
     return {r.contact, r.contact_ends_trial};
   const double scale = reach > 0.0 ? 1.0 / reach : 0.0;
   double reward = 0.0;
-  if (!was_escaping) {
+  if (before.guided) {
+    // Progress along the way: the distance driven towards the guidance point.
+    const double along = ((now_pose.x - before_pose.x) * std::cos(before.guide_direction) +
+                          (now_pose.y - before_pose.y) * std::sin(before.guide_direction)) *
+                         scale;
+    reward = r.base + r.progress_gain * std::fmax(-1.0, std::fmin(1.0, along));
+  } else if (!was_escaping) {
     const double progress =
         std::fmax(-1.0, std::fmin(1.0, (before.distance_to_goal - now.distance_to_goal) * scale));
     reward = r.base + r.progress_gain * progress;

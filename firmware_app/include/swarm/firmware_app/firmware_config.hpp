@@ -118,7 +118,9 @@ struct LearnerSection {
   // kDefaultPopulationSize), learner.seed, learner.beta, .gamma, .alpha,
   // .epsilon0, .nu, .theta_ga, .p_hash, .mu, .p_initial;
   // learner.decision_period_s; learner.explore_start, .explore_min,
-  // .explore_decay; learner.swarm_fitness, learner.shield, learner.evade.
+  // .explore_decay; learner.swarm_fitness, learner.shield, learner.evade;
+  // learner.guidance: map (steer by the way through the robot's own map,
+  // core/guidance_map.hpp; the default) or goal (the goal's bearing).
   // decision_period_s is (0, 60] and at least one control period.
   // Defaults: default_firmware_navigator_settings(). The loader also sets
   // xcs.gradient_descent from `method`, xcs.p_explr from explore_start, and

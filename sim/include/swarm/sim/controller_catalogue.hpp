@@ -33,6 +33,9 @@ struct ControllerContext {
   // rules through it (swarm_sim --share on). Null: every robot is alone.
   SwarmChannel* board = nullptr;
   bool share_rules = true;
+  // Learning kinds: steer by the way through the robot's own map
+  // (core/guidance_map.hpp); false: by the goal's bearing.
+  bool map_guidance = true;
   bool evaluation = false;  // learning kinds: exploit only, no learning
   // Learning kinds: a saved population (core/population_codec.hpp) every
   // robot starts from; empty: start empty. Checked with

@@ -30,6 +30,7 @@ struct LearningControllerOptions {
   std::uint32_t robot = 0;        // id of the robot (origin of its rules and estimates)
   SwarmChannel* board = nullptr;  // the swarm's board; null: the robot is alone
   bool share_rules = true;        // XCS learners: publish and take rules on the board
+  bool map_guidance = true;       // steer by the robot's own map (core/guidance_map.hpp)
   std::span<const std::uint8_t> initial_population;  // XCS learners: a saved population
   core::RuleSharingSettings sharing;
 };

@@ -1,0 +1,549 @@
+// The robot's own map of what its range sensor has shown it this episode,
+// and the way to its goal through that map: the guidance behind the goal
+// bits of the navigation encoding (navigation_encoding.hpp). It is how a
+// robot leaves a trap such as the U-shape without knowing the environment:
+// it plans optimistically (cells it has not seen are free), drives, sees
+// more, and plans again, the way D*-style planners on real robots do.
+//
+// The map: a square grid of Side x Side cells laid over the start and the
+// goal of the episode (cell size at least `cell_size`, larger when start and
+// goal are far apart). Each decision the scan is traced into it: the cells a
+// ray passes lose one point of evidence, the cell it ends in (a reading
+// below the maximum range) gets `hit_evidence`. A cell with evidence is an
+// obstacle; something that moves away (another robot, a moving obstacle)
+// is cleared when rays pass through where it was.
+//
+// Neighbouring rays' hits closer than `surface_join` are joined into one
+// surface, so the gaps the scan's spacing leaves in a wall stay shut.
+//
+// The way: A* from the goal's cell to the robot's (8-connected, octile
+// heuristic), every cell passable at a cost: obstacle cells `obstacle_cost`,
+// cells whose centre is within the robot's radius plus `clearance` of an
+// obstacle `blocked_cost`, within the radius plus `comfort` `near_cost`,
+// else 1 (times the step's length). So there is always a way, and it keeps
+// away from walls where there is room. The guidance point is the cell
+// farthest cell of the way, at most `lookahead` metres along it, that the
+// robot sees in a straight line (so it drives the way's chords).
+//
+// Fixed memory (about 20 bytes a cell), allocation-free.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <numbers>
+#include <optional>
+
+#include "swarm/core/navigation_encoding.hpp"
+
+namespace swarm::core {
+
+struct GuidanceSettings {
+  bool enabled = true;
+  double cell_size = 0.2;  // m, the smallest cell
+  double margin = 2.0;     // m of map around the start and the goal
+  double clearance = 0.2;  // m beyond the robot's radius: blocked_cost
+  double comfort = 0.35;   // m beyond the robot's radius: near_cost
+  double near_cost = 3.0;
+  double blocked_cost = 200.0;
+  double obstacle_cost = 400.0;
+  // The guidance point: the farthest cell of the way, at most `lookahead`
+  // m along it, that the robot sees in a straight line through cells
+  // cheaper than blocked_cost (so the robot drives the way's chords, not
+  // its grid steps).
+  double lookahead = 1.5;
+  // Neighbouring rays' hits closer together than this (m) are one surface:
+  // the cells between them are obstacles too (a gap the robot could not
+  // pass anyway, which the scan's spacing would otherwise leave open).
+  double surface_join = 0.6;
+  // Keep the map from one episode to the next while the new start and goal
+  // lie on it (the same arena): the robot remembers what it saw, and a trap
+  // it found is planned around from the start of the next episode. Only
+  // what was hit at `lasting_hits` decisions or more is kept: walls, not
+  // the trails of other robots and moving obstacles.
+  bool keep_map = true;
+  std::uint8_t lasting_hits = 6;
+
+  // The last plan's way is followed until the robot is off it (then a new
+  // plan at once), or an obstacle appeared on or next to it (a new plan at
+  // most every replan_period s), or the map changed elsewhere (a new plan
+  // at most every refresh_period s: a cleared cell may shorten the way).
+  double replan_period = 1.0;
+  double refresh_period = 4.0;
+  std::uint8_t hit_evidence = 2;  // a hit sets this; a ray through takes one off
+};
+
+// The guidance of one decision.
+struct Guidance {
+  double x = 0.0;  // the guidance point, world frame (m)
+  double y = 0.0;
+  double way_length = 0.0;  // the way's length from the robot to the goal (m)
+};
+
+template <std::size_t Side = 96>
+class GuidanceMap {
+ public:
+  static constexpr std::size_t kSide = Side;
+  static constexpr std::size_t kCells = Side * Side;
+  static constexpr int kMaxInflation = 8;  // cells: the comfort disc's radius is capped here
+  static constexpr int kSunkCells = 3;     // cells around the robot whose cost is sunk (search)
+
+  // A new episode: the map of the last one when keep_map is on, the robot
+  // is the same size and the start and the goal lie on the map at least
+  // half `margin` from its edge; otherwise an empty map over them.
+  void start_episode(double start_x, double start_y, double goal_x, double goal_y,
+                     double robot_radius, const GuidanceSettings& s) noexcept {
+    const bool keep = s.keep_map && laid_ && robot_radius == robot_radius_ &&
+                      inside(start_x, start_y, 0.5 * s.margin) &&
+                      inside(goal_x, goal_y, 0.5 * s.margin);
+    if (!keep) {
+      reset(start_x, start_y, goal_x, goal_y, robot_radius, s);
+      return;
+    }
+    settings_ = s;
+    goal_x_ = goal_x;
+    goal_y_ = goal_y;
+    planned_ = false;
+    way_blocked_ = false;
+    for (std::size_t cell = 0; cell < kCells; ++cell) {
+      if (evidence_[cell] > 0 && hits_[cell] < s.lasting_hits)
+        set_evidence(static_cast<int>(cell), 0);
+    }
+  }
+
+  // An empty map over the start and the goal.
+  void reset(double start_x, double start_y, double goal_x, double goal_y, double robot_radius,
+             const GuidanceSettings& s) noexcept {
+    settings_ = s;
+    laid_ = true;
+    robot_radius_ = robot_radius;
+    const double extent =
+        std::fmax(std::fabs(goal_x - start_x), std::fabs(goal_y - start_y)) + 2.0 * s.margin;
+    cell_ = std::fmax(s.cell_size, extent / static_cast<double>(Side));
+    origin_x_ = 0.5 * (start_x + goal_x) - 0.5 * cell_ * static_cast<double>(Side);
+    origin_y_ = 0.5 * (start_y + goal_y) - 0.5 * cell_ * static_cast<double>(Side);
+    goal_x_ = goal_x;
+    goal_y_ = goal_y;
+    evidence_.fill(0);
+    hits_.fill(0);
+    changes_ = 0;
+    planned_changes_ = 0;
+    planned_ = false;
+    way_blocked_ = false;
+    near_.fill(0);
+    blocked_.fill(0);
+    // The discs of cells around an obstacle cell that inflation marks.
+    disc_size_ = 0;
+    const double near_radius = (robot_radius + s.comfort) / cell_;
+    const double blocked_radius = (robot_radius + s.clearance) / cell_;
+    for (int dy = -kMaxInflation; dy <= kMaxInflation; ++dy) {
+      for (int dx = -kMaxInflation; dx <= kMaxInflation; ++dx) {
+        const double d = std::hypot(static_cast<double>(dx), static_cast<double>(dy));
+        if (d > near_radius)
+          continue;
+        disc_[disc_size_++] = {static_cast<std::int8_t>(dx), static_cast<std::int8_t>(dy),
+                               d <= blocked_radius};
+      }
+    }
+  }
+
+  // Traces the scan of `o` (ranges from the robot's rim) into the map.
+  void integrate(const NavigationObservation& o) noexcept {
+    std::array<double, kMaxNavigationRays> hit_x{};
+    std::array<double, kMaxNavigationRays> hit_y{};
+    std::array<bool, kMaxNavigationRays> hit_of{};
+    for (std::size_t k = 0; k < o.rays && k < kMaxNavigationRays; ++k) {
+      const double direction = o.heading + o.angle[k];
+      const double c = std::cos(direction);
+      const double sn = std::sin(direction);
+      const double rim_x = o.x + o.robot_radius * c;
+      const double rim_y = o.y + o.robot_radius * sn;
+      const bool hit = o.range[k] < o.max_range - 1e-6;
+      const double length = std::fmax(0.0, o.range[k]);
+      // Free cells along the ray, in half-cell steps, short of the hit's cell.
+      const int hit_cell = hit ? cell_index(rim_x + length * c, rim_y + length * sn) : -1;
+      const int steps = static_cast<int>(length / (0.5 * cell_));
+      int last = -1;
+      for (int i = 0; i < steps; ++i) {
+        const double t = 0.5 * cell_ * static_cast<double>(i);
+        const int cell = cell_index(rim_x + t * c, rim_y + t * sn);
+        if (cell < 0 || cell == last || cell == hit_cell)
+          continue;
+        last = cell;
+        if (evidence_[static_cast<std::size_t>(cell)] > 0)
+          set_evidence(cell,
+                       static_cast<std::uint8_t>(evidence_[static_cast<std::size_t>(cell)] - 1));
+      }
+      if (hit_cell >= 0)
+        record_hit(hit_cell);
+      hit_of[k] = hit;
+      hit_x[k] = rim_x + length * c;
+      hit_y[k] = rim_y + length * sn;
+    }
+    // Join neighbouring hits (the rays are in angle order, the last next to
+    // the first).
+    const std::size_t rays = o.rays < kMaxNavigationRays ? o.rays : kMaxNavigationRays;
+    for (std::size_t k = 0; rays > 1 && k < rays; ++k) {
+      const std::size_t next = (k + 1) % rays;
+      if (!hit_of[k] || !hit_of[next])
+        continue;
+      const double dx = hit_x[next] - hit_x[k];
+      const double dy = hit_y[next] - hit_y[k];
+      const double gap = std::hypot(dx, dy);
+      if (gap >= settings_.surface_join)
+        continue;
+      const int steps = static_cast<int>(gap / (0.5 * cell_));
+      for (int i = 1; i < steps; ++i) {
+        const double t = static_cast<double>(i) / static_cast<double>(steps);
+        const int cell = cell_index(hit_x[k] + t * dx, hit_y[k] + t * dy);
+        if (cell >= 0)
+          record_hit(cell);
+      }
+    }
+  }
+
+  // The way from (x, y) to the goal through the map; nullopt when the robot
+  // is off the map (then it seeks the goal directly).
+  // `time` (s) paces the plans (replan_period).
+  std::optional<Guidance> guide(double x, double y, double time) noexcept {
+    const int robot_cell = cell_index(x, y);
+    const int goal_cell = cell_index(goal_x_, goal_y_);
+    if (robot_cell < 0 || goal_cell < 0)
+      return std::nullopt;
+    const bool on_way = planned_ && closed_[static_cast<std::size_t>(robot_cell)] == stamp_;
+    const double age = time - planned_time_;
+    const bool stale = (way_blocked_ && age >= settings_.replan_period) ||
+                       (changes_ != planned_changes_ && age >= settings_.refresh_period);
+    if (!on_way || stale) {
+      planned_ = search(goal_cell, robot_cell);
+      planned_changes_ = changes_;
+      planned_time_ = time;
+      way_blocked_ = false;
+      ++plans_;
+      if (!planned_)
+        return std::nullopt;
+      mark_way(robot_cell, goal_cell);
+    }
+    Guidance g;
+    // Walk the parents (towards the goal) for `lookahead` metres; the
+    // guidance point is the farthest cell seen in a straight line.
+    int cell = robot_cell;
+    int seen = -1;
+    double walked = 0.0;
+    while (cell != goal_cell && walked < settings_.lookahead) {
+      const std::uint8_t d = parent_[static_cast<std::size_t>(cell)];
+      walked += (kSteps[d].dx != 0 && kSteps[d].dy != 0 ? std::numbers::sqrt2 : 1.0) * cell_;
+      cell = neighbour(cell, d);
+      if (cell < 0)
+        break;
+      if (seen < 0 || in_sight(x, y, centre_x(cell), centre_y(cell)))
+        seen = cell;
+    }
+    // The goal itself when it is in sight at the end of the walk (or no
+    // cell of the way was), else the farthest cell seen.
+    const bool goal_seen = cell == goal_cell && in_sight(x, y, goal_x_, goal_y_);
+    g.x = goal_seen || seen < 0 ? goal_x_ : centre_x(seen);
+    g.y = goal_seen || seen < 0 ? goal_y_ : centre_y(seen);
+    // The way's length in metres (not its cost).
+    g.way_length = way_metres(robot_cell, goal_cell);
+    return g;
+  }
+
+  // For tests and figures.
+  bool obstacle_at(double x, double y) const noexcept {
+    const int cell = cell_index(x, y);
+    return cell >= 0 && evidence_[static_cast<std::size_t>(cell)] > 0;
+  }
+  double cell_size() const noexcept { return cell_; }
+  // Plans made since construction (for benchmarks and tests).
+  std::uint64_t plans() const noexcept { return plans_; }
+  // The most cells one plan expanded.
+  std::size_t most_expanded() const noexcept { return most_expanded_; }
+  // Cells expanded by all plans.
+  std::uint64_t expanded_total() const noexcept { return expanded_total_; }
+
+ private:
+  struct Step {
+    int dx;
+    int dy;
+  };
+  static constexpr std::array<Step, 8> kSteps{
+      {{1, 0}, {1, 1}, {0, 1}, {-1, 1}, {-1, 0}, {-1, -1}, {0, -1}, {1, -1}}};
+  struct DiscCell {
+    std::int8_t dx;
+    std::int8_t dy;
+    bool blocked;
+  };
+
+  bool inside(double x, double y, double margin) const noexcept {
+    const double side = cell_ * static_cast<double>(Side);
+    return x >= origin_x_ + margin && y >= origin_y_ + margin && x <= origin_x_ + side - margin &&
+           y <= origin_y_ + side - margin;
+  }
+
+  int cell_index(double x, double y) const noexcept {
+    const double cx = std::floor((x - origin_x_) / cell_);
+    const double cy = std::floor((y - origin_y_) / cell_);
+    if (!(cx >= 0.0) || !(cy >= 0.0) || cx >= static_cast<double>(Side) ||
+        cy >= static_cast<double>(Side))
+      return -1;
+    return static_cast<int>(cy) * static_cast<int>(Side) + static_cast<int>(cx);
+  }
+  double centre_x(int cell) const noexcept {
+    return origin_x_ + (static_cast<double>(cell % static_cast<int>(Side)) + 0.5) * cell_;
+  }
+  double centre_y(int cell) const noexcept {
+    const int row = cell / static_cast<int>(Side);
+    return origin_y_ + (static_cast<double>(row) + 0.5) * cell_;
+  }
+  // The neighbour of `cell` in direction d, or -1 off the map.
+  static int neighbour(int cell, std::uint8_t d) noexcept {
+    const int side = static_cast<int>(Side);
+    const int nx = cell % side + kSteps[d].dx;
+    const int ny = cell / side + kSteps[d].dy;
+    if (nx < 0 || ny < 0 || nx >= side || ny >= side)
+      return -1;
+    return ny * side + nx;
+  }
+
+  void record_hit(int cell) noexcept {
+    std::uint8_t& h = hits_[static_cast<std::size_t>(cell)];
+    if (h < 255)
+      ++h;
+    set_evidence(cell, settings_.hit_evidence);
+  }
+
+  void set_evidence(int cell, std::uint8_t value) noexcept {
+    std::uint8_t& e = evidence_[static_cast<std::size_t>(cell)];
+    const bool was = e > 0;
+    e = value;
+    const bool is = e > 0;
+    if (was == is)
+      return;
+    ++changes_;
+    const bool watch_way = is && planned_;
+    const int side = static_cast<int>(Side);
+    const int cx = cell % side;
+    const int cy = cell / side;
+    const int change = is ? 1 : -1;
+    for (std::size_t k = 0; k < disc_size_; ++k) {
+      const int x = cx + disc_[k].dx;
+      const int y = cy + disc_[k].dy;
+      if (x < 0 || y < 0 || x >= side || y >= side)
+        continue;
+      const std::size_t index = static_cast<std::size_t>(y) * Side + static_cast<std::size_t>(x);
+      near_[index] = static_cast<std::uint16_t>(near_[index] + change);
+      if (watch_way && way_[index] == stamp_)
+        way_blocked_ = true;
+      if (disc_[k].blocked)
+        blocked_[index] = static_cast<std::uint16_t>(blocked_[index] + change);
+    }
+  }
+
+  float cell_cost(std::size_t cell) const noexcept {
+    if (evidence_[cell] > 0)
+      return static_cast<float>(settings_.obstacle_cost);
+    if (blocked_[cell] > 0)
+      return static_cast<float>(settings_.blocked_cost);
+    if (near_[cell] > 0)
+      return static_cast<float>(settings_.near_cost);
+    return 1.0F;
+  }
+
+  // Whether the segment crosses only cells cheaper than blocked_cost.
+  bool in_sight(double x0, double y0, double x1, double y1) const noexcept {
+    const double length = std::hypot(x1 - x0, y1 - y0);
+    const int steps = static_cast<int>(length / (0.5 * cell_)) + 1;
+    for (int i = 1; i <= steps; ++i) {
+      const double t = static_cast<double>(i) / static_cast<double>(steps);
+      const int cell = cell_index(x0 + t * (x1 - x0), y0 + t * (y1 - y0));
+      if (cell < 0 ||
+          static_cast<double>(cell_cost(static_cast<std::size_t>(cell))) >= settings_.blocked_cost)
+        return false;
+    }
+    return true;
+  }
+
+  float heuristic(int cell, int target) const noexcept {
+    const int side = static_cast<int>(Side);
+    const int dx = std::abs(cell % side - target % side);
+    const int dy = std::abs(cell / side - target / side);
+    const int lo = std::min(dx, dy);
+    const int hi = std::max(dx, dy);
+    return static_cast<float>(static_cast<double>(hi - lo) + std::numbers::sqrt2 * lo);
+  }
+
+  // A* from `from` (the goal) until `to` (the robot) is closed; the parents
+  // then lead from `to` back to `from`.
+  bool search(int from, int to) noexcept {
+    ++stamp_;
+    if (stamp_ == 0) {  // wrapped: forget every old search
+      seen_.fill(0);
+      closed_.fill(0);
+      way_.fill(0);
+      stamp_ = 1;
+    }
+    heap_size_ = 0;
+    visit(from, 0.0F, 0, to);
+    std::size_t expanded = 0;
+    const int side = static_cast<int>(Side);
+    const int robot_x = to % side;
+    const int robot_y = to / side;
+    while (heap_size_ > 0) {
+      const int cell = pop();
+      const auto c = static_cast<std::size_t>(cell);
+      ++expanded;
+      ++expanded_total_;
+      if (expanded > most_expanded_)
+        most_expanded_ = expanded;
+      // Where the robot is, the cost of being near something is sunk: cells
+      // within kSunkCells of it cost 1. Otherwise a robot next to a wall
+      // would pay the penalty on every way, and the search (from the goal)
+      // would expand the whole map before reaching it.
+      const bool sunk = std::abs(cell % side - robot_x) <= kSunkCells &&
+                        std::abs(cell / side - robot_y) <= kSunkCells;
+      const float step_cost = sunk ? 1.0F : cell_cost(c);
+      closed_[c] = stamp_;
+      if (cell == to)
+        return true;
+      for (std::uint8_t d = 0; d < 8; ++d) {
+        const int next = neighbour(cell, d);
+        if (next < 0 || closed_[static_cast<std::size_t>(next)] == stamp_)
+          continue;
+        const float length =
+            kSteps[d].dx != 0 && kSteps[d].dy != 0 ? static_cast<float>(std::numbers::sqrt2) : 1.0F;
+        // The cost of the move is the cost of the cell entered when moving
+        // from the robot towards the goal, i.e. of `cell` (the search runs
+        // backwards from the goal).
+        const float g = cost_[c] + length * step_cost;
+        // Parent of `next`: the direction back to `cell`.
+        visit(next, g, static_cast<std::uint8_t>((d + 4) % 8), to);
+      }
+    }
+    return false;
+  }
+
+  void visit(int cell, float g, std::uint8_t parent, int target) noexcept {
+    const auto c = static_cast<std::size_t>(cell);
+    if (seen_[c] == stamp_) {
+      if (g >= cost_[c])
+        return;
+      cost_[c] = g;
+      parent_[c] = parent;
+      key_[c] = g + heuristic(cell, target);
+      sift_up(position_[c]);
+      return;
+    }
+    seen_[c] = stamp_;
+    cost_[c] = g;
+    parent_[c] = parent;
+    key_[c] = g + heuristic(cell, target);
+    heap_[heap_size_] = static_cast<std::uint32_t>(cell);
+    position_[c] = static_cast<std::uint32_t>(heap_size_);
+    sift_up(heap_size_++);
+  }
+
+  int pop() noexcept {
+    const std::uint32_t top = heap_[0];
+    --heap_size_;
+    if (heap_size_ > 0) {
+      heap_[0] = heap_[heap_size_];
+      position_[heap_[0]] = 0;
+      sift_down(0);
+    }
+    return static_cast<int>(top);
+  }
+
+  void sift_up(std::size_t i) noexcept {
+    const std::uint32_t item = heap_[i];
+    while (i > 0) {
+      const std::size_t up = (i - 1) / 2;
+      if (!(key_[item] < key_[heap_[up]]))
+        break;
+      heap_[i] = heap_[up];
+      position_[heap_[i]] = static_cast<std::uint32_t>(i);
+      i = up;
+    }
+    heap_[i] = item;
+    position_[item] = static_cast<std::uint32_t>(i);
+  }
+
+  void sift_down(std::size_t i) noexcept {
+    const std::uint32_t item = heap_[i];
+    for (;;) {
+      std::size_t child = 2 * i + 1;
+      if (child >= heap_size_)
+        break;
+      if (child + 1 < heap_size_ && key_[heap_[child + 1]] < key_[heap_[child]])
+        ++child;
+      if (!(key_[heap_[child]] < key_[item]))
+        break;
+      heap_[i] = heap_[child];
+      position_[heap_[i]] = static_cast<std::uint32_t>(i);
+      i = child;
+    }
+    heap_[i] = item;
+    position_[item] = static_cast<std::uint32_t>(i);
+  }
+
+  // Marks the cells of the way from `from` to `goal` (the last search's).
+  void mark_way(int from, int goal) noexcept {
+    int cell = from;
+    for (std::size_t guard = 0; cell >= 0 && guard < kCells; ++guard) {
+      way_[static_cast<std::size_t>(cell)] = stamp_;
+      if (cell == goal)
+        break;
+      cell = neighbour(cell, parent_[static_cast<std::size_t>(cell)]);
+    }
+  }
+
+  double way_metres(int from, int goal) const noexcept {
+    double metres = 0.0;
+    int cell = from;
+    for (std::size_t guard = 0; cell != goal && cell >= 0 && guard < kCells; ++guard) {
+      const std::uint8_t d = parent_[static_cast<std::size_t>(cell)];
+      metres += (kSteps[d].dx != 0 && kSteps[d].dy != 0 ? std::numbers::sqrt2 : 1.0) * cell_;
+      cell = neighbour(cell, d);
+    }
+    return metres;
+  }
+
+  GuidanceSettings settings_{};
+  bool laid_ = false;
+  double robot_radius_ = 0.0;
+  double cell_ = 0.1;
+  double origin_x_ = 0.0;
+  double origin_y_ = 0.0;
+  double goal_x_ = 0.0;
+  double goal_y_ = 0.0;
+  static constexpr std::size_t kDiscSide = 2 * static_cast<std::size_t>(kMaxInflation) + 1;
+  std::array<DiscCell, kDiscSide * kDiscSide> disc_{};
+  std::size_t disc_size_ = 0;
+  std::array<std::uint8_t, kCells> evidence_{};
+  std::array<std::uint8_t, kCells> hits_{};  // hits since the map was laid (saturating)
+  std::array<std::uint16_t, kCells> near_{};
+  std::array<std::uint16_t, kCells> blocked_{};
+  // A* (a search's cells are those whose seen_ is its stamp).
+  std::array<float, kCells> cost_{};
+  std::array<float, kCells> key_{};
+  std::array<std::uint8_t, kCells> parent_{};
+  std::array<std::uint16_t, kCells> seen_{};
+  std::array<std::uint16_t, kCells> closed_{};
+  std::array<std::uint16_t, kCells> way_{};  // the cells of the last plan's way
+  std::array<std::uint32_t, kCells> heap_{};
+  std::array<std::uint32_t, kCells> position_{};
+  std::size_t heap_size_ = 0;
+  std::uint16_t stamp_ = 0;
+  std::uint64_t changes_ = 0;  // obstacle cells appeared or cleared
+  std::uint64_t planned_changes_ = 0;
+  double planned_time_ = 0.0;
+  bool planned_ = false;
+  bool way_blocked_ = false;  // an obstacle appeared on or next to the way
+  std::uint64_t plans_ = 0;
+  std::size_t most_expanded_ = 0;
+  std::uint64_t expanded_total_ = 0;
+};
+
+}  // namespace swarm::core
