@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The source paper's experiments (issue 5): on each of the five paper
 # scenarios, every learner (xcsgd, xcs, lcs, qlearn) and the baselines (apf,
-# bug2) on the same seeds, then XCS-GD with 4 robots with rule sharing on
+# bug2) on the same seeds, XCS-GD steering by the goal's bearing instead of
+# its map (<scenario>_goal/), then XCS-GD with 4 robots with rule sharing on
 # and off. Each `swarm_sim experiment` writes comparison.md/.json and the
 # figures into runs/paper/<scenario>/ (and <scenario>_share4_on|off/); the
 # last part of each scenario evaluates a saved XCS-GD population (the best
@@ -38,6 +39,10 @@ for scenario in "${scenarios[@]}"; do
   "$sim" experiment --scenario "$file" --controllers xcsgd,xcs,lcs,qlearn,apf,bug2 \
     --seeds "$seeds" --episodes "$episodes" --jobs "$jobs" --no-progress \
     --out "$out/$scenario" 2> "$out/$scenario.log"
+  # The same learner steering by the goal's bearing (no map): the ablation.
+  "$sim" experiment --scenario "$file" --controllers xcsgd --guidance goal \
+    --seeds "$seeds" --episodes "$episodes" --jobs "$jobs" --no-progress --no-plot \
+    --out "$out/${scenario}_goal" 2>> "$out/$scenario.log"
   for share in on off; do
     "$sim" experiment --scenario "$file" --controllers xcsgd --robots 4 --share "$share" \
       --seeds "$seeds" --episodes "$episodes" --jobs "$jobs" --no-progress --no-plot \

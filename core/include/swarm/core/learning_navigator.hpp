@@ -51,9 +51,10 @@ struct NavigatorSettings {
   // own motion explains (scan_motion.hpp), choose among evasive_actions().
   bool evade = true;
   ScanMotionSettings motion;
-  // The way to the goal through the robot's own map of this episode
-  // (guidance_map.hpp) instead of the goal's bearing; off: the goal's
-  // bearing and the Bug-like escape memory.
+  // The way to the goal through the robot's own map (guidance_map.hpp;
+  // its walls kept from episode to episode in the same arena) instead of
+  // the goal's bearing; off: the goal's bearing and the Bug-like escape
+  // memory.
   GuidanceSettings guidance;
 };
 
