@@ -210,6 +210,7 @@ UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
   controller_context.board = board.get();
   controller_context.share_rules = context.share_rules && !context.evaluation;
   controller_context.map_guidance = context.map_guidance;
+  controller_context.commit_motion = context.commit_motion;
   controller_context.evaluation = context.evaluation;
   controller_context.initial_population = context.initial_population;
   std::vector<std::unique_ptr<RobotController>> owned;
@@ -434,6 +435,7 @@ nlohmann::ordered_json summarise(const RunOptions& o, const Scenario& s, std::si
       {"step_limit", step_limit},
       {"share", o.share},
       {"guidance", o.guidance},
+      {"commit_motion", o.commit_motion},
       {"transport", o.transport},
       {"evaluation", o.evaluation},
       {"loaded_population", o.load},
@@ -587,6 +589,7 @@ int execute_run(const RunOptions& o, RunReport& report, const RemoteRunHooks* re
   context.controller = o.controller;
   context.share_rules = o.share == "on";
   context.map_guidance = o.guidance == "map";
+  context.commit_motion = o.commit_motion == "on";
   context.evaluation = o.evaluation;
   context.dds = o.transport == "dds";
   context.dds_domain = o.dds_domain;
@@ -783,6 +786,7 @@ struct ExperimentOptions {
   std::size_t jobs = 1;
   std::string share = "on";
   std::string guidance = "map";
+  std::string commit_motion = "on";
   std::string transport = "inprocess";
   std::uint32_t dds_domain = 0;
   std::string dds_profiles = kDefaultDdsProfiles;
@@ -1052,6 +1056,7 @@ int experiment_command(const ExperimentOptions& o, const std::string& command_li
     run.trace_every = o.trace_every;
     run.share = kind->shares_rules ? o.share : "off";
     run.guidance = o.guidance;
+    run.commit_motion = o.commit_motion;
     run.transport = o.transport;
     run.dds_domain = o.dds_domain;
     run.dds_profiles = o.dds_profiles;
@@ -1217,6 +1222,12 @@ void add_episode_options(CLI::App* command, Options& o) {
                    "own map of the episode) or goal (the goal's bearing, with a Bug-like escape "
                    "memory)")
       ->check(CLI::IsMember({"map", "goal"}))
+      ->capture_default_str();
+  command
+      ->add_option("--commit-motion", o.commit_motion,
+                   "learning controllers in evaluation (--eval): a motion is not reversed at "
+                   "the next decision (left-right on the spot, back-forth: breaks limit cycles)")
+      ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   command
       ->add_option("--transport", o.transport,

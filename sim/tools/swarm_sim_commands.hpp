@@ -55,6 +55,7 @@ struct RunOptions {
   double comm_range = 0.0;
   std::string share = "on";
   std::string guidance = "map";         // map | goal (learning controllers' goal bits)
+  std::string commit_motion = "on";     // on | off (evaluation: NavigatorSettings::commit_motion)
   std::string transport = "inprocess";  // inprocess | dds (rules and estimates over Fast DDS)
   std::uint32_t dds_domain = 0;
   std::string dds_profiles = kDefaultDdsProfiles;
@@ -72,7 +73,8 @@ struct RunContext {
   std::vector<swarm::sim::MovingObstacle> moving;
   std::string controller;
   bool share_rules = true;
-  bool map_guidance = true;  // --guidance map
+  bool map_guidance = true;   // --guidance map
+  bool commit_motion = true;  // --commit-motion on
   bool evaluation = false;
   bool dds = false;  // --transport dds
   std::uint32_t dds_domain = 0;

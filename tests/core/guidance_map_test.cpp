@@ -9,8 +9,14 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <memory>
 #include <numbers>
+#include <optional>
+#include <string>
+
+#include "swarm/core/learning_navigator.hpp"
 
 namespace swarm::core {
 namespace {
@@ -57,7 +63,7 @@ NavigationObservation scan_of(double x, double y, double heading, const Walls& w
   return o;
 }
 
-double bearing_of(const Guidance& g, double x, double y) {
+double bearing_of(const GuidancePoint& g, double x, double y) {
   return std::atan2(g.y - y, g.x - x);
 }
 
@@ -70,8 +76,8 @@ TEST(GuidanceMap, InTheOpenTheWayIsTheStraightLine) {
   ASSERT_TRUE(g.has_value());
   EXPECT_NEAR(bearing_of(*g, 0.0, 0.0), std::atan2(2.0, 6.0), 0.15);
   // The grid's way is 8-connected: up to 8 % longer than the straight line.
-  EXPECT_GT(g->way_length, std::hypot(6.0, 2.0) - map->cell_size());
-  EXPECT_LT(g->way_length, 1.09 * std::hypot(6.0, 2.0));
+  EXPECT_GT(map->way_length(), std::hypot(6.0, 2.0) - map->cell_size());
+  EXPECT_LT(map->way_length(), 1.09 * std::hypot(6.0, 2.0));
   // The guidance point is the farthest point of the way in sight.
   EXPECT_NEAR(std::hypot(g->x, g->y), s.lookahead, 2.0 * map->cell_size());
 }
@@ -86,7 +92,7 @@ TEST(GuidanceMap, TheWayGoesAroundTheEndOfAWallItSaw) {
   const auto g = map->guide(0.0, 0.0, 0.0);
   ASSERT_TRUE(g.has_value());
   EXPECT_GT(bearing_of(*g, 0.0, 0.0), 0.2) << "the way should turn up towards the wall's end";
-  EXPECT_GT(g->way_length, 5.3);
+  EXPECT_GT(map->way_length(), 5.3);
 }
 
 TEST(GuidanceMap, TheWayLeadsOutOfAUOpenBehindTheRobot) {
@@ -104,7 +110,7 @@ TEST(GuidanceMap, TheWayLeadsOutOfAUOpenBehindTheRobot) {
   const auto out = map->guide(-1.6, 0.0, 1.0);
   ASSERT_TRUE(out.has_value());
   EXPECT_GT(std::fabs(bearing_of(*out, -1.6, 0.0)), kPi / 4.0);
-  EXPECT_GT(out->way_length, 7.0);
+  EXPECT_GT(map->way_length(), 7.0);
 }
 
 TEST(GuidanceMap, WhatMovedAwayIsClearedByTheRaysThroughIt) {
@@ -174,6 +180,136 @@ TEST(GuidanceMap, ANewEpisodeKeepsTheWallsButNotTheTrails) {
     map->integrate(scan_of(0.0, 0.0, 0.0, wall));
   map->start_episode(0.0, 0.0, 5.0, 0.0, 0.2, forget);
   EXPECT_FALSE(map->obstacle_at(2.0, 0.0));
+}
+
+TEST(GuidanceMap, AWallNextToTheRobotIsNotPlannedThrough) {
+  // A long wall 0.3 m from the robot's rim, across the way to the goal: the
+  // cells round the robot have their near costs sunk, not the wall's.
+  const Walls wall{{{0.5, -4.0, 0.5, 4.0}}};
+  auto map = std::make_unique<GuidanceMap<>>();
+  map->reset(0.0, 0.0, 5.0, 0.0, 0.2, GuidanceSettings{});
+  map->integrate(scan_of(0.0, 0.0, 0.0, wall));
+  ASSERT_TRUE(map->obstacle_at(0.5, 0.0));
+  const auto g = map->guide(0.0, 0.0, 0.0);
+  ASSERT_TRUE(g.has_value());
+  EXPECT_LT(g->x, 0.5) << "the guidance point must not lie beyond the wall";
+  EXPECT_GT(std::fabs(bearing_of(*g, 0.0, 0.0)), kPi / 4.0);
+  // Round the end of what the scan showed (2.2 m up or down), not through.
+  EXPECT_GT(map->way_length(), 6.0);
+}
+
+TEST(GuidanceMap, ARobotOffTheLastPlanGetsANewOneAtOnce) {
+  auto map = std::make_unique<GuidanceMap<>>();
+  GuidanceSettings s;
+  s.replan_period = 10.0;
+  s.refresh_period = 10.0;
+  map->reset(0.0, 0.0, 5.0, 0.0, 0.2, s);
+  map->integrate(scan_of(0.0, 0.0, 0.0, kNoWalls));
+  ASSERT_TRUE(map->guide(0.0, 0.0, 0.0).has_value());
+  EXPECT_EQ(map->plans(), 1U);
+  // Pushed 3 m sideways: no cell there was part of the search.
+  const auto g = map->guide(0.0, 3.0, 0.1);
+  ASSERT_TRUE(g.has_value());
+  EXPECT_EQ(map->plans(), 2U);
+  EXPECT_LT(bearing_of(*g, 0.0, 3.0), -0.3) << "towards the goal from where the robot is";
+}
+
+TEST(GuidanceMap, SomethingSeenAtTwoDecisionsIsForgottenByTheNextEpisode) {
+  // Close and wide: several rays and joins hit the same cells in one scan;
+  // they count as one decision each.
+  auto map = std::make_unique<GuidanceMap<>>();
+  const GuidanceSettings s;  // lasting_hits 6
+  map->reset(0.0, 0.0, 5.0, 0.0, 0.2, s);
+  const Walls close{{{0.45, -0.6, 0.45, 0.6}}};
+  map->integrate(scan_of(0.0, 0.0, 0.0, close));
+  map->integrate(scan_of(0.0, 0.0, 0.0, close));
+  ASSERT_TRUE(map->obstacle_at(0.46, 0.0));
+  EXPECT_EQ(map->hits_at(0.46, 0.0), 2U);
+  map->start_episode(0.0, 0.0, 5.0, 0.0, 0.2, s);
+  EXPECT_FALSE(map->obstacle_at(0.46, 0.0));
+  EXPECT_EQ(map->hits_at(0.46, 0.0), 0U);
+  // Hits of a cell that was cleared in between start their count anew.
+  for (int k = 0; k < 4; ++k)
+    map->integrate(scan_of(0.0, 0.0, 0.0, close));
+  for (int k = 0; k < 2; ++k)
+    map->integrate(scan_of(0.0, 0.0, 0.0, kNoWalls));
+  ASSERT_FALSE(map->obstacle_at(0.46, 0.0));
+  for (int k = 0; k < 3; ++k)
+    map->integrate(scan_of(0.0, 0.0, 0.0, close));
+  EXPECT_EQ(map->hits_at(0.46, 0.0), 3U);
+  map->start_episode(0.0, 0.0, 5.0, 0.0, 0.2, s);
+  EXPECT_FALSE(map->obstacle_at(0.46, 0.0));
+}
+
+TEST(GuidanceMap, ReadingsThatAreNotNumbersOrTooLongAreHarmless) {
+  // The robot at a cell's centre (cells of 0.2 m from -9.5).
+  auto map = std::make_unique<GuidanceMap<>>();
+  map->reset(0.1, 0.1, 5.1, 0.1, 0.2, GuidanceSettings{});
+  NavigationObservation o = scan_of(0.1, 0.1, 0.0, kNoWalls);
+  o.range[0] = std::nan("");                               // ahead: no reading
+  o.range[6] = std::numeric_limits<double>::infinity();    // left: nothing in range
+  o.range[12] = 50.0;                                      // behind: beyond the range
+  o.range[18] = -std::numeric_limits<double>::infinity();  // right: at the rim
+  map->integrate(o);
+  EXPECT_FALSE(map->obstacle_at(1.1, 0.1));
+  EXPECT_FALSE(map->obstacle_at(0.1, 1.1));
+  EXPECT_FALSE(map->obstacle_at(-0.9, 0.1));
+  EXPECT_FALSE(map->obstacle_at(-2.9, 0.1)) << "a reading beyond the range marks nothing past it";
+  EXPECT_TRUE(map->obstacle_at(0.1, -0.1)) << "a reading of -inf is a hit at the rim";
+  // A pose that is not a number changes nothing, and gets no guidance.
+  NavigationObservation lost = scan_of(0.1, 0.1, 0.0, Walls{{{1.0, -1.0, 1.0, 1.0}}});
+  lost.x = std::nan("");
+  map->integrate(lost);
+  EXPECT_FALSE(map->obstacle_at(1.1, 0.1));
+  EXPECT_FALSE(map->guide(std::nan(""), 0.1, 0.0).has_value());
+  EXPECT_TRUE(map->guide(0.1, 0.1, 0.0).has_value());
+}
+
+TEST(GuidanceMap, SettingsAreValidated) {
+  EXPECT_EQ(validate_guidance(GuidanceSettings{}), std::nullopt);
+  const auto rejected = [](auto change, const char* what) {
+    GuidanceSettings s;
+    change(s);
+    const auto error = validate_guidance(s);
+    EXPECT_TRUE(error.has_value() && error->find(what) != std::string::npos)
+        << what << ": " << error.value_or("accepted");
+  };
+  rejected([](GuidanceSettings& s) { s.cell_size = 0.0; }, "cell_size");
+  rejected([](GuidanceSettings& s) { s.cell_size = std::nan(""); }, "cell_size");
+  rejected([](GuidanceSettings& s) { s.margin = -1.0; }, "margin");
+  rejected([](GuidanceSettings& s) { s.comfort = 0.1; }, "clearance");
+  rejected([](GuidanceSettings& s) { s.near_cost = 0.5; }, "costs");
+  rejected([](GuidanceSettings& s) { s.obstacle_cost = 100.0; }, "costs");
+  rejected([](GuidanceSettings& s) { s.lookahead = 0.0; }, "lookahead");
+  rejected([](GuidanceSettings& s) { s.surface_join = std::nan(""); }, "surface_join");
+  rejected([](GuidanceSettings& s) { s.replan_period = -1.0; }, "replan_period");
+  rejected([](GuidanceSettings& s) { s.hit_evidence = 0; }, "hit_evidence");
+  // The navigator refuses them too.
+  NavigatorSettings n = default_navigator_settings();
+  n.guidance.lookahead = -1.0;
+  EXPECT_TRUE(XcsNavigator<64>::validate(n).has_value());
+}
+
+TEST(GuidanceMap, PlansStayRightWhenTheSearchStampWrapsAround) {
+  // More plans than the 16-bit stamp counts: every plan is stale at once
+  // (refresh_period 0) and the map changes between plans (something behind
+  // the robot appears at one scan and is cleared by the next two).
+  auto map = std::make_unique<GuidanceMap<>>();
+  GuidanceSettings s;
+  s.refresh_period = 0.0;
+  s.replan_period = 0.0;
+  map->reset(0.0, 0.0, 5.0, 0.0, 0.2, s);
+  const NavigationObservation flicker = scan_of(0.0, 0.0, 0.0, Walls{{{-1.0, -1.2, -1.0, -0.9}}});
+  const NavigationObservation open = scan_of(0.0, 0.0, 0.0, kNoWalls);
+  std::uint64_t wrong = 0;
+  for (int k = 0; k < 99'000; ++k) {
+    map->integrate(k % 3 == 0 ? flicker : open);
+    const auto g = map->guide(0.0, 0.0, static_cast<double>(k));
+    if (!g || !(std::fabs(bearing_of(*g, 0.0, 0.0)) < 0.15))
+      ++wrong;
+  }
+  EXPECT_GT(map->plans(), 65'536U);
+  EXPECT_EQ(wrong, 0U);
 }
 
 TEST(GuidanceMap, OffTheMapThereIsNoGuidance) {

@@ -4,11 +4,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstdint>
 #include <memory>
 #include <numbers>
 #include <type_traits>
+#include <vector>
 
 #include "allocation_counter.hpp"
 #include "swarm/core/learning_navigator.hpp"
@@ -174,14 +177,25 @@ TYPED_TEST(LearningNavigatorTest, ADecisionStepAllocatesNothing) {
       o.heading += c.omega * 0.5;
       o.x += c.v * 0.5 * std::cos(o.heading);
       o.y += c.v * 0.5 * std::sin(o.heading);
+      if (std::hypot(o.x, o.y) > 4.0) {  // back to the start: the robot stays on its map
+        o.x = 0.0;
+        o.y = 0.0;
+      }
+      // One reading short at a time (something passing): the map does not
+      // fill with the trails of readings that move with the robot.
+      for (std::size_t ray = 0; ray < o.rays; ++ray)
+        o.range[ray] = o.max_range;
       o.range[static_cast<std::size_t>(k) % 8] = 0.2 + 0.1 * static_cast<double>(k % 17);
       o.contact = k % 23 == 0;
     }
   };
   drive(3000);
+  const std::uint64_t plans_before = navigator->guidance_map().plans();
   const long before = swarm::testing::heap_operations();
   drive(3000);
   EXPECT_EQ(swarm::testing::heap_operations() - before, 0);
+  // The counted steps include the robot's map and new ways through it.
+  EXPECT_GT(navigator->guidance_map().plans(), plans_before + 100);
   EXPECT_GT(navigator->learner().counters().steps, 5000U);
   if constexpr (!std::is_same_v<typename TypeParam::LearnerParameters, TabularQParameters>) {
     EXPECT_GT(navigator->learner().counters().ga_runs, 10U);
@@ -205,6 +219,65 @@ TYPED_TEST(LearningNavigatorTest, EveryLearnerKeepsToTheShield) {
     EXPECT_EQ(c.v, 0.0) << "decision " << k;
     o.heading += c.omega * 0.5;
   }
+}
+
+// Evaluation (exploit, no learning): a turn on the spot is not reversed at
+// the next decision, at most commit_decisions times in a row; with
+// commit_motion off, or while learning, the learner's choice stands.
+// (XCS: the learner that evaluation runs on the robots; the strength-based
+// LCS of this test turns one way only, so it cannot show a reversal.)
+TEST(XcsNavigator, InEvaluationAMotionIsNotReversedAtTheNextDecision) {
+  using Navigator = XcsNavigator<4096>;
+  // Only the turns are allowed (everything around is close), so every
+  // change of primitive is a reversal.
+  const auto turns = [](bool commit, XcsMode mode, std::uint64_t& committed) {
+    NavigatorSettings settings = default_navigator_settings();
+    settings.xcs.seed = 6;
+    settings.commit_motion = commit;
+    auto navigator = std::make_unique<Navigator>(settings);
+    NavigationObservation o = open_field();
+    for (std::size_t k = 0; k < o.rays; ++k)
+      o.range[k] = 0.15;
+    navigator->start_episode(o);
+    for (int k = 0; k < 300; ++k) {  // learning first: the turns get different predictions
+      o.time += 0.5;
+      o.heading += navigator->decide(o, XcsMode::kExplore).omega * 0.5;
+    }
+    navigator->start_episode(o);
+    std::vector<int> sides;
+    for (int k = 0; k < 300; ++k) {
+      o.time += 0.5;
+      const VelocityCommand c = navigator->decide(o, mode);
+      sides.push_back(c.omega > 0.0 ? 1 : -1);
+      o.heading += c.omega * (0.5 + 0.1 * static_cast<double>(k % 3));  // uneven turns
+    }
+    committed = navigator->committed_motions();
+    return sides;
+  };
+  // The shortest run of one turn that ended in the other turn.
+  const auto shortest_run_before_a_reversal = [](const std::vector<int>& sides) {
+    std::size_t shortest = sides.size();
+    std::size_t run = 1;
+    for (std::size_t k = 1; k < sides.size(); ++k) {
+      if (sides[k] == sides[k - 1]) {
+        ++run;
+        continue;
+      }
+      shortest = std::min(shortest, run);
+      run = 1;
+    }
+    return shortest;
+  };
+  const std::uint32_t hold = default_navigator_settings().commit_decisions;
+  std::uint64_t committed = 0;
+  const std::vector<int> free = turns(false, XcsMode::kExploit, committed);
+  EXPECT_EQ(committed, 0U);
+  EXPECT_LE(shortest_run_before_a_reversal(free), hold) << "the learner alone reverses turns";
+  const std::vector<int> held = turns(true, XcsMode::kExploit, committed);
+  EXPECT_GT(committed, 0U);
+  EXPECT_GE(shortest_run_before_a_reversal(held), hold + 1);
+  (void)turns(true, XcsMode::kExplore, committed);
+  EXPECT_EQ(committed, 0U) << "learning: the learner's choice stands";
 }
 
 }  // namespace

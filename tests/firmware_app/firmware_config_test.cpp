@@ -254,6 +254,7 @@ TEST(FirmwareConfig, AbsentKeysKeepTheDefaults) {
                    core::default_navigator_settings().decision_period);
   EXPECT_DOUBLE_EQ(c.learner.navigator.max_speed, d.safety.motor.max_speed_mps);
   EXPECT_DOUBLE_EQ(c.learner.navigator.max_turn_rate, d.safety.motor.max_omega_radps);
+  EXPECT_TRUE(c.learner.navigator.guidance.enabled);  // learner.guidance: map
   EXPECT_FALSE(c.learner.evaluation);
   EXPECT_TRUE(c.learner.share_rules);
   EXPECT_EQ(c.learner.sharing.rules_per_publication, d.learner.sharing.rules_per_publication);
@@ -653,6 +654,8 @@ TEST(FirmwareConfigRejects, LearnerParametersFromTheNavigator) {
       rejected_at(kBase + "learner:\n  mu: 2\n", 7, {"learner.mu: must be in [0, 1], got 2"}));
   EXPECT_TRUE(rejected_at(kBase + "learner:\n  method: lcs\n", 7,
                           {"learner.method: must be xcsgd | xcs, got 'lcs'"}));
+  EXPECT_TRUE(rejected_at(kBase + "learner:\n  guidance: maybe\n", 7,
+                          {"learner.guidance: must be map | goal, got 'maybe'"}));
   EXPECT_TRUE(rejected_at(kBase + "learner:\n  explore_start: 1.5\n", 7,
                           {"learner.explore_start: must be in [0, 1], got 1.5"}));
   EXPECT_TRUE(rejected_at(

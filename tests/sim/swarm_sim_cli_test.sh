@@ -104,6 +104,16 @@ tail -n 1 "$tmp/eval.out" | grep -q '"guidance":"map"' || fail "guidance map not
 tail -n 1 "$tmp/goal.out" | grep -q '"guidance":"goal"' || fail "--guidance goal not in the summary"
 expect_bad_input "--guidance" run --scenario "$scenarios/static.yaml" --controller xcsgd --guidance gps --out "$tmp/x"
 
+# --commit-motion: evaluation keeps a motion the learner would reverse (on,
+# the default) or not; the summary says which.
+tail -n 1 "$tmp/eval.out" | grep -q '"commit_motion":"on"' || fail "commit_motion on not in the summary"
+"$sim" run --scenario "$scenarios/static.yaml" --controller xcsgd --episodes 2 --step-limit 200 \
+  --load "$tmp/learn/populations/seed1_robot0.swxcs" --eval --commit-motion off \
+  --out "$tmp/eval_free" --no-progress > "$tmp/eval_free.out" 2> "$tmp/eval_free.err" ||
+  fail "--commit-motion off exited $?: $(cat "$tmp/eval_free.err")"
+tail -n 1 "$tmp/eval_free.out" | grep -q '"commit_motion":"off"' || fail "--commit-motion off not in the summary"
+expect_bad_input "--commit-motion" run --scenario "$scenarios/static.yaml" --controller xcsgd --commit-motion maybe --out "$tmp/x"
+
 expect_bad_input "has no population file format" run --scenario "$scenarios/static.yaml" --controller qlearn --load "$tmp/learn/populations/seed1_robot0.swxcs" --out "$tmp/x"
 
 # experiment: two learners and a baseline on the same two seeds; the table,

@@ -8,10 +8,13 @@
 // The map: a square grid of Side x Side cells laid over the start and the
 // goal of the episode (cell size at least `cell_size`, larger when start and
 // goal are far apart). Each decision the scan is traced into it: the cells a
-// ray passes lose one point of evidence, the cell it ends in (a reading
-// below the maximum range) gets `hit_evidence`. A cell with evidence is an
-// obstacle; something that moves away (another robot, a moving obstacle)
-// is cleared when rays pass through where it was.
+// ray passes lose one point of evidence, then the cell it ends in (a
+// reading below the maximum range) gets `hit_evidence` (all rays' free
+// cells first, so a ray grazing a wall does not erase the hit of its
+// neighbour in the same scan). A cell with evidence is an obstacle;
+// something that moves away (another robot, a moving obstacle) is cleared
+// when rays pass through where it was. Readings that are not finite are
+// skipped; readings beyond the maximum range count as the maximum range.
 //
 // Neighbouring rays' hits closer than `surface_join` are joined into one
 // surface, so the gaps the scan's spacing leaves in a wall stay shut.
@@ -21,11 +24,13 @@
 // cells whose centre is within the robot's radius plus `clearance` of an
 // obstacle `blocked_cost`, within the radius plus `comfort` `near_cost`,
 // else 1 (times the step's length). So there is always a way, and it keeps
-// away from walls where there is room. The guidance point is the cell
-// farthest cell of the way, at most `lookahead` metres along it, that the
-// robot sees in a straight line (so it drives the way's chords).
+// away from walls where there is room. Within kSunkCells of the robot the
+// blocked and near costs are sunk (the robot is already there), never the
+// obstacle cells' cost. The guidance point is the farthest cell of the
+// way, at most `lookahead` metres along it, that the robot sees in a
+// straight line (so it drives the way's chords).
 //
-// Fixed memory (about 20 bytes a cell), allocation-free.
+// Fixed memory (about 31 bytes a cell, 285 kB for 96 x 96), allocation-free.
 #pragma once
 
 #include <algorithm>
@@ -35,6 +40,7 @@
 #include <cstdint>
 #include <numbers>
 #include <optional>
+#include <string>
 
 #include "swarm/core/navigation_encoding.hpp"
 
@@ -75,12 +81,32 @@ struct GuidanceSettings {
   std::uint8_t hit_evidence = 2;  // a hit sets this; a ray through takes one off
 };
 
-// The guidance of one decision.
-struct Guidance {
-  double x = 0.0;  // the guidance point, world frame (m)
-  double y = 0.0;
-  double way_length = 0.0;  // the way's length from the robot to the goal (m)
-};
+// nullopt when the settings are usable; otherwise what is wrong. Checked
+// even when guidance is off (a configuration switched on later must work).
+inline std::optional<std::string> validate_guidance(const GuidanceSettings& s) {
+  const auto finite = [](double v) { return std::isfinite(v); };
+  if (!finite(s.cell_size) || !(s.cell_size > 0.0))
+    return std::string("guidance.cell_size must be a finite number > 0");
+  if (!finite(s.margin) || !(s.margin >= 0.0))
+    return std::string("guidance.margin must be a finite number >= 0");
+  if (!finite(s.clearance) || !finite(s.comfort) || !(s.clearance >= 0.0) ||
+      !(s.comfort >= s.clearance))
+    return std::string("guidance.clearance and comfort must be finite, 0 <= clearance <= comfort");
+  if (!finite(s.obstacle_cost) || !(s.near_cost >= 1.0) || !(s.blocked_cost >= s.near_cost) ||
+      !(s.obstacle_cost >= s.blocked_cost))
+    return std::string(
+        "guidance costs must be finite, 1 <= near_cost <= blocked_cost <= obstacle_cost");
+  if (!finite(s.lookahead) || !(s.lookahead > 0.0))
+    return std::string("guidance.lookahead must be a finite number > 0");
+  if (!finite(s.surface_join) || !(s.surface_join >= 0.0))
+    return std::string("guidance.surface_join must be a finite number >= 0");
+  if (!finite(s.replan_period) || !finite(s.refresh_period) || !(s.replan_period >= 0.0) ||
+      !(s.refresh_period >= 0.0))
+    return std::string("guidance.replan_period and refresh_period must be finite and >= 0");
+  if (s.hit_evidence < 1)
+    return std::string("guidance.hit_evidence must be >= 1");
+  return std::nullopt;
+}
 
 template <std::size_t Side = 96>
 class GuidanceMap {
@@ -107,6 +133,7 @@ class GuidanceMap {
     goal_y_ = goal_y;
     planned_ = false;
     way_blocked_ = false;
+    // Forgotten cells lose their hit counts too (set_evidence).
     for (std::size_t cell = 0; cell < kCells; ++cell) {
       if (evidence_[cell] > 0 && hits_[cell] < s.lasting_hits)
         set_evidence(static_cast<int>(cell), 0);
@@ -128,6 +155,8 @@ class GuidanceMap {
     goal_y_ = goal_y;
     evidence_.fill(0);
     hits_.fill(0);
+    hit_scan_.fill(0);
+    scan_ = 0;
     changes_ = 0;
     planned_changes_ = 0;
     planned_ = false;
@@ -151,40 +180,57 @@ class GuidanceMap {
 
   // Traces the scan of `o` (ranges from the robot's rim) into the map.
   void integrate(const NavigationObservation& o) noexcept {
+    if (!std::isfinite(o.x) || !std::isfinite(o.y) || !std::isfinite(o.heading) ||
+        !std::isfinite(o.robot_radius) || !std::isfinite(o.max_range) || !(o.max_range > 0.0))
+      return;
+    // A cell's hits are counted once per scan (hits_: decisions, not rays).
+    ++scan_;
+    if (scan_ == 0) {
+      hit_scan_.fill(0);
+      scan_ = 1;
+    }
+    const std::size_t rays = o.rays < kMaxNavigationRays ? o.rays : kMaxNavigationRays;
     std::array<double, kMaxNavigationRays> hit_x{};
     std::array<double, kMaxNavigationRays> hit_y{};
+    std::array<int, kMaxNavigationRays> hit_cell{};  // -1: none, or off the map
     std::array<bool, kMaxNavigationRays> hit_of{};
-    for (std::size_t k = 0; k < o.rays && k < kMaxNavigationRays; ++k) {
+    // First every ray's free cells, in half-cell steps, short of its hit's cell.
+    for (std::size_t k = 0; k < rays; ++k) {
+      hit_cell[k] = -1;
+      hit_of[k] = false;
       const double direction = o.heading + o.angle[k];
+      if (std::isnan(o.range[k]) || !std::isfinite(direction))
+        continue;  // no reading
+      const bool hit = o.range[k] < o.max_range - 1e-6;
+      const double length = std::fmin(o.max_range, std::fmax(0.0, o.range[k]));
       const double c = std::cos(direction);
       const double sn = std::sin(direction);
       const double rim_x = o.x + o.robot_radius * c;
       const double rim_y = o.y + o.robot_radius * sn;
-      const bool hit = o.range[k] < o.max_range - 1e-6;
-      const double length = std::fmax(0.0, o.range[k]);
-      // Free cells along the ray, in half-cell steps, short of the hit's cell.
-      const int hit_cell = hit ? cell_index(rim_x + length * c, rim_y + length * sn) : -1;
+      hit_x[k] = rim_x + length * c;
+      hit_y[k] = rim_y + length * sn;
+      hit_of[k] = hit;
+      if (hit)
+        hit_cell[k] = cell_index(hit_x[k], hit_y[k]);
       const int steps = static_cast<int>(length / (0.5 * cell_));
       int last = -1;
       for (int i = 0; i < steps; ++i) {
         const double t = 0.5 * cell_ * static_cast<double>(i);
         const int cell = cell_index(rim_x + t * c, rim_y + t * sn);
-        if (cell < 0 || cell == last || cell == hit_cell)
+        if (cell < 0 || cell == last || cell == hit_cell[k])
           continue;
         last = cell;
         if (evidence_[static_cast<std::size_t>(cell)] > 0)
           set_evidence(cell,
                        static_cast<std::uint8_t>(evidence_[static_cast<std::size_t>(cell)] - 1));
       }
-      if (hit_cell >= 0)
-        record_hit(hit_cell);
-      hit_of[k] = hit;
-      hit_x[k] = rim_x + length * c;
-      hit_y[k] = rim_y + length * sn;
     }
-    // Join neighbouring hits (the rays are in angle order, the last next to
-    // the first).
-    const std::size_t rays = o.rays < kMaxNavigationRays ? o.rays : kMaxNavigationRays;
+    // Then the hits, and the surfaces between neighbouring hits (the rays
+    // are in angle order, the last next to the first).
+    for (std::size_t k = 0; k < rays; ++k) {
+      if (hit_cell[k] >= 0)
+        record_hit(hit_cell[k]);
+    }
     for (std::size_t k = 0; rays > 1 && k < rays; ++k) {
       const std::size_t next = (k + 1) % rays;
       if (!hit_of[k] || !hit_of[next])
@@ -192,7 +238,7 @@ class GuidanceMap {
       const double dx = hit_x[next] - hit_x[k];
       const double dy = hit_y[next] - hit_y[k];
       const double gap = std::hypot(dx, dy);
-      if (gap >= settings_.surface_join)
+      if (!(gap < settings_.surface_join))
         continue;
       const int steps = static_cast<int>(gap / (0.5 * cell_));
       for (int i = 1; i < steps; ++i) {
@@ -207,16 +253,22 @@ class GuidanceMap {
   // The way from (x, y) to the goal through the map; nullopt when the robot
   // is off the map (then it seeks the goal directly).
   // `time` (s) paces the plans (replan_period).
-  std::optional<Guidance> guide(double x, double y, double time) noexcept {
+  std::optional<GuidancePoint> guide(double x, double y, double time) noexcept {
     const int robot_cell = cell_index(x, y);
     const int goal_cell = cell_index(goal_x_, goal_y_);
-    if (robot_cell < 0 || goal_cell < 0)
+    guided_cell_ = -1;
+    if (robot_cell < 0 || goal_cell < 0 || !std::isfinite(time))
       return std::nullopt;
-    const bool on_way = planned_ && closed_[static_cast<std::size_t>(robot_cell)] == stamp_;
+    // The last plan serves a robot in any cell it closed (the parents lead
+    // from there to the goal); off its marked way, the way from the robot's
+    // cell is marked too, so an obstacle appearing on it is noticed.
+    const bool on_plan = planned_ && closed_[static_cast<std::size_t>(robot_cell)] == stamp_;
+    if (on_plan && way_[static_cast<std::size_t>(robot_cell)] != stamp_)
+      mark_way(robot_cell, goal_cell);
     const double age = time - planned_time_;
     const bool stale = (way_blocked_ && age >= settings_.replan_period) ||
                        (changes_ != planned_changes_ && age >= settings_.refresh_period);
-    if (!on_way || stale) {
+    if (!on_plan || stale) {
       planned_ = search(goal_cell, robot_cell);
       planned_changes_ = changes_;
       planned_time_ = time;
@@ -226,7 +278,8 @@ class GuidanceMap {
         return std::nullopt;
       mark_way(robot_cell, goal_cell);
     }
-    Guidance g;
+    guided_cell_ = robot_cell;
+    GuidancePoint g;
     // Walk the parents (towards the goal) for `lookahead` metres; the
     // guidance point is the farthest cell seen in a straight line.
     int cell = robot_cell;
@@ -246,9 +299,16 @@ class GuidanceMap {
     const bool goal_seen = cell == goal_cell && in_sight(x, y, goal_x_, goal_y_);
     g.x = goal_seen || seen < 0 ? goal_x_ : centre_x(seen);
     g.y = goal_seen || seen < 0 ? goal_y_ : centre_y(seen);
-    // The way's length in metres (not its cost).
-    g.way_length = way_metres(robot_cell, goal_cell);
     return g;
+  }
+
+  // The length in metres (not the cost) of the way that the last guide()
+  // followed, from the robot's cell to the goal's; 0 when it gave none.
+  double way_length() const noexcept {
+    const int goal_cell = cell_index(goal_x_, goal_y_);
+    if (guided_cell_ < 0 || goal_cell < 0)
+      return 0.0;
+    return way_metres(guided_cell_, goal_cell);
   }
 
   // For tests and figures.
@@ -257,6 +317,11 @@ class GuidanceMap {
     return cell >= 0 && evidence_[static_cast<std::size_t>(cell)] > 0;
   }
   double cell_size() const noexcept { return cell_; }
+  // Decisions at which the cell at (x, y) was hit since it was last free.
+  std::uint8_t hits_at(double x, double y) const noexcept {
+    const int cell = cell_index(x, y);
+    return cell >= 0 ? hits_[static_cast<std::size_t>(cell)] : std::uint8_t{0};
+  }
   // Plans made since construction (for benchmarks and tests).
   std::uint64_t plans() const noexcept { return plans_; }
   // The most cells one plan expanded.
@@ -309,10 +374,13 @@ class GuidanceMap {
   }
 
   void record_hit(int cell) noexcept {
-    std::uint8_t& h = hits_[static_cast<std::size_t>(cell)];
-    if (h < 255)
-      ++h;
+    const auto c = static_cast<std::size_t>(cell);
     set_evidence(cell, settings_.hit_evidence);
+    if (hit_scan_[c] != scan_) {
+      hit_scan_[c] = scan_;
+      if (hits_[c] < 255)
+        ++hits_[c];
+    }
   }
 
   void set_evidence(int cell, std::uint8_t value) noexcept {
@@ -323,6 +391,8 @@ class GuidanceMap {
     if (was == is)
       return;
     ++changes_;
+    if (!is)
+      hits_[static_cast<std::size_t>(cell)] = 0;  // a cell free again starts its count anew
     const bool watch_way = is && planned_;
     const int side = static_cast<int>(Side);
     const int cx = cell % side;
@@ -398,12 +468,14 @@ class GuidanceMap {
       ++expanded_total_;
       if (expanded > most_expanded_)
         most_expanded_ = expanded;
-      // Where the robot is, the cost of being near something is sunk: cells
-      // within kSunkCells of it cost 1. Otherwise a robot next to a wall
-      // would pay the penalty on every way, and the search (from the goal)
-      // would expand the whole map before reaching it.
-      const bool sunk = std::abs(cell % side - robot_x) <= kSunkCells &&
-                        std::abs(cell / side - robot_y) <= kSunkCells;
+      // Where the robot is, the cost of being near something is sunk: free
+      // cells within kSunkCells of it cost 1, obstacle cells keep their
+      // cost. Otherwise a robot next to a wall would pay the penalty on
+      // every way, and the search (from the goal) would expand the whole
+      // map before reaching it.
+      const int ox = cell % side - robot_x;
+      const int oy = cell / side - robot_y;
+      const bool sunk = ox * ox + oy * oy <= kSunkCells * kSunkCells && evidence_[c] == 0;
       const float step_cost = sunk ? 1.0F : cell_cost(c);
       closed_[c] = stamp_;
       if (cell == to)
@@ -488,10 +560,13 @@ class GuidanceMap {
     position_[item] = static_cast<std::uint32_t>(i);
   }
 
-  // Marks the cells of the way from `from` to `goal` (the last search's).
+  // Marks the cells of the way from `from` to `goal` (the last search's),
+  // up to the first cell already marked.
   void mark_way(int from, int goal) noexcept {
     int cell = from;
     for (std::size_t guard = 0; cell >= 0 && guard < kCells; ++guard) {
+      if (cell != from && way_[static_cast<std::size_t>(cell)] == stamp_)
+        break;
       way_[static_cast<std::size_t>(cell)] = stamp_;
       if (cell == goal)
         break;
@@ -522,7 +597,11 @@ class GuidanceMap {
   std::array<DiscCell, kDiscSide * kDiscSide> disc_{};
   std::size_t disc_size_ = 0;
   std::array<std::uint8_t, kCells> evidence_{};
-  std::array<std::uint8_t, kCells> hits_{};  // hits since the map was laid (saturating)
+  // Decisions at which the cell was hit since it was last free (saturating),
+  // and the scan that last counted one (hits are counted once per scan).
+  std::array<std::uint8_t, kCells> hits_{};
+  std::array<std::uint16_t, kCells> hit_scan_{};
+  std::uint16_t scan_ = 0;
   std::array<std::uint16_t, kCells> near_{};
   std::array<std::uint16_t, kCells> blocked_{};
   // A* (a search's cells are those whose seen_ is its stamp).
@@ -536,6 +615,7 @@ class GuidanceMap {
   std::array<std::uint32_t, kCells> position_{};
   std::size_t heap_size_ = 0;
   std::uint16_t stamp_ = 0;
+  int guided_cell_ = -1;       // the robot's cell at the last guide() that gave a way
   std::uint64_t changes_ = 0;  // obstacle cells appeared or cleared
   std::uint64_t planned_changes_ = 0;
   double planned_time_ = 0.0;

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <type_traits>
@@ -56,6 +57,17 @@ struct NavigatorSettings {
   // the goal's bearing; off: the goal's bearing and the Bug-like escape
   // memory.
   GuidanceSettings guidance;
+  // Exploit mode without learning (evaluation): a motion is not reversed
+  // at the next decision (a turn on the spot into the opposite turn, backing
+  // off into driving forward, or back); the robot keeps the motion until
+  // the learner chooses something else, the shield forbids it, or it was
+  // kept commit_decisions times in a row (then the learner's choice). Two
+  // neighbouring situations that prefer opposite motions would otherwise
+  // hold an exploit-only robot in a limit cycle forever (left-right on the
+  // spot, or back-forth; while learning, the pair's predictions fall and
+  // exploration breaks it). Off: the learner's choice as it is.
+  bool commit_motion = true;
+  std::uint32_t commit_decisions = 2;
 };
 
 // The settings the navigator works with: the defaults tuned for navigation
@@ -129,6 +141,8 @@ class LearningNavigator {
     NavigatorSettings s = completed(settings);
     if (!(s.max_speed > 0.0) || !(s.max_turn_rate > 0.0) || !(s.decision_period > 0.0))
       return std::string("max_speed, max_turn_rate and decision_period must be > 0");
+    if (auto error = validate_guidance(s.guidance))
+      return error;
     return Learner::validate(learner_parameters<LearnerParameters>(s));
   }
 
@@ -147,6 +161,8 @@ class LearningNavigator {
       map_.start_episode(first.x, first.y, first.goal_x, first.goal_y, first.robot_radius,
                          settings_.guidance);
     pending_ = false;
+    acted_this_episode_ = false;
+    commits_in_a_row_ = 0;
     learner_.set_explore_probability(explore_probability());
   }
 
@@ -157,18 +173,17 @@ class LearningNavigator {
                          double feasibility = 1.0) noexcept {
     // Encoded once: the reward reads the ranges and the goal, the decision
     // the input with the escape bits after this decision's update.
-    std::optional<Guidance> way;
+    std::optional<GuidancePoint> way;
     if (settings_.guidance.enabled && !now.at_goal) {
       map_.integrate(now);
       way = map_.guide(now.x, now.y, now.time);
-    }
-    GuidancePoint point;
-    if (way) {
-      point.x = way->x;
-      point.y = way->y;
+      // Guided, the escape bits are 0; the memory starts afresh should the
+      // robot leave the map (then it seeks the goal's bearing).
+      if (way)
+        escape_.reset(std::hypot(now.goal_x - now.x, now.goal_y - now.y), now.time);
     }
     EncodedSituation situation =
-        encode_situation(now, escape_, settings_.encoding, way ? &point : nullptr);
+        encode_situation(now, escape_, settings_.encoding, way ? &*way : nullptr);
     if (pending_) {
       last_outcome_ =
           decision_reward(previous_, previous_pose_, situation, now, previous_escaping_,
@@ -189,8 +204,20 @@ class LearningNavigator {
                      r[6] + r[7], settings_.encoding);
     }
     set_escape_bits(situation, escape_);
-    learner_.set_action_mask(allowed_actions(situation.sector_range, now));
-    const int action = learner_.decide(situation.input, mode);
+    const std::uint64_t allowed = allowed_actions(situation.sector_range, now);
+    learner_.set_action_mask(allowed);
+    int action = learner_.decide(situation.input, mode);
+    if (mode == XcsMode::kExploit && !learns_in_exploit() && settings_.commit_motion &&
+        acted_this_episode_ && commits_in_a_row_ < settings_.commit_decisions &&
+        reverses(last_action_, static_cast<MotionPrimitive>(action)) &&
+        ((allowed >> static_cast<unsigned>(last_action_)) & 1U) != 0) {
+      action = static_cast<int>(last_action_);
+      ++committed_motions_;
+      ++commits_in_a_row_;
+    } else {
+      commits_in_a_row_ = 0;
+    }
+    acted_this_episode_ = true;
     previous_ = situation;
     previous_pose_ = now;
     previous_escaping_ = escape_.escaping();
@@ -232,6 +259,8 @@ class LearningNavigator {
   bool escaping() const noexcept { return escape_.escaping(); }
   const GuidanceMap<>& guidance_map() const noexcept { return map_; }
   MotionPrimitive last_action() const noexcept { return last_action_; }
+  // Decisions at which commit_motion kept a turn the learner would have reversed.
+  std::uint64_t committed_motions() const noexcept { return committed_motions_; }
   DecisionOutcome last_outcome() const noexcept { return last_outcome_; }
   // The situation of the last decision (its nearest reading is fit1's d).
   const EncodedSituation& last_situation() const noexcept { return previous_; }
@@ -248,6 +277,15 @@ class LearningNavigator {
     if (!settings_.evade)
       return safe;
     return evasive_actions(safe, motion_.update(now, settings_.motion));
+  }
+  static bool reverses(MotionPrimitive before, MotionPrimitive now) noexcept {
+    using enum MotionPrimitive;
+    const auto forward = [](MotionPrimitive p) {
+      return p == kForward || p == kForwardLeft || p == kForwardRight || p == kSlowForward;
+    };
+    return (before == kTurnLeft && now == kTurnRight) ||
+           (before == kTurnRight && now == kTurnLeft) || (before == kBackOff && forward(now)) ||
+           (forward(before) && now == kBackOff);
   }
   bool learns_in_exploit() const noexcept {
     if constexpr (std::is_same_v<LearnerParameters, XcsParameters>)
@@ -266,6 +304,9 @@ class LearningNavigator {
   bool previous_keep_left_ = false;
   bool pending_ = false;
   MotionPrimitive last_action_ = MotionPrimitive::kForward;
+  bool acted_this_episode_ = false;
+  std::uint32_t commits_in_a_row_ = 0;
+  std::uint64_t committed_motions_ = 0;
   DecisionOutcome last_outcome_{};
   std::size_t episodes_ = 0;
 };

@@ -248,13 +248,13 @@ inline void set_escape_bits(EncodedSituation& e, const EscapeMemory& escape) noe
   e.input.set_bit(21, escape.keep_left());
 }
 
-// The 22-bit input of a decision (layout above). With a guidance point
-// (x, y in the world frame) bits 16-18 give its bearing instead of the
-// goal's.
+// The guidance point of a decision (guidance_map.hpp), world frame (m).
 struct GuidancePoint {
   double x = 0.0;
   double y = 0.0;
 };
+// The 22-bit input of a decision (layout above). With a guidance point
+// bits 16-18 give its bearing instead of the goal's.
 inline EncodedSituation encode_situation(const NavigationObservation& o, const EscapeMemory& escape,
                                          const NavigationEncodingSettings& s,
                                          const GuidancePoint* guide = nullptr) noexcept {

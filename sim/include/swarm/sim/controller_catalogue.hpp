@@ -36,6 +36,9 @@ struct ControllerContext {
   // Learning kinds: steer by the way through the robot's own map
   // (core/guidance_map.hpp); false: by the goal's bearing.
   bool map_guidance = true;
+  // Evaluation: a motion is not reversed at the next decision (core
+  // NavigatorSettings::commit_motion).
+  bool commit_motion = true;
   bool evaluation = false;  // learning kinds: exploit only, no learning
   // Learning kinds: a saved population (core/population_codec.hpp) every
   // robot starts from; empty: start empty. Checked with

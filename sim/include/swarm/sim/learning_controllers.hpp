@@ -31,6 +31,7 @@ struct LearningControllerOptions {
   SwarmChannel* board = nullptr;  // the swarm's board; null: the robot is alone
   bool share_rules = true;        // XCS learners: publish and take rules on the board
   bool map_guidance = true;       // steer by the robot's own map (core/guidance_map.hpp)
+  bool commit_motion = true;      // exploit only: NavigatorSettings::commit_motion
   std::span<const std::uint8_t> initial_population;  // XCS learners: a saved population
   core::RuleSharingSettings sharing;
 };
