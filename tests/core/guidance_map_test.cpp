@@ -242,7 +242,7 @@ TEST(GuidanceMap, SomethingSeenAtTwoDecisionsIsForgottenByTheNextEpisode) {
 }
 
 TEST(GuidanceMap, ReadingsThatAreNotNumbersOrTooLongAreHarmless) {
-  // The robot at a cell's centre (cells of 0.2 m from -9.5).
+  // The map's cells are 0.2 m from -9.5: the robot at (0.1, 0.1) is on a corner.
   auto map = std::make_unique<GuidanceMap<>>();
   map->reset(0.1, 0.1, 5.1, 0.1, 0.2, GuidanceSettings{});
   NavigationObservation o = scan_of(0.1, 0.1, 0.0, kNoWalls);
@@ -310,6 +310,49 @@ TEST(GuidanceMap, PlansStayRightWhenTheSearchStampWrapsAround) {
   }
   EXPECT_GT(map->plans(), 65'536U);
   EXPECT_EQ(wrong, 0U);
+}
+
+// The lanes of movers: cells hit by readings of something coming at the
+// robot that are free again count passages; a lane costs more, so the way
+// leaves it. Walls and things that do not move make no traffic.
+TEST(GuidanceMap, TheWayLeavesALaneWhereThingsMoved) {
+  const auto lane_guidance = [](double traffic_cost, bool moving) {
+    auto map = std::make_unique<GuidanceMap<>>();
+    GuidanceSettings s;
+    s.traffic_cost = traffic_cost;
+    map->reset(0.1, 0.1, 5.1, 0.1, 0.2, s);
+    // Something passes under the robot at y = 0.1, three times, all along
+    // the straight way to the goal.
+    for (int pass = 0; pass < 3; ++pass) {
+      for (double x = 0.5; x < 5.0; x += 0.4) {
+        const Walls thing{{{x - 0.3, 0.1, x + 0.3, 0.1}}};
+        map->integrate(scan_of(x, 0.9, 0.0, thing), moving ? 0xFFU : 0U);
+        map->integrate(scan_of(x, 0.9, 0.0, kNoWalls));
+        map->integrate(scan_of(x, 0.9, 0.0, kNoWalls));
+      }
+    }
+    EXPECT_FALSE(map->obstacle_at(2.5, 0.1));
+    EXPECT_EQ(map->traffic_at(2.5, 0.1), moving ? 3U : 0U);
+    const auto g = map->guide(0.1, 0.1, 0.0);
+    EXPECT_TRUE(g.has_value());
+    return g.value_or(GuidancePoint{});
+  };
+  // The lane's and the robot's row of cells: 0.1-0.3 m (centre 0.2).
+  EXPECT_NEAR(lane_guidance(0.0, true).y, 0.2, 0.05) << "without traffic costs: along the lane";
+  EXPECT_NEAR(lane_guidance(4.0, false).y, 0.2, 0.05) << "nothing moved: no lane";
+  EXPECT_GT(std::fabs(lane_guidance(4.0, true).y - 0.2), 0.15) << "the way leaves the lane";
+  // The lanes are kept with the walls from one episode to the next.
+  auto map = std::make_unique<GuidanceMap<>>();
+  map->reset(0.1, 0.1, 5.1, 0.1, 0.2, GuidanceSettings{});
+  const Walls thing{{{2.2, 0.1, 2.8, 0.1}}};
+  map->integrate(scan_of(2.5, 0.9, 0.0, thing), 0xFFU);
+  map->integrate(scan_of(2.5, 0.9, 0.0, kNoWalls));
+  map->integrate(scan_of(2.5, 0.9, 0.0, kNoWalls));
+  ASSERT_EQ(map->traffic_at(2.5, 0.1), 1U);
+  map->start_episode(0.1, 0.1, 5.1, 0.1, 0.2, GuidanceSettings{});
+  EXPECT_EQ(map->traffic_at(2.5, 0.1), 1U);
+  map->reset(0.1, 0.1, 5.1, 0.1, 0.2, GuidanceSettings{});
+  EXPECT_EQ(map->traffic_at(2.5, 0.1), 0U);
 }
 
 TEST(GuidanceMap, OffTheMapThereIsNoGuidance) {

@@ -103,6 +103,15 @@ TEST(ScanMotion, EvasionKeepsToTheShieldAndFallsBackToIt) {
   // From ahead while the shield allows only the turns: the turns stay.
   const std::uint64_t turns = bit(MotionPrimitive::kTurnLeft) | bit(MotionPrimitive::kTurnRight);
   EXPECT_EQ(evasive_actions(turns, 1U << 0), turns);
+  // From the left: only the fast ones that do not head into it (no
+  // creeping, no arc to the left); creeping when the shield allows nothing
+  // faster.
+  EXPECT_EQ(evasive_actions(all, 1U << 2),
+            bit(MotionPrimitive::kForward) | bit(MotionPrimitive::kForwardRight));
+  const std::uint64_t creeping =
+      turns | bit(MotionPrimitive::kSlowForward) | bit(MotionPrimitive::kBackOff);
+  EXPECT_EQ(evasive_actions(creeping, 1U << 2),
+            bit(MotionPrimitive::kSlowForward) | bit(MotionPrimitive::kBackOff));
   // Nothing comes: the shield's set unchanged.
   EXPECT_EQ(evasive_actions(all, 0), all);
 }

@@ -71,6 +71,14 @@ struct GuidanceSettings {
   // the trails of other robots and moving obstacles.
   bool keep_map = true;
   std::uint8_t lasting_hits = 6;
+  // Traffic: a cell hit by a reading of something coming at the robot
+  // (integrate's `moving_sectors`, from scan_motion.hpp: a moving obstacle,
+  // another robot) that is free again counts one passage; a cell with
+  // `traffic_passages` or more costs `traffic_cost` more. Kept with the
+  // map, so the robot learns the lanes of what moves and crosses them
+  // instead of driving along them. Off: traffic_cost or passages 0.
+  double traffic_cost = 4.0;
+  std::uint8_t traffic_passages = 3;
 
   // The last plan's way is followed until the robot is off it (then a new
   // plan at once), or an obstacle appeared on or next to it (a new plan at
@@ -103,6 +111,8 @@ inline std::optional<std::string> validate_guidance(const GuidanceSettings& s) {
   if (!finite(s.replan_period) || !finite(s.refresh_period) || !(s.replan_period >= 0.0) ||
       !(s.refresh_period >= 0.0))
     return std::string("guidance.replan_period and refresh_period must be finite and >= 0");
+  if (!finite(s.traffic_cost) || !(s.traffic_cost >= 0.0))
+    return std::string("guidance.traffic_cost must be a finite number >= 0");
   if (s.hit_evidence < 1)
     return std::string("guidance.hit_evidence must be >= 1");
   return std::nullopt;
@@ -155,6 +165,8 @@ class GuidanceMap {
     goal_y_ = goal_y;
     evidence_.fill(0);
     hits_.fill(0);
+    traffic_.fill(0);
+    mover_.fill(0);
     hit_scan_.fill(0);
     scan_ = 0;
     changes_ = 0;
@@ -179,7 +191,9 @@ class GuidanceMap {
   }
 
   // Traces the scan of `o` (ranges from the robot's rim) into the map.
-  void integrate(const NavigationObservation& o) noexcept {
+  // `moving_sectors` (bit s: sector s of navigation_encoding.hpp): the
+  // sectors where something comes at the robot; their hits are of movers.
+  void integrate(const NavigationObservation& o, std::uint32_t moving_sectors = 0) noexcept {
     if (!std::isfinite(o.x) || !std::isfinite(o.y) || !std::isfinite(o.heading) ||
         !std::isfinite(o.robot_radius) || !std::isfinite(o.max_range) || !(o.max_range > 0.0))
       return;
@@ -228,8 +242,11 @@ class GuidanceMap {
     // Then the hits, and the surfaces between neighbouring hits (the rays
     // are in angle order, the last next to the first).
     for (std::size_t k = 0; k < rays; ++k) {
-      if (hit_cell[k] >= 0)
-        record_hit(hit_cell[k]);
+      if (hit_cell[k] < 0)
+        continue;
+      record_hit(hit_cell[k]);
+      if (((moving_sectors >> sector_of(o.angle[k])) & 1U) != 0)
+        mover_[static_cast<std::size_t>(hit_cell[k])] = 1;
     }
     for (std::size_t k = 0; rays > 1 && k < rays; ++k) {
       const std::size_t next = (k + 1) % rays;
@@ -322,6 +339,11 @@ class GuidanceMap {
     const int cell = cell_index(x, y);
     return cell >= 0 ? hits_[static_cast<std::size_t>(cell)] : std::uint8_t{0};
   }
+  // Passages of movers through the cell at (x, y) (traffic).
+  std::uint8_t traffic_at(double x, double y) const noexcept {
+    const int cell = cell_index(x, y);
+    return cell >= 0 ? traffic_[static_cast<std::size_t>(cell)] : std::uint8_t{0};
+  }
   // Plans made since construction (for benchmarks and tests).
   std::uint64_t plans() const noexcept { return plans_; }
   // The most cells one plan expanded.
@@ -391,8 +413,13 @@ class GuidanceMap {
     if (was == is)
       return;
     ++changes_;
-    if (!is)
-      hits_[static_cast<std::size_t>(cell)] = 0;  // a cell free again starts its count anew
+    if (!is) {
+      const auto c = static_cast<std::size_t>(cell);
+      hits_[c] = 0;  // a cell free again starts its count anew
+      if (mover_[c] != 0 && traffic_[c] < 255)
+        ++traffic_[c];
+      mover_[c] = 0;
+    }
     const bool watch_way = is && planned_;
     const int side = static_cast<int>(Side);
     const int cx = cell % side;
@@ -417,9 +444,13 @@ class GuidanceMap {
       return static_cast<float>(settings_.obstacle_cost);
     if (blocked_[cell] > 0)
       return static_cast<float>(settings_.blocked_cost);
+    const float traffic =
+        traffic_[cell] >= settings_.traffic_passages && settings_.traffic_passages > 0
+            ? static_cast<float>(settings_.traffic_cost)
+            : 0.0F;
     if (near_[cell] > 0)
-      return static_cast<float>(settings_.near_cost);
-    return 1.0F;
+      return static_cast<float>(settings_.near_cost) + traffic;
+    return 1.0F + traffic;
   }
 
   // Whether the segment crosses only cells cheaper than blocked_cost.
@@ -601,6 +632,8 @@ class GuidanceMap {
   // and the scan that last counted one (hits are counted once per scan).
   std::array<std::uint8_t, kCells> hits_{};
   std::array<std::uint16_t, kCells> hit_scan_{};
+  std::array<std::uint8_t, kCells> traffic_{};  // passages (cleared mover cells), saturating
+  std::array<std::uint8_t, kCells> mover_{};    // 1: the cell's hit was of something moving
   std::uint16_t scan_ = 0;
   std::array<std::uint16_t, kCells> near_{};
   std::array<std::uint16_t, kCells> blocked_{};

@@ -175,7 +175,10 @@ class LearningNavigator {
     // the input with the escape bits after this decision's update.
     std::optional<GuidancePoint> way;
     if (settings_.guidance.enabled && !now.at_goal) {
-      map_.integrate(now);
+      // What comes at the robot (the evasion's detector; a second update
+      // at the same time changes nothing) marks the lanes of movers.
+      const std::uint32_t moving = settings_.evade ? motion_.update(now, settings_.motion) : 0U;
+      map_.integrate(now, moving);
       way = map_.guide(now.x, now.y, now.time);
       // Guided, the escape bits are 0; the memory starts afresh should the
       // robot leave the map (then it seeks the goal's bearing).

@@ -124,8 +124,12 @@ class ScanMotionDetector {
 // Evasion: with something coming at the robot, standing (turning on the
 // spot) is the one thing that lets it hit; keep among the safe primitives
 // those that translate and do not head into an approaching sector (ahead:
-// sector 0 and its neighbours for the forward family, behind: sector 4 for
-// backing off). All the safe ones when none of them is left.
+// sector 0 and its neighbours for the forward family, and the arc's own
+// side for the arcs; behind: sectors 3-5 for backing off). While anything
+// comes from elsewhere than ahead, only the fast ones (forward and the
+// arcs, 0.6-1 x max speed) when the shield allows one: creeping (slow
+// forward, backing off, 0.3 x) does not get out of the way of an obstacle
+// faster than that. All the safe ones when none of them is left.
 inline std::uint64_t evasive_actions(std::uint64_t safe, std::uint32_t approaching) noexcept {
   if (approaching == 0)
     return safe;
@@ -133,19 +137,22 @@ inline std::uint64_t evasive_actions(std::uint64_t safe, std::uint32_t approachi
   const auto from = [approaching](std::size_t sector) {
     return ((approaching >> sector) & 1U) != 0;
   };
-  std::uint64_t moving = 0;
+  std::uint64_t fast = 0;
+  std::uint64_t slow = 0;
   if (!from(0)) {
-    moving |= bit(MotionPrimitive::kSlowForward);
+    slow |= bit(MotionPrimitive::kSlowForward);
     if (!from(1) && !from(7))
-      moving |= bit(MotionPrimitive::kForward);
-    if (!from(1))
-      moving |= bit(MotionPrimitive::kForwardLeft);
-    if (!from(7))
-      moving |= bit(MotionPrimitive::kForwardRight);
+      fast |= bit(MotionPrimitive::kForward);
+    if (!from(1) && !from(2))
+      fast |= bit(MotionPrimitive::kForwardLeft);
+    if (!from(7) && !from(6))
+      fast |= bit(MotionPrimitive::kForwardRight);
   }
   if (!from(4) && !from(3) && !from(5))
-    moving |= bit(MotionPrimitive::kBackOff);
-  const std::uint64_t evasive = safe & moving;
+    slow |= bit(MotionPrimitive::kBackOff);
+  if (!from(0) && (safe & fast) != 0)
+    return safe & fast;
+  const std::uint64_t evasive = safe & (fast | slow);
   return evasive != 0 ? evasive : safe;
 }
 
