@@ -67,6 +67,7 @@ learner:
   shield: true             # default true: choose only among the safe motion primitives
   evade: true              # default true: evade readings that come closer (needs shield)
   guidance: map            # default map: steer by the way through the robot's own map; goal: the goal's bearing
+  commit_motion: true      # evaluation: keep a motion the learner would reverse at the next decision (breaks limit cycles)
   evaluation: false        # default false: exploit only, no learning
   share_rules: true        # default true: publish good rules and take in the others'
   sharing:

@@ -744,6 +744,7 @@ void read_learner(const Section& root, LearnerSection& learner, const ControlSec
                           "shield",
                           "evade",
                           "guidance",
+                          "commit_motion",
                           "evaluation",
                           "share_rules",
                           "sharing"});
@@ -790,6 +791,8 @@ void read_learner(const Section& root, LearnerSection& learner, const ControlSec
       nav.evade = boolean(*e);
     if (const Entry* e = s->find("guidance"))
       nav.guidance.enabled = choice(*e, {"map", "goal"}) == "map";
+    if (const Entry* e = s->find("commit_motion"))
+      nav.commit_motion = boolean(*e);
     if (const Entry* e = s->find("evaluation"))
       learner.evaluation = boolean(*e);
     if (const Entry* e = s->find("share_rules"))

@@ -406,6 +406,8 @@ int hil_command(HilOptions h) {
     fleet_settings.lock_step = !h.real_time;
     fleet_settings.method = o.controller;
     fleet_settings.evaluation = o.evaluation;
+    fleet_settings.map_guidance = o.guidance == "map";
+    fleet_settings.commit_motion = o.commit_motion == "on";
     fleet_settings.share_rules = o.share == "on";
     fleet_settings.dds_domain = o.dds_domain;
     fleet_settings.dds_partition = dds_partition;
@@ -736,6 +738,18 @@ CLI::App* add_hil_command(CLI::App& app, HilOptions& hil) {
       ->capture_default_str();
   hil_cmd->add_option("--load", hil.run.load, "population file every robot starts from");
   hil_cmd->add_flag("--eval", hil.run.evaluation, "evaluation: exploit only, no learning");
+  hil_cmd
+      ->add_option("--guidance", hil.run.guidance,
+                   "the firmware's learner steers by: map (the way through the robot's own map) "
+                   "or goal (the goal's bearing)")
+      ->check(CLI::IsMember({"map", "goal"}))
+      ->capture_default_str();
+  hil_cmd
+      ->add_option(
+          "--commit-motion", hil.run.commit_motion,
+          "evaluation: a motion is not reversed at the next decision (learner.commit_motion)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
   hil_cmd->add_flag("--save-populations", hil.run.save_populations,
                     "copy each robot's population to DIR/populations/ at the end");
   hil_cmd->add_flag("--plot", hil.run.plot, "draw figures with sim/tools/plot_run.py");

@@ -99,6 +99,7 @@ learner:
   shield: false
   evade: false
   guidance: goal
+  commit_motion: false
   evaluation: true
   share_rules: false
   sharing:
@@ -185,6 +186,7 @@ realtime:
   EXPECT_FALSE(nav.shield);
   EXPECT_FALSE(nav.evade);
   EXPECT_FALSE(nav.guidance.enabled);
+  EXPECT_FALSE(nav.commit_motion);
   EXPECT_TRUE(c.learner.evaluation);
   EXPECT_FALSE(c.learner.share_rules);
   EXPECT_DOUBLE_EQ(c.learner.sharing.publish_period, 1.5);
@@ -255,6 +257,7 @@ TEST(FirmwareConfig, AbsentKeysKeepTheDefaults) {
   EXPECT_DOUBLE_EQ(c.learner.navigator.max_speed, d.safety.motor.max_speed_mps);
   EXPECT_DOUBLE_EQ(c.learner.navigator.max_turn_rate, d.safety.motor.max_omega_radps);
   EXPECT_TRUE(c.learner.navigator.guidance.enabled);  // learner.guidance: map
+  EXPECT_TRUE(c.learner.navigator.commit_motion);
   EXPECT_FALSE(c.learner.evaluation);
   EXPECT_TRUE(c.learner.share_rules);
   EXPECT_EQ(c.learner.sharing.rules_per_publication, d.learner.sharing.rules_per_publication);

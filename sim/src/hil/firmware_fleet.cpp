@@ -163,6 +163,8 @@ std::string FirmwareFleet::config_text(std::size_t i) const {
   y += "  population_size: " + std::to_string(s.population_size) + "\n";
   y += "  seed: " + std::to_string(r.learner_seed) + "\n";
   y += std::string("  evaluation: ") + (s.evaluation ? "true" : "false") + "\n";
+  y += std::string("  guidance: ") + (s.map_guidance ? "map" : "goal") + "\n";
+  y += std::string("  commit_motion: ") + (s.commit_motion ? "true" : "false") + "\n";
   y += std::string("  share_rules: ") + (s.share_rules && s.dds ? "true" : "false") + "\n";
   y += "persistence:\n";
   y += "  population_file: " + quoted(population_path(i)) + "\n";
