@@ -30,7 +30,7 @@
 // way, at most `lookahead` metres along it, that the robot sees in a
 // straight line (so it drives the way's chords).
 //
-// Fixed memory (about 31 bytes a cell, 285 kB for 96 x 96), allocation-free.
+// Fixed memory (about 33 bytes a cell, 304 kB for 96 x 96), allocation-free.
 #pragma once
 
 #include <algorithm>

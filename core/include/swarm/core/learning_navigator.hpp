@@ -262,7 +262,7 @@ class LearningNavigator {
   bool escaping() const noexcept { return escape_.escaping(); }
   const GuidanceMap<>& guidance_map() const noexcept { return map_; }
   MotionPrimitive last_action() const noexcept { return last_action_; }
-  // Decisions at which commit_motion kept a turn the learner would have reversed.
+  // Decisions at which commit_motion kept a motion the learner would have reversed.
   std::uint64_t committed_motions() const noexcept { return committed_motions_; }
   DecisionOutcome last_outcome() const noexcept { return last_outcome_; }
   // The situation of the last decision (its nearest reading is fit1's d).
