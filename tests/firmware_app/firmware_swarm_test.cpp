@@ -97,7 +97,7 @@ void FirmwareSwarmTest::exchange(bool secure) {
   const std::string domain = std::to_string(secure ? kSecureDomain : kDomain);
   std::vector<std::string> echo_command{
       SWARM_DDS_PATH,  "echo",       "swarm/state",       "--domain",  domain, "--partition",
-      "firmware-test", "--profiles", SWARM_PROFILES_FILE, "--timeout", "60"};
+      "firmware-test", "--profiles", SWARM_PROFILES_FILE, "--timeout", "120"};
   std::vector<std::string> outsider_command = echo_command;
   if (secure) {
     echo_command.emplace_back("--security");
@@ -111,7 +111,10 @@ void FirmwareSwarmTest::exchange(bool secure) {
     outsider.emplace(folder_, "outsider", false, outsider_command);
   // Lock-step both robots, each in its own surroundings (so that their
   // rules differ); first until both are heard on swarm/state, then for
-  // 40 s of plant time.
+  // 40 s of plant time. Secure discovery is a handshake per pair of
+  // participants (the robots, the monitor, the outsider), slow on a loaded
+  // machine with sanitizers: up to 45 s, and on a failure every process's
+  // log (Fast DDS prints its security errors there).
   std::array<std::uint32_t, 2> tick{};
   std::array<testing::Plant*, 2> plants{&plant1, &plant2};
   const auto heard_both = [&] {
@@ -119,12 +122,16 @@ void FirmwareSwarmTest::exchange(bool secure) {
     return out.find("\"robot\":1") != std::string::npos &&
            out.find("\"robot\":2") != std::string::npos;
   };
-  const auto discovery_deadline = std::chrono::steady_clock::now() + 20s;
+  const auto discovery_deadline = std::chrono::steady_clock::now() + 45s;
   for (int k = 0; k < 4000; ++k) {
     if (k == 10) {
       while (!heard_both() && std::chrono::steady_clock::now() < discovery_deadline)
         std::this_thread::sleep_for(20ms);
-      ASSERT_TRUE(heard_both()) << echo.out();
+      ASSERT_TRUE(heard_both()) << "swarm_dds echo heard:\n"
+                                << echo.out().substr(0, 1500) << "\necho's log:\n"
+                                << echo.err() << "\nrobot 1's log:\n"
+                                << robot1.out() << robot1.err() << "\nrobot 2's log:\n"
+                                << robot2.out() << robot2.err();
     }
     for (std::size_t r = 0; r < 2; ++r) {
       for (int attempt = 0;; ++attempt) {
