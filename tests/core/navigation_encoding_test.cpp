@@ -122,7 +122,8 @@ TEST(NavigationEncoding, RewardsOfADecision) {
 }
 
 // Guided: the bearing bits give the guidance point's sector, and progress
-// is the distance driven towards it (not the goal's distance).
+// is the distance driven towards it (not the goal's distance) less the
+// distance driven across its direction.
 TEST(NavigationEncoding, GuidedBearingAndProgressFollowTheGuidancePoint) {
   const NavigationEncodingSettings s;
   const NavigationRewardSettings r;
@@ -139,9 +140,22 @@ TEST(NavigationEncoding, GuidedBearingAndProgressFollowTheGuidancePoint) {
   EncodedSituation en = encode_situation(now, escape, s, &left);
   EXPECT_DOUBLE_EQ(decision_reward(eb, before, en, now, false, false, 0.25, s, r).reward, 600.0);
   now.y = 0.0;
-  now.x = 0.25;  // towards the goal, across the way: no progress
+  now.x = 0.25;  // towards the goal, across the way: the drift counts against it
+  en = encode_situation(now, escape, s, &left);
+  EXPECT_NEAR(decision_reward(eb, before, en, now, false, false, 0.25, s, r).reward, -200.0, 1e-9);
+  now.x = 0.25 * std::sqrt(0.5);  // 45 degrees off the way: as much drift as progress
+  now.y = now.x;
   en = encode_situation(now, escape, s, &left);
   EXPECT_NEAR(decision_reward(eb, before, en, now, false, false, 0.25, s, r).reward, 200.0, 1e-9);
+  NavigationRewardSettings along_only = r;
+  along_only.drift_penalty = 0.0;  // only the distance along the way
+  EXPECT_NEAR(decision_reward(eb, before, en, now, false, false, 0.25, s, along_only).reward,
+              200.0 + 400.0 * std::sqrt(0.5), 1e-9);
+  now.x = 0.25;
+  now.y = 0.0;
+  en = encode_situation(now, escape, s, &left);
+  EXPECT_NEAR(decision_reward(eb, before, en, now, false, false, 0.25, s, along_only).reward, 200.0,
+              1e-9);
 }
 
 TEST(NavigationEncoding, MotionPrimitivesRespectTheLimits) {

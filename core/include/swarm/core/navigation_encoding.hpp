@@ -37,8 +37,13 @@
 //   a contact during the decision          0, the trial ends
 //   otherwise, guided                   200 + 400 * progress, progress the
 //                                       distance driven towards the guidance
-//                                       point of the decision over the most a
-//                                       decision can drive (in [-1, 1])
+//                                       point of the decision less
+//                                       drift_penalty (1) times the distance
+//                                       driven across that direction, over
+//                                       the most a decision can drive (in
+//                                       [-1, 1]): driving 45 degrees off the
+//                                       way earns nothing, so the robot turns
+//                                       onto it instead of drifting beside it
 //   otherwise, seeking the goal         200 + 400 * progress, progress the
 //                                       decrease of the distance to the goal
 //                                       over the most a decision can drive
@@ -320,7 +325,10 @@ struct NavigationRewardSettings {
   double base = 200.0;
   double progress_gain = 400.0;
   double off_boundary = 300.0;  // escape mode without the boundary on the chosen side
-  double unsafe_cap = 100.0;    // eq. (11) fit1 = -1
+  // Guided: what one metre driven across the guidance point's direction
+  // takes off the progress (0: only the distance along it counts).
+  double drift_penalty = 1.0;
+  double unsafe_cap = 100.0;  // eq. (11) fit1 = -1
 };
 
 struct DecisionOutcome {
@@ -344,10 +352,14 @@ inline DecisionOutcome decision_reward(const EncodedSituation& before,
   const double scale = reach > 0.0 ? 1.0 / reach : 0.0;
   double reward = 0.0;
   if (before.guided) {
-    // Progress along the way: the distance driven towards the guidance point.
-    const double along = ((now_pose.x - before_pose.x) * std::cos(before.guide_direction) +
-                          (now_pose.y - before_pose.y) * std::sin(before.guide_direction)) *
-                         scale;
+    // Progress along the way: the distance driven towards the guidance
+    // point, less drift_penalty times the distance driven across that
+    // direction (the cross-track error of path following).
+    const double dx = now_pose.x - before_pose.x;
+    const double dy = now_pose.y - before_pose.y;
+    const double c = std::cos(before.guide_direction);
+    const double sn = std::sin(before.guide_direction);
+    const double along = (dx * c + dy * sn - r.drift_penalty * std::fabs(dy * c - dx * sn)) * scale;
     reward = r.base + r.progress_gain * std::fmax(-1.0, std::fmin(1.0, along));
   } else if (!was_escaping) {
     const double progress =
