@@ -107,13 +107,16 @@ namespace {
 // publish (eq. 16's gate) and take up to 4 received ones. The navigator
 // steers by its own map (guidance_map.hpp; the random readings change the
 // map at every decision, so it plans as often as it may) unless `guidance`
-// is false (the goal's bearing and the escape memory).
+// is false (the goal's bearing and the escape memory). With `movers`, the
+// mover tracker's update and prediction too (mover_tracker.hpp; readings
+// that come closer start tracks).
 template <class Navigator, class AfterDecision>
 void run_navigator_decisions(benchmark::State& state, AfterDecision after_decision,
-                             bool guidance = true) {
+                             bool guidance = true, bool movers = false) {
   using swarm::core::NavigationObservation;
   swarm::core::NavigatorSettings settings = swarm::core::default_navigator_settings();
   settings.guidance.enabled = guidance;
+  settings.movers.enabled = movers;
   swarm::core::learner_parameters<typename Navigator::LearnerParameters>(settings).seed = 9;
   auto navigator = std::make_unique<Navigator>(settings);
   NavigationObservation o;
@@ -153,6 +156,11 @@ void BM_XcsNavigatorDecisionByGoalBearing(benchmark::State& state) {
   run_navigator_decisions<swarm::core::XcsNavigator<4096>>(state, kNothingElse, false);
 }
 BENCHMARK(BM_XcsNavigatorDecisionByGoalBearing);
+
+void BM_XcsNavigatorDecisionWithMovers(benchmark::State& state) {
+  run_navigator_decisions<swarm::core::XcsNavigator<4096>>(state, kNothingElse, true, true);
+}
+BENCHMARK(BM_XcsNavigatorDecisionWithMovers);
 
 void BM_XcsNavigatorDecisionWithRuleSharing(benchmark::State& state) {
   using Navigator = swarm::core::XcsNavigator<4096>;

@@ -745,6 +745,7 @@ void read_learner(const Section& root, LearnerSection& learner, const ControlSec
                           "evade",
                           "guidance",
                           "commit_motion",
+                          "movers",
                           "evaluation",
                           "share_rules",
                           "sharing"});
@@ -793,6 +794,8 @@ void read_learner(const Section& root, LearnerSection& learner, const ControlSec
       nav.guidance.enabled = choice(*e, {"map", "goal"}) == "map";
     if (const Entry* e = s->find("commit_motion"))
       nav.commit_motion = boolean(*e);
+    if (const Entry* e = s->find("movers"))
+      nav.movers.enabled = boolean(*e);
     if (const Entry* e = s->find("evaluation"))
       learner.evaluation = boolean(*e);
     if (const Entry* e = s->find("share_rules"))

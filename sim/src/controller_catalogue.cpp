@@ -69,6 +69,7 @@ std::unique_ptr<RobotController> make_controller(std::string_view name, std::uin
   options.share_rules = context.share_rules;
   options.map_guidance = context.map_guidance;
   options.commit_motion = context.commit_motion;
+  options.predict_movers = context.predict_movers;
   if (name == "xcsgd" || name == "xcs") {
     options.gradient_descent = name == "xcsgd";
     options.initial_population = context.initial_population;

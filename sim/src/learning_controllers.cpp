@@ -62,6 +62,7 @@ void NavigationController<N>::start_episode(const Observation& first) {
     settings.xcs.gradient_descent = options_.gradient_descent;
     settings.guidance.enabled = options_.map_guidance;
     settings.commit_motion = options_.commit_motion;
+    settings.movers.enabled = options_.predict_movers;
     core::learner_parameters<typename N::LearnerParameters>(settings).seed = options_.seed;
     core::RobotControllerOptions core_options;
     core_options.robot = options_.robot;

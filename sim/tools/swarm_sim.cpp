@@ -211,6 +211,7 @@ UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
   controller_context.share_rules = context.share_rules && !context.evaluation;
   controller_context.map_guidance = context.map_guidance;
   controller_context.commit_motion = context.commit_motion;
+  controller_context.predict_movers = context.predict_movers;
   controller_context.evaluation = context.evaluation;
   controller_context.initial_population = context.initial_population;
   std::vector<std::unique_ptr<RobotController>> owned;
@@ -436,6 +437,7 @@ nlohmann::ordered_json summarise(const RunOptions& o, const Scenario& s, std::si
       {"share", o.share},
       {"guidance", o.guidance},
       {"commit_motion", o.commit_motion},
+      {"movers", o.movers},
       {"transport", o.transport},
       {"evaluation", o.evaluation},
       {"loaded_population", o.load},
@@ -590,6 +592,7 @@ int execute_run(const RunOptions& o, RunReport& report, const RemoteRunHooks* re
   context.share_rules = o.share == "on";
   context.map_guidance = o.guidance == "map";
   context.commit_motion = o.commit_motion == "on";
+  context.predict_movers = o.movers == "on";
   context.evaluation = o.evaluation;
   context.dds = o.transport == "dds";
   context.dds_domain = o.dds_domain;
@@ -787,6 +790,7 @@ struct ExperimentOptions {
   std::string share = "on";
   std::string guidance = "map";
   std::string commit_motion = "on";
+  std::string movers = "off";
   std::string transport = "inprocess";
   std::uint32_t dds_domain = 0;
   std::string dds_profiles = kDefaultDdsProfiles;
@@ -1057,6 +1061,7 @@ int experiment_command(const ExperimentOptions& o, const std::string& command_li
     run.share = kind->shares_rules ? o.share : "off";
     run.guidance = o.guidance;
     run.commit_motion = o.commit_motion;
+    run.movers = o.movers;
     run.transport = o.transport;
     run.dds_domain = o.dds_domain;
     run.dds_profiles = o.dds_profiles;
@@ -1227,6 +1232,12 @@ void add_episode_options(CLI::App* command, Options& o) {
       ->add_option("--commit-motion", o.commit_motion,
                    "learning controllers in evaluation (--eval): a motion is not reversed at "
                    "the next decision (left-right on the spot, back-forth: breaks limit cycles)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  command
+      ->add_option("--movers", o.movers,
+                   "learning controllers: track moving obstacles and robots in the scan and mask "
+                   "the motions that would meet one within 2 s (NavigatorSettings::movers)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   command

@@ -56,6 +56,7 @@ struct RunOptions {
   std::string share = "on";
   std::string guidance = "map";         // map | goal (learning controllers' goal bits)
   std::string commit_motion = "on";     // on | off (evaluation: NavigatorSettings::commit_motion)
+  std::string movers = "off";           // on | off (NavigatorSettings::movers.enabled)
   std::string transport = "inprocess";  // inprocess | dds (rules and estimates over Fast DDS)
   std::uint32_t dds_domain = 0;
   std::string dds_profiles = kDefaultDdsProfiles;
@@ -73,8 +74,9 @@ struct RunContext {
   std::vector<swarm::sim::MovingObstacle> moving;
   std::string controller;
   bool share_rules = true;
-  bool map_guidance = true;   // --guidance map
-  bool commit_motion = true;  // --commit-motion on
+  bool map_guidance = true;     // --guidance map
+  bool commit_motion = true;    // --commit-motion on
+  bool predict_movers = false;  // --movers on
   bool evaluation = false;
   bool dds = false;  // --transport dds
   std::uint32_t dds_domain = 0;

@@ -49,3 +49,7 @@ swarm_add_test(core_robot_controller_test
   SOURCES robot_controller_test.cpp
   LINKS swarm::core swarm::test_allocation_counter
   LABELS core)
+swarm_add_test(core_mover_tracker_test
+  SOURCES mover_tracker_test.cpp
+  LINKS swarm::core
+  LABELS core)

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "allocation_counter.hpp"
+#include "scan_test_world.hpp"
 #include "swarm/core/learning_navigator.hpp"
 
 namespace swarm::core {
@@ -179,6 +180,7 @@ TYPED_TEST_SUITE(LearningNavigatorTest, Navigators);
 
 TYPED_TEST(LearningNavigatorTest, ADecisionStepAllocatesNothing) {
   NavigatorSettings settings = default_navigator_settings();
+  settings.movers.enabled = true;  // the mover tracker's prediction in every step too
   learner_parameters<typename TypeParam::LearnerParameters>(settings).seed = 4;
   ASSERT_EQ(TypeParam::validate(settings), std::nullopt);
   auto navigator = std::make_unique<TypeParam>(settings);
@@ -321,6 +323,40 @@ TEST(NavigationEncoding, TheShieldMasksPrimitivesDrivingIntoCloseSectors) {
   o.range[4] = 0.1;  // behind blocked
   EXPECT_FALSE(allowed(MotionPrimitive::kBackOff));
   EXPECT_TRUE(allowed(MotionPrimitive::kTurnRight));
+}
+
+// With the mover tracker on, a disc crossing 0.7 m ahead of a standing
+// robot masks driving forward and sets the guided encoding's mover bits;
+// with it off both bits stay 0.
+TEST(XcsNavigator, TrackedMoversMaskForwardAndSetTheMoverBits) {
+  for (const bool movers : {true, false}) {
+    NavigatorSettings settings = default_navigator_settings();
+    settings.movers.enabled = movers;
+    settings.xcs.seed = 8;
+    auto navigator = std::make_unique<XcsNavigator<>>(settings);
+    test::TestWorld world;
+    world.wall_x = 20.0;  // out of range
+    const auto scan = [&](double time) {
+      world.disc = std::array<double, 3>{1.2, -1.2 + 0.2 * time, 0.25};
+      NavigationObservation o = world.scan(0.5, 0.0, 0.0, time);
+      o.goal_x = 5.0;
+      return o;
+    };
+    navigator->start_episode(scan(0.0));
+    for (int step = 1; step <= 35; ++step) {
+      const NavigationObservation o = scan(0.1 * step);
+      if (step % 5 == 0)
+        navigator->decide(o, XcsMode::kExploit);
+      else
+        navigator->holds_safe_action(o);
+    }
+    const auto& input = navigator->last_situation().input;
+    EXPECT_EQ(input.bit(20), movers) << "movers " << movers;
+    EXPECT_EQ(input.bit(21), movers) << "movers " << movers;
+    if (movers) {
+      EXPECT_NE(navigator->last_action(), MotionPrimitive::kForward);
+    }
+  }
 }
 
 }  // namespace

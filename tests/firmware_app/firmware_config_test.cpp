@@ -100,6 +100,7 @@ learner:
   evade: false
   guidance: goal
   commit_motion: false
+  movers: true
   evaluation: true
   share_rules: false
   sharing:
@@ -187,6 +188,7 @@ realtime:
   EXPECT_FALSE(nav.evade);
   EXPECT_FALSE(nav.guidance.enabled);
   EXPECT_FALSE(nav.commit_motion);
+  EXPECT_TRUE(nav.movers.enabled);
   EXPECT_TRUE(c.learner.evaluation);
   EXPECT_FALSE(c.learner.share_rules);
   EXPECT_DOUBLE_EQ(c.learner.sharing.publish_period, 1.5);

@@ -19,6 +19,7 @@
 #include <type_traits>
 
 #include "swarm/core/guidance_map.hpp"
+#include "swarm/core/mover_tracker.hpp"
 #include "swarm/core/navigation_encoding.hpp"
 #include "swarm/core/scan_motion.hpp"
 #include "swarm/core/strength_lcs.hpp"
@@ -52,6 +53,11 @@ struct NavigatorSettings {
   // own motion explains (scan_motion.hpp), choose among evasive_actions().
   bool evade = true;
   ScanMotionSettings motion;
+  // Movers (with the shield; off by default): the primitives that would
+  // meet a tracked moving obstacle or robot within the horizon are masked
+  // too (mover_tracker.hpp), and, guided, encoding bits 20 and 21 tell the
+  // learner about them (navigation_encoding.hpp).
+  MoverTrackerSettings movers;
   // The way to the goal through the robot's own map (guidance_map.hpp;
   // its walls kept from episode to episode in the same arena) instead of
   // the goal's bearing; off: the goal's bearing and the Bug-like escape
@@ -156,6 +162,9 @@ class LearningNavigator {
     learner_.end_trial();
     motion_.reset();
     motion_.update(first, settings_.motion);
+    movers_.reset();
+    if (settings_.shield && settings_.movers.enabled)
+      movers_.update(first, settings_.movers);
     escape_.reset(std::hypot(first.goal_x - first.x, first.goal_y - first.y), first.time);
     if (settings_.guidance.enabled)
       map_.start_episode(first.x, first.y, first.goal_x, first.goal_y, first.robot_radius,
@@ -207,7 +216,15 @@ class LearningNavigator {
                      r[6] + r[7], settings_.encoding);
     }
     set_escape_bits(situation, escape_);
+    mover_masked_ = 0;
     const std::uint64_t allowed = allowed_actions(situation.sector_range, now);
+    if (way && settings_.shield && settings_.movers.enabled) {
+      // Guided, bits 20 and 21 tell the movers (navigation_encoding.hpp).
+      constexpr auto forward = std::uint64_t{1} << static_cast<unsigned>(MotionPrimitive::kForward);
+      situation.input.set_bit(20, (mover_masked_ & forward) != 0);
+      situation.input.set_bit(21, movers_.nearest_mover(now.x, now.y, settings_.movers) <=
+                                      settings_.movers.near_distance);
+    }
     learner_.set_action_mask(allowed);
     int action = learner_.decide(situation.input, mode);
     if (mode == XcsMode::kExploit && !learns_in_exploit() && settings_.commit_motion &&
@@ -261,6 +278,7 @@ class LearningNavigator {
   const NavigatorSettings& settings() const noexcept { return settings_; }
   bool escaping() const noexcept { return escape_.escaping(); }
   const GuidanceMap<>& guidance_map() const noexcept { return map_; }
+  const MoverTracker& mover_tracker() const noexcept { return movers_; }
   MotionPrimitive last_action() const noexcept { return last_action_; }
   // Decisions at which commit_motion kept a motion the learner would have reversed.
   std::uint64_t committed_motions() const noexcept { return committed_motions_; }
@@ -277,9 +295,16 @@ class LearningNavigator {
     if (!settings_.shield)
       return ~std::uint64_t{0};
     const std::uint64_t safe = safe_actions(ranges, settings_.encoding);
-    if (!settings_.evade)
-      return safe;
-    return evasive_actions(safe, motion_.update(now, settings_.motion));
+    const std::uint64_t evasive =
+        settings_.evade ? evasive_actions(safe, motion_.update(now, settings_.motion)) : safe;
+    if (!settings_.movers.enabled)
+      return evasive;
+    movers_.update(now, settings_.movers);
+    const std::uint64_t clear =
+        movers_.clear_actions(evasive, now, settings_.max_speed, settings_.max_turn_rate,
+                              settings_.decision_period, settings_.movers);
+    mover_masked_ = evasive & ~clear;
+    return clear;
   }
   static bool reverses(MotionPrimitive before, MotionPrimitive now) noexcept {
     using enum MotionPrimitive;
@@ -301,6 +326,8 @@ class LearningNavigator {
   EscapeMemory escape_;
   GuidanceMap<> map_;
   ScanMotionDetector motion_;
+  MoverTracker movers_;
+  std::uint64_t mover_masked_ = 0;  // the primitives the movers masked at the last check
   EncodedSituation previous_{};
   NavigationObservation previous_pose_{};
   bool previous_escaping_ = false;

@@ -16,14 +16,18 @@
 //               degrees centred on straight ahead, Gray-coded (neighbouring
 //               sectors differ in one bit, so '#' can cover two).
 //   bit 19      the goal is within goal_near_distance.
-//   bit 20      (without guidance; 0 with it) escape mode: the robot made no progress towards its
-//   goal for
-//               stall_time and follows the boundary in its way (a Bug-like
-//               memory that makes traps such as the U-shape learnable: inside
-//               the trap "goal ahead, wall ahead" means "follow the wall"
-//               only in this mode).
-//   bit 21      (without guidance; 0 with it) the side the boundary is kept
-//               on in escape mode (1: left).
+//   bit 20      without guidance: escape mode: the robot made no progress
+//               towards its goal for stall_time and follows the boundary in
+//               its way (a Bug-like memory that makes traps such as the
+//               U-shape learnable: inside the trap "goal ahead, wall ahead"
+//               means "follow the wall" only in this mode).
+//               With guidance: 0, or with the mover tracker on
+//               (NavigatorSettings::movers, mover_tracker.hpp) whether a
+//               tracked mover masks driving forward.
+//   bit 21      without guidance: the side the boundary is kept on in
+//               escape mode (1: left). With guidance: 0, or with the mover
+//               tracker on whether a tracked mover is within its
+//               near_distance.
 //   With guidance the robot needs no escape memory: the way leads out of a
 //   trap once the robot has seen it.
 //

@@ -122,7 +122,9 @@ struct LearnerSection {
   // learner.guidance: map (steer by the way through the robot's own map,
   // core/guidance_map.hpp; the default) or goal (the goal's bearing);
   // learner.commit_motion (evaluation: a motion is not reversed at the next
-  // decision, NavigatorSettings::commit_motion; default true).
+  // decision, NavigatorSettings::commit_motion; default true);
+  // learner.movers (track moving obstacles and robots and mask the motions
+  // that would meet one, NavigatorSettings::movers; default false).
   // decision_period_s is (0, 60] and at least one control period.
   // Defaults: default_firmware_navigator_settings(). The loader also sets
   // xcs.gradient_descent from `method`, xcs.p_explr from explore_start, and

@@ -39,6 +39,9 @@ struct ControllerContext {
   // Evaluation: a motion is not reversed at the next decision (core
   // NavigatorSettings::commit_motion).
   bool commit_motion = true;
+  // Learning kinds: track movers and mask the motions that would meet one
+  // (core NavigatorSettings::movers).
+  bool predict_movers = false;
   bool evaluation = false;  // learning kinds: exploit only, no learning
   // Learning kinds: a saved population (core/population_codec.hpp) every
   // robot starts from; empty: start empty. Checked with

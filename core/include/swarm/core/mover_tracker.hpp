@@ -1,0 +1,471 @@
+// Moving things in the range scan, tracked with their velocities, and the
+// motion primitives that keep clear of where they are going: the predictive
+// part of the safety shield. Fixed memory, allocation-free.
+//
+// Detection: a reading of now is of something that moved in when its hit
+// point lies where, `lag_steps` scans ago, both rays on either side of its
+// direction (seen from where the robot was then) reached at least
+// `free_margin` farther: that space was free. A straight static surface
+// between two rays is no nearer than the nearer of their hit points, except
+// where the rays straddle its normal: there it is nearer by at most
+// d (1 / cos(spacing) - 1), 0.07 m at d = 2 m for 24 rays, under the
+// margin. Convex corners between two rays can show; a mover is kept only
+// when it moves (below). Sideways
+// movers show this at their leading edge, movers coming at the robot over
+// their whole face; movers going away do not show it, and are no danger.
+//
+// Tracks: neighbouring moved-in hits (closer than `join`) are one mover;
+// its centre is taken `assumed_radius` behind their mean (the robot sees
+// the near side). Each update a mover continues the nearest track within
+// `gate` (plus the distance the fastest mover covers meanwhile) or starts
+// one; a track's velocity is the least-squares slope of its smoothed
+// centres over the last `velocity_window` seconds; a track not seen for `forget_after`
+// seconds ends. A track whose speed is at least `min_speed` is a mover.
+//
+// Prediction (clear_actions): for each primitive, the robot drives it for
+// the decision period and then stands, or drives it for the whole horizon
+// (either is a plan the robot can keep deciding); every mover keeps its
+// speed along its line of motion but may turn back at any time (a mover
+// going to and fro, a robot that gives way): at time t it may be anywhere
+// within speed * t of where it was seen along that line. A primitive is clear when one of the two
+// keeps the robot's centre `clearance` beyond the robot's and the mover's radii from every mover at
+// every tenth of a second of `horizon`. When no safe primitive is clear, those whose closest
+// approach is within 0.05 m of the best one are kept (the best escape there is).
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <numbers>
+
+#include "swarm/core/navigation_encoding.hpp"
+
+namespace swarm::core {
+
+struct MoverTrackerSettings {
+  bool enabled = false;          // NavigatorSettings::movers: measured in the README (issue 5)
+  std::size_t lag_steps = 10;    // compare with the scan this many updates ago (< kHistory)
+  double free_margin = 0.12;     // m the old rays reached beyond a moved-in hit
+  double join = 0.4;             // m between moved-in hits of one mover
+  double assumed_radius = 0.3;   // m: a mover's radius (its far side is not seen)
+  double gate = 0.25;            // m: a mover continues a track this close (plus its travel)
+  double max_mover_speed = 0.6;  // m/s the fastest mover that is followed
+  double velocity_window = 0.8;  // s over which a track's velocity is measured
+  double forget_after = 1.5;     // s without a sighting before a track ends
+  double min_speed = 0.08;       // m/s: slower tracks are not movers (the static shield's)
+  double horizon = 2.0;          // s of prediction
+  double clearance = 0.1;        // m beyond both radii
+  double near_distance = 1.5;    // m: a mover this close sets the encoding's "mover near" bit
+};
+
+class MoverTracker {
+ public:
+  static constexpr std::size_t kHistory = 16;
+  static constexpr std::size_t kMaxTracks = 8;
+  static constexpr std::size_t kTrail = 16;  // smoothed centres kept per track
+
+  struct Track {
+    bool live = false;
+    bool mover = false;  // was fast enough once (then it stays one until it ends)
+    double x = 0.0;      // smoothed centre, m (world)
+    double y = 0.0;
+    double vx = 0.0;  // m/s
+    double vy = 0.0;
+    double first_seen = 0.0;
+    double last_seen = 0.0;
+    std::array<double, kTrail> trail_t{};
+    std::array<double, kTrail> trail_x{};
+    std::array<double, kTrail> trail_y{};
+    std::size_t trail_next = 0;
+    std::size_t trail_count = 0;
+  };
+
+  void reset() noexcept {
+    count_ = 0;
+    next_ = 0;
+    moved_in_rays_ = 0;
+    last_time_ = -1e300;
+    for (Track& t : tracks_)
+      t.live = false;
+  }
+
+  // Feeds the scan of one control step (a second call with the same time is
+  // ignored); returns the rays (bit k: ray k) whose hit moved in.
+  std::uint32_t update(const NavigationObservation& o, const MoverTrackerSettings& s) noexcept {
+    if (o.time == last_time_)
+      return moved_in_rays_;
+    last_time_ = o.time;
+    if (!std::isfinite(o.x) || !std::isfinite(o.y) || !std::isfinite(o.heading) ||
+        !std::isfinite(o.time)) {
+      moved_in_rays_ = 0;
+      return 0;
+    }
+    Scan& now = ring_[next_];
+    store(o, now);
+    moved_in_rays_ = 0;
+    const std::size_t lag = s.lag_steps < kHistory ? s.lag_steps : kHistory - 1;
+    if (count_ >= lag && lag > 0)
+      moved_in_rays_ = moved_in(now, ring_[(next_ + kHistory - lag) % kHistory], s);
+    next_ = (next_ + 1) % kHistory;
+    if (count_ < kHistory)
+      ++count_;
+    associate(now, o.time, s);
+    return moved_in_rays_;
+  }
+
+  // The primitives of `safe` that keep clear of the moving tracks (see the
+  // file comment), for a robot at `o` with these limits.
+  std::uint64_t clear_actions(std::uint64_t safe, const NavigationObservation& o, double max_speed,
+                              double max_turn_rate, double decision_period,
+                              const MoverTrackerSettings& s) const noexcept {
+    bool any = false;
+    for (const Track& t : tracks_)
+      any = any || (t.live && moving(t, s));
+    if (!any || safe == 0)
+      return safe;
+    std::array<double, kMotionPrimitives> margin{};
+    double best = -std::numeric_limits<double>::infinity();
+    for (std::size_t p = 0; p < kMotionPrimitives; ++p) {
+      if (((safe >> p) & 1U) == 0)
+        continue;
+      const VelocityCommand c =
+          command_for(static_cast<MotionPrimitive>(p), max_speed, max_turn_rate);
+      const double stop = closest_approach(o, c, decision_period, s);
+      const double hold = closest_approach(o, c, s.horizon, s);
+      margin[p] = std::fmax(stop, hold);
+      best = std::fmax(best, margin[p]);
+    }
+    std::uint64_t clear = 0;
+    for (std::size_t p = 0; p < kMotionPrimitives; ++p) {
+      if (((safe >> p) & 1U) != 0 && (best >= 0.0 ? margin[p] >= 0.0 : margin[p] >= best - 0.05))
+        clear |= std::uint64_t{1} << p;
+    }
+    return clear;
+  }
+
+  // The distance (m) from (x, y) to the nearest moving track's centre; +inf
+  // when there is none.
+  double nearest_mover(double x, double y, const MoverTrackerSettings& s) const noexcept {
+    double nearest = std::numeric_limits<double>::infinity();
+    for (const Track& t : tracks_) {
+      if (t.live && moving(t, s))
+        nearest = std::fmin(nearest, std::hypot(t.x - x, t.y - y));
+    }
+    return nearest;
+  }
+
+  // The rays whose hit moved in at the last update (bit k: ray k).
+  std::uint32_t moved_in_rays() const noexcept { return moved_in_rays_; }
+  const std::array<Track, kMaxTracks>& tracks() const noexcept { return tracks_; }
+  static bool moving(const Track& t, const MoverTrackerSettings&) noexcept { return t.mover; }
+
+ private:
+  struct Scan {
+    std::size_t rays = 0;
+    double ox = 0.0;  // the robot's centre
+    double oy = 0.0;
+    double heading = 0.0;
+    std::array<double, kMaxNavigationRays> angle{};  // relative to the heading
+    std::array<double, kMaxNavigationRays> reach{};  // from the centre (max range when no hit)
+    std::array<double, kMaxNavigationRays> x{};      // hit point (world)
+    std::array<double, kMaxNavigationRays> y{};
+    std::array<bool, kMaxNavigationRays> hit{};
+  };
+
+  static void store(const NavigationObservation& o, Scan& scan) noexcept {
+    scan.rays = o.rays < kMaxNavigationRays ? o.rays : kMaxNavigationRays;
+    scan.ox = o.x;
+    scan.oy = o.y;
+    scan.heading = o.heading;
+    for (std::size_t k = 0; k < scan.rays; ++k) {
+      const double range = o.range[k];
+      const bool valid = std::isfinite(range) && std::isfinite(o.angle[k]);
+      scan.angle[k] = valid ? o.angle[k] : 0.0;
+      scan.hit[k] = valid && range < o.max_range - 1e-6;
+      const double length = valid ? std::fmin(o.max_range, std::fmax(0.0, range)) : 0.0;
+      scan.reach[k] = valid ? o.robot_radius + length : -1.0;  // -1: saw nothing
+      const double direction = o.heading + scan.angle[k];
+      scan.x[k] = o.x + scan.reach[k] * std::cos(direction);
+      scan.y[k] = o.y + scan.reach[k] * std::sin(direction);
+    }
+  }
+
+  // Rays of `now` whose hit lies where both old rays around it reached farther.
+  static std::uint32_t moved_in(const Scan& now, const Scan& old,
+                                const MoverTrackerSettings& s) noexcept {
+    std::uint32_t rays = 0;
+    for (std::size_t k = 0; k < now.rays; ++k) {
+      if (!now.hit[k])
+        continue;
+      const double dx = now.x[k] - old.ox;
+      const double dy = now.y[k] - old.oy;
+      const double distance = std::hypot(dx, dy);
+      const double bearing = std::atan2(dy, dx) - old.heading;
+      // The nearest old ray on each side of the bearing (within a quarter turn).
+      double left_gap = std::numbers::pi / 2.0;
+      double right_gap = std::numbers::pi / 2.0;
+      double left_reach = -1.0;
+      double right_reach = -1.0;
+      for (std::size_t j = 0; j < old.rays; ++j) {
+        const double d = wrap_to_pi(old.angle[j] - bearing);
+        if (d >= 0.0 && d < left_gap) {
+          left_gap = d;
+          left_reach = old.reach[j];
+        }
+        if (d <= 0.0 && -d < right_gap) {
+          right_gap = -d;
+          right_reach = old.reach[j];
+        }
+      }
+      const double needed = distance + s.free_margin;
+      if (left_reach >= needed && right_reach >= needed)
+        rays |= std::uint32_t{1} << k;
+    }
+    return rays;
+  }
+
+  // Continues the tracks with the hits around them, then starts tracks for
+  // the groups of moved-in hits that no track explains.
+  void associate(const Scan& now, double time, const MoverTrackerSettings& s) noexcept {
+    const double surface = s.assumed_radius + s.gate;  // hits this close to a centre are its
+    for (Track& t : tracks_) {
+      if (!t.live)
+        continue;
+      const double elapsed = time - t.last_seen;
+      const double px = t.x + t.vx * elapsed;
+      const double py = t.y + t.vy * elapsed;
+      std::uint32_t hits = 0;
+      for (std::size_t k = 0; k < now.rays; ++k) {
+        if (now.hit[k] && std::hypot(now.x[k] - px, now.y[k] - py) <= surface)
+          hits |= std::uint32_t{1} << k;
+      }
+      if (hits == 0)
+        continue;
+      double cx = px;
+      double cy = py;
+      fit_centre(now, hits, s.assumed_radius, cx, cy);
+      update_track(t, cx, cy, time, s);
+    }
+    // Groups of neighbouring moved-in hits (the rays are in angle order,
+    // the last next to the first): start at a ray that does not continue a
+    // group from the ray before it.
+    std::size_t start = 0;
+    for (std::size_t i = 0; now.rays > 1 && i < now.rays; ++i) {
+      if (!joined(now, (i + now.rays - 1) % now.rays, i, s)) {
+        start = i;
+        break;
+      }
+    }
+    std::size_t k = 0;
+    while (k < now.rays) {
+      const std::size_t first = (start + k) % now.rays;
+      ++k;
+      if (((moved_in_rays_ >> first) & 1U) == 0)
+        continue;
+      std::uint32_t group = std::uint32_t{1} << first;
+      double sx = now.x[first];
+      double sy = now.y[first];
+      double n = 1.0;
+      std::size_t last = first;
+      while (k < now.rays) {
+        const std::size_t next = (start + k) % now.rays;
+        if (!joined(now, last, next, s))
+          break;
+        group |= std::uint32_t{1} << next;
+        sx += now.x[next];
+        sy += now.y[next];
+        n += 1.0;
+        last = next;
+        ++k;
+      }
+      bool explained = false;
+      for (const Track& t : tracks_) {
+        explained = explained || (t.live && t.last_seen == time &&
+                                  std::hypot(sx / n - t.x, sy / n - t.y) <= surface);
+      }
+      if (explained)
+        continue;
+      double cx = sx / n;
+      double cy = sy / n;
+      fit_centre(now, group, s.assumed_radius, cx, cy);
+      start_track(cx, cy, time);
+    }
+    for (Track& t : tracks_) {
+      // Ended: not seen for forget_after, or seen but never moving (a
+      // corner that showed once).
+      if (t.live && (time - t.last_seen > s.forget_after ||
+                     (!t.mover && time - t.first_seen > 2.0 * s.velocity_window)))
+        t.live = false;
+    }
+  }
+
+  static bool joined(const Scan& now, std::size_t a, std::size_t b,
+                     const MoverTrackerSettings& s) noexcept {
+    return now.hit[a] && now.hit[b] &&
+           std::hypot(now.x[b] - now.x[a], now.y[b] - now.y[a]) < s.join;
+  }
+
+  // The centre of a disc of `radius` behind the hits (bit k: ray k): the
+  // mean of the hits each pushed `radius` on along its ray (the robot sees
+  // the near side; the pushes' sideways errors cancel across the disc).
+  static void fit_centre(const Scan& now, std::uint32_t hits, double radius, double& cx,
+                         double& cy) noexcept {
+    double sx = 0.0;
+    double sy = 0.0;
+    double n = 0.0;
+    for (std::size_t k = 0; k < now.rays; ++k) {
+      if (((hits >> k) & 1U) == 0)
+        continue;
+      const double dx = now.x[k] - now.ox;
+      const double dy = now.y[k] - now.oy;
+      const double d = std::hypot(dx, dy);
+      if (!(d > 1e-9))
+        continue;
+      sx += now.x[k] + radius * dx / d;
+      sy += now.y[k] + radius * dy / d;
+      n += 1.0;
+    }
+    if (n > 0.0) {
+      cx = sx / n;
+      cy = sy / n;
+    }
+  }
+
+  void start_track(double cx, double cy, double time) noexcept {
+    // A free slot, or the one seen longest ago.
+    std::size_t slot = 0;
+    for (std::size_t i = 0; i < kMaxTracks; ++i) {
+      if (!tracks_[i].live) {
+        slot = i;
+        break;
+      }
+      if (tracks_[i].last_seen < tracks_[slot].last_seen)
+        slot = i;
+    }
+    Track& t = tracks_[slot];
+    t = Track{};
+    t.live = true;
+    t.x = cx;
+    t.y = cy;
+    t.first_seen = time;
+    t.last_seen = time;
+    push_trail(t, time);
+  }
+
+  static void update_track(Track& t, double cx, double cy, double time,
+                           const MoverTrackerSettings& s) noexcept {
+    const double elapsed = time - t.last_seen;
+    t.x = 0.5 * (t.x + t.vx * elapsed) + 0.5 * cx;
+    t.y = 0.5 * (t.y + t.vy * elapsed) + 0.5 * cy;
+    t.last_seen = time;
+    push_trail(t, time);
+    // Velocity: the least-squares slope of the centres within the window.
+    double n = 0.0;
+    double mt = 0.0;
+    double mx = 0.0;
+    double my = 0.0;
+    for (std::size_t i = 0; i < t.trail_count; ++i) {
+      const std::size_t at = (t.trail_next + kTrail - 1 - i) % kTrail;
+      if (time - t.trail_t[at] > s.velocity_window)
+        break;
+      n += 1.0;
+      mt += t.trail_t[at];
+      mx += t.trail_x[at];
+      my += t.trail_y[at];
+    }
+    if (n < 2.0)
+      return;
+    mt /= n;
+    mx /= n;
+    my /= n;
+    double stt = 0.0;
+    double stx = 0.0;
+    double sty = 0.0;
+    for (std::size_t i = 0; i < static_cast<std::size_t>(n); ++i) {
+      const std::size_t at = (t.trail_next + kTrail - 1 - i) % kTrail;
+      const double dt = t.trail_t[at] - mt;
+      stt += dt * dt;
+      stx += dt * (t.trail_x[at] - mx);
+      sty += dt * (t.trail_y[at] - my);
+    }
+    if (!(stt > 0.0))
+      return;
+    t.vx = stx / stt;
+    t.vy = sty / stt;
+    const double speed = std::hypot(t.vx, t.vy);
+    if (speed > s.max_mover_speed) {
+      t.vx *= s.max_mover_speed / speed;
+      t.vy *= s.max_mover_speed / speed;
+    }
+    if (t.trail_count >= 2 && time - t.first_seen >= 0.5 * s.velocity_window &&
+        speed >= s.min_speed)
+      t.mover = true;
+  }
+
+  static void push_trail(Track& t, double time) noexcept {
+    t.trail_t[t.trail_next] = time;
+    t.trail_x[t.trail_next] = t.x;
+    t.trail_y[t.trail_next] = t.y;
+    t.trail_next = (t.trail_next + 1) % kTrail;
+    if (t.trail_count < kTrail)
+      ++t.trail_count;
+  }
+
+  // The least, over the horizon, of the distance between the robot's centre
+  // and a moving track's less both radii and the clearance, for a robot that
+  // drives `c` for `drive` seconds and then stands.
+  double closest_approach(const NavigationObservation& o, const VelocityCommand& c, double drive,
+                          const MoverTrackerSettings& s) const noexcept {
+    constexpr double kStep = 0.1;
+    const int steps = static_cast<int>(std::ceil(s.horizon / kStep));
+    double x = o.x;
+    double y = o.y;
+    double heading = o.heading;
+    double least = std::numeric_limits<double>::infinity();
+    const double reach = o.robot_radius + s.assumed_radius + s.clearance;
+    for (int i = 1; i <= steps; ++i) {
+      const double t = kStep * static_cast<double>(i);
+      if (t <= drive + 1e-9) {
+        heading += c.omega * kStep;
+        x += c.v * kStep * std::cos(heading);
+        y += c.v * kStep * std::sin(heading);
+      }
+      for (const Track& track : tracks_) {
+        if (!track.live || !moving(track, s))
+          continue;
+        // Anywhere on its line of motion within its travel since it was
+        // seen: it may turn back at any time.
+        const double ahead = t + (o.time - track.last_seen);
+        const double ax = track.x - track.vx * ahead;
+        const double ay = track.y - track.vy * ahead;
+        const double bx = track.x + track.vx * ahead;
+        const double by = track.y + track.vy * ahead;
+        least = std::fmin(least, segment_distance(x, y, ax, ay, bx, by) - reach);
+      }
+    }
+    return least;
+  }
+
+  // Distance from (x, y) to the segment from (ax, ay) to (bx, by).
+  static double segment_distance(double x, double y, double ax, double ay, double bx,
+                                 double by) noexcept {
+    const double dx = bx - ax;
+    const double dy = by - ay;
+    const double length2 = dx * dx + dy * dy;
+    double u = length2 > 0.0 ? ((x - ax) * dx + (y - ay) * dy) / length2 : 0.0;
+    u = std::clamp(u, 0.0, 1.0);
+    return std::hypot(x - (ax + u * dx), y - (ay + u * dy));
+  }
+
+  std::array<Scan, kHistory> ring_{};
+  std::size_t count_ = 0;
+  std::size_t next_ = 0;
+  std::array<Track, kMaxTracks> tracks_{};
+  std::uint32_t moved_in_rays_ = 0;
+  double last_time_ = -1e300;
+};
+
+}  // namespace swarm::core
