@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <optional>
 
 #include "scan_test_world.hpp"
 
@@ -150,6 +151,19 @@ TEST(MoverTracker, ResetForgetsTracksAndBadPosesChangeNothing) {
   c.tracker.reset();
   EXPECT_FALSE(any_moving(c.tracker, c.settings));
   EXPECT_EQ(c.tracker.clear_actions(kAll, c.last, 0.5, 2.0, 0.5, c.settings), kAll);
+}
+
+TEST(MoverTracker, SettingsAreChecked) {
+  EXPECT_EQ(validate_movers(MoverTrackerSettings{}), std::nullopt);
+  MoverTrackerSettings s;
+  s.horizon = 0.0;
+  EXPECT_NE(validate_movers(s), std::nullopt);
+  s = MoverTrackerSettings{};
+  s.gate = std::nan("");
+  EXPECT_NE(validate_movers(s), std::nullopt);
+  s = MoverTrackerSettings{};
+  s.clearance = -0.1;
+  EXPECT_NE(validate_movers(s), std::nullopt);
 }
 
 }  // namespace

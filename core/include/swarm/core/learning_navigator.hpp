@@ -149,6 +149,8 @@ class LearningNavigator {
       return std::string("max_speed, max_turn_rate and decision_period must be > 0");
     if (auto error = validate_guidance(s.guidance))
       return error;
+    if (auto error = validate_movers(s.movers))
+      return error;
     return Learner::validate(learner_parameters<LearnerParameters>(s));
   }
 

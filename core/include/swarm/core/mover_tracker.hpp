@@ -9,28 +9,33 @@
 // between two rays is no nearer than the nearer of their hit points, except
 // where the rays straddle its normal: there it is nearer by at most
 // d (1 / cos(spacing) - 1), 0.07 m at d = 2 m for 24 rays, under the
-// margin. Convex corners between two rays can show; a mover is kept only
-// when it moves (below). Sideways
-// movers show this at their leading edge, movers coming at the robot over
-// their whole face; movers going away do not show it, and are no danger.
+// margin. Convex corners between two rays can show; a track is kept only
+// when it moves (below). Sideways movers show this at their leading edge,
+// movers coming at the robot over their whole face; movers going away do
+// not show it, and are no danger.
 //
-// Tracks: neighbouring moved-in hits (closer than `join`) are one mover;
-// its centre is taken `assumed_radius` behind their mean (the robot sees
-// the near side). Each update a mover continues the nearest track within
-// `gate` (plus the distance the fastest mover covers meanwhile) or starts
-// one; a track's velocity is the least-squares slope of its smoothed
-// centres over the last `velocity_window` seconds; a track not seen for `forget_after`
-// seconds ends. A track whose speed is at least `min_speed` is a mover.
+// Tracks (at most kMaxTracks): each update a track goes on with every hit
+// within `assumed_radius` + `gate` of its predicted centre; the centre
+// measured is the mean of those hits each pushed `assumed_radius` on along
+// its ray (the robot sees the near side), smoothed half and half with the
+// prediction. A group of neighbouring moved-in hits (closer than `join`)
+// that no track took starts a track. A track's velocity is the
+// least-squares slope of its centres over the last `velocity_window`
+// seconds (capped at `max_mover_speed`); once at least `min_speed` the
+// track is a mover until it ends: not seen for `forget_after` seconds, or
+// never a mover within 2 velocity windows (a corner that showed once).
 //
 // Prediction (clear_actions): for each primitive, the robot drives it for
 // the decision period and then stands, or drives it for the whole horizon
 // (either is a plan the robot can keep deciding); every mover keeps its
 // speed along its line of motion but may turn back at any time (a mover
 // going to and fro, a robot that gives way): at time t it may be anywhere
-// within speed * t of where it was seen along that line. A primitive is clear when one of the two
-// keeps the robot's centre `clearance` beyond the robot's and the mover's radii from every mover at
-// every tenth of a second of `horizon`. When no safe primitive is clear, those whose closest
-// approach is within 0.05 m of the best one are kept (the best escape there is).
+// within speed * t of where it was seen along that line. A primitive is
+// clear when one of the two plans keeps the robot's centre `clearance`
+// beyond the robot's and the mover's radii from every mover at every tenth
+// of a second of `horizon`. When no safe primitive is clear, those whose
+// closest approach is within 0.05 m of the best one are kept (the best
+// escape there is).
 #pragma once
 
 #include <algorithm>
@@ -40,6 +45,8 @@
 #include <cstdint>
 #include <limits>
 #include <numbers>
+#include <optional>
+#include <string>
 
 #include "swarm/core/navigation_encoding.hpp"
 
@@ -51,8 +58,8 @@ struct MoverTrackerSettings {
   double free_margin = 0.12;     // m the old rays reached beyond a moved-in hit
   double join = 0.4;             // m between moved-in hits of one mover
   double assumed_radius = 0.3;   // m: a mover's radius (its far side is not seen)
-  double gate = 0.25;            // m: a mover continues a track this close (plus its travel)
-  double max_mover_speed = 0.6;  // m/s the fastest mover that is followed
+  double gate = 0.25;            // m beyond assumed_radius: hits this near a track's centre are its
+  double max_mover_speed = 0.6;  // m/s: a track's speed is capped here
   double velocity_window = 0.8;  // s over which a track's velocity is measured
   double forget_after = 1.5;     // s without a sighting before a track ends
   double min_speed = 0.08;       // m/s: slower tracks are not movers (the static shield's)
@@ -60,6 +67,19 @@ struct MoverTrackerSettings {
   double clearance = 0.1;        // m beyond both radii
   double near_distance = 1.5;    // m: a mover this close sets the encoding's "mover near" bit
 };
+
+// nullopt when the settings are usable; otherwise what is wrong.
+inline std::optional<std::string> validate_movers(const MoverTrackerSettings& s) {
+  for (const double v :
+       {s.free_margin, s.join, s.assumed_radius, s.gate, s.max_mover_speed, s.velocity_window,
+        s.forget_after, s.min_speed, s.horizon, s.clearance, s.near_distance}) {
+    if (!std::isfinite(v) || !(v >= 0.0))
+      return std::string("movers: every distance, speed and time must be a finite number >= 0");
+  }
+  if (!(s.horizon > 0.0) || !(s.velocity_window > 0.0))
+    return std::string("movers.horizon and movers.velocity_window must be > 0");
+  return std::nullopt;
+}
 
 class MoverTracker {
  public:
