@@ -18,9 +18,9 @@ constexpr std::uint64_t bit(MotionPrimitive p) {
 }
 constexpr std::uint64_t kAll = (std::uint64_t{1} << kMotionPrimitives) - 1;
 
-bool any_moving(const MoverTracker& tracker, const MoverTrackerSettings& s) {
+bool any_moving(const MoverTracker& tracker) {
   for (const auto& t : tracker.tracks()) {
-    if (t.live && MoverTracker::moving(t, s))
+    if (t.live && t.mover)
       return true;
   }
   return false;
@@ -35,7 +35,7 @@ TEST(MoverTracker, AStaticWallNeverMovesInWhateverTheRobotDoes) {
     robot.step(step, 40, world.wall_x);
     const NavigationObservation o = world.scan(robot.x, robot.y, robot.heading, 0.1 * step);
     EXPECT_EQ(tracker.update(o, settings), 0U) << "step " << step;
-    EXPECT_FALSE(any_moving(tracker, settings)) << "step " << step;
+    EXPECT_FALSE(any_moving(tracker)) << "step " << step;
     EXPECT_EQ(tracker.clear_actions(kAll, o, 0.5, 2.0, 0.5, settings), kAll) << "step " << step;
   }
 }
@@ -76,7 +76,7 @@ TEST(MoverTracker, ADiscCrossingAheadIsTrackedWithItsVelocity) {
     c.tracker.update(c.last, c.settings);
     int moving = 0;
     for (const auto& t : c.tracker.tracks()) {
-      if (!t.live || !MoverTracker::moving(t, c.settings))
+      if (!t.live || !t.mover)
         continue;
       ++moving;
       EXPECT_NEAR(t.x, 1.2, 0.2) << "t " << time;
@@ -113,7 +113,7 @@ TEST(MoverTracker, DrivingIntoTheDiscsWayIsMaskedBackingOffIsNot) {
 TEST(MoverTracker, FarFromTheDiscsLineEverythingIsClear) {
   Crossing c(-0.6);  // 1.8 m from its line
   c.run_until(3.5);
-  ASSERT_TRUE(any_moving(c.tracker, c.settings));
+  ASSERT_TRUE(any_moving(c.tracker));
   EXPECT_EQ(c.tracker.clear_actions(kAll, c.last, 0.5, 2.0, 0.5, c.settings) &
                 ~bit(MotionPrimitive::kForward),
             kAll & ~bit(MotionPrimitive::kForward));
@@ -132,7 +132,7 @@ TEST(MoverTracker, WhenNothingIsClearTheBestEscapesAreKept) {
     o = world.scan(0.0, 0.0, 0.0, time);  // heading +x: the disc comes from the left
     tracker.update(o, settings);
   }
-  ASSERT_TRUE(any_moving(tracker, settings));
+  ASSERT_TRUE(any_moving(tracker));
   const std::uint64_t clear = tracker.clear_actions(kAll, o, 0.5, 2.0, 0.5, settings);
   EXPECT_NE(clear, 0U);
   // Standing (turning on the spot) lets it hit; driving away across its line is the escape.
@@ -147,9 +147,9 @@ TEST(MoverTracker, ResetForgetsTracksAndBadPosesChangeNothing) {
   bad.x = std::nan("");
   bad.time += 0.1;
   EXPECT_EQ(c.tracker.update(bad, c.settings), 0U);
-  EXPECT_TRUE(any_moving(c.tracker, c.settings));
+  EXPECT_TRUE(any_moving(c.tracker));
   c.tracker.reset();
-  EXPECT_FALSE(any_moving(c.tracker, c.settings));
+  EXPECT_FALSE(any_moving(c.tracker));
   EXPECT_EQ(c.tracker.clear_actions(kAll, c.last, 0.5, 2.0, 0.5, c.settings), kAll);
 }
 

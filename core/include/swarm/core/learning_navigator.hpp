@@ -218,14 +218,13 @@ class LearningNavigator {
                      r[6] + r[7], settings_.encoding);
     }
     set_escape_bits(situation, escape_);
-    mover_masked_ = 0;
     const std::uint64_t allowed = allowed_actions(situation.sector_range, now);
     if (way && settings_.shield && settings_.movers.enabled) {
       // Guided, bits 20 and 21 tell the movers (navigation_encoding.hpp).
       constexpr auto forward = std::uint64_t{1} << static_cast<unsigned>(MotionPrimitive::kForward);
       situation.input.set_bit(20, (mover_masked_ & forward) != 0);
-      situation.input.set_bit(21, movers_.nearest_mover(now.x, now.y, settings_.movers) <=
-                                      settings_.movers.near_distance);
+      situation.input.set_bit(
+          21, movers_.nearest_mover(now.x, now.y) <= settings_.movers.near_distance);
     }
     learner_.set_action_mask(allowed);
     int action = learner_.decide(situation.input, mode);
@@ -280,7 +279,6 @@ class LearningNavigator {
   const NavigatorSettings& settings() const noexcept { return settings_; }
   bool escaping() const noexcept { return escape_.escaping(); }
   const GuidanceMap<>& guidance_map() const noexcept { return map_; }
-  const MoverTracker& mover_tracker() const noexcept { return movers_; }
   MotionPrimitive last_action() const noexcept { return last_action_; }
   // Decisions at which commit_motion kept a motion the learner would have reversed.
   std::uint64_t committed_motions() const noexcept { return committed_motions_; }

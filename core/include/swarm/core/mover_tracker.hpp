@@ -143,7 +143,7 @@ class MoverTracker {
                               const MoverTrackerSettings& s) const noexcept {
     bool any = false;
     for (const Track& t : tracks_)
-      any = any || (t.live && moving(t, s));
+      any = any || (t.live && t.mover);
     if (!any || safe == 0)
       return safe;
     std::array<double, kMotionPrimitives> margin{};
@@ -153,9 +153,7 @@ class MoverTracker {
         continue;
       const VelocityCommand c =
           command_for(static_cast<MotionPrimitive>(p), max_speed, max_turn_rate);
-      const double stop = closest_approach(o, c, decision_period, s);
-      const double hold = closest_approach(o, c, s.horizon, s);
-      margin[p] = std::fmax(stop, hold);
+      margin[p] = plan_margin(o, c, decision_period, s);
       best = std::fmax(best, margin[p]);
     }
     std::uint64_t clear = 0;
@@ -168,10 +166,10 @@ class MoverTracker {
 
   // The distance (m) from (x, y) to the nearest moving track's centre; +inf
   // when there is none.
-  double nearest_mover(double x, double y, const MoverTrackerSettings& s) const noexcept {
+  double nearest_mover(double x, double y) const noexcept {
     double nearest = std::numeric_limits<double>::infinity();
     for (const Track& t : tracks_) {
-      if (t.live && moving(t, s))
+      if (t.live && t.mover)
         nearest = std::fmin(nearest, std::hypot(t.x - x, t.y - y));
     }
     return nearest;
@@ -180,7 +178,6 @@ class MoverTracker {
   // The rays whose hit moved in at the last update (bit k: ray k).
   std::uint32_t moved_in_rays() const noexcept { return moved_in_rays_; }
   const std::array<Track, kMaxTracks>& tracks() const noexcept { return tracks_; }
-  static bool moving(const Track& t, const MoverTrackerSettings&) noexcept { return t.mover; }
 
  private:
   struct Scan {
@@ -434,27 +431,38 @@ class MoverTracker {
       ++t.trail_count;
   }
 
-  // The least, over the horizon, of the distance between the robot's centre
-  // and a moving track's less both radii and the clearance, for a robot that
-  // drives `c` for `drive` seconds and then stands.
-  double closest_approach(const NavigationObservation& o, const VelocityCommand& c, double drive,
-                          const MoverTrackerSettings& s) const noexcept {
+  // The better of the two plans of a primitive (file comment): the least,
+  // over the horizon, of the distance between the robot's centre and a
+  // moving track's less both radii and the clearance, for a robot that
+  // drives `c` for `drive` seconds and then stands, and for one that drives
+  // it all the horizon; one pass over the horizon for both.
+  double plan_margin(const NavigationObservation& o, const VelocityCommand& c, double drive,
+                     const MoverTrackerSettings& s) const noexcept {
     constexpr double kStep = 0.1;
+    struct Pose {
+      double x;
+      double y;
+      double heading;
+      double least;
+      void advance(const VelocityCommand& command) noexcept {
+        heading += command.omega * kStep;
+        x += command.v * kStep * std::cos(heading);
+        y += command.v * kStep * std::sin(heading);
+      }
+    };
     const int steps = static_cast<int>(std::ceil(s.horizon / kStep));
-    double x = o.x;
-    double y = o.y;
-    double heading = o.heading;
-    double least = std::numeric_limits<double>::infinity();
+    constexpr double kNone = std::numeric_limits<double>::infinity();
+    Pose stopping{o.x, o.y, o.heading, kNone};
+    Pose holding{o.x, o.y, o.heading, kNone};
     const double reach = o.robot_radius + s.assumed_radius + s.clearance;
     for (int i = 1; i <= steps; ++i) {
       const double t = kStep * static_cast<double>(i);
-      if (t <= drive + 1e-9) {
-        heading += c.omega * kStep;
-        x += c.v * kStep * std::cos(heading);
-        y += c.v * kStep * std::sin(heading);
-      }
+      if (t <= drive + 1e-9)
+        stopping.advance(c);
+      if (t <= s.horizon + 1e-9)
+        holding.advance(c);
       for (const Track& track : tracks_) {
-        if (!track.live || !moving(track, s))
+        if (!track.live || !track.mover)
           continue;
         // Anywhere on its line of motion within its travel since it was
         // seen: it may turn back at any time.
@@ -463,10 +471,13 @@ class MoverTracker {
         const double ay = track.y - track.vy * ahead;
         const double bx = track.x + track.vx * ahead;
         const double by = track.y + track.vy * ahead;
-        least = std::fmin(least, segment_distance(x, y, ax, ay, bx, by) - reach);
+        stopping.least = std::fmin(
+            stopping.least, segment_distance(stopping.x, stopping.y, ax, ay, bx, by) - reach);
+        holding.least = std::fmin(holding.least,
+                                  segment_distance(holding.x, holding.y, ax, ay, bx, by) - reach);
       }
     }
-    return least;
+    return std::fmax(stopping.least, holding.least);
   }
 
   // Distance from (x, y) to the segment from (ax, ay) to (bx, by).
