@@ -1,6 +1,8 @@
 // The robot's own map and the way through it (guidance_map.hpp): the way
 // goes around what the scans showed, out of a U that is open behind the
-// robot, and is cleared where something moved away; plans are reused while
+// robot, and is cleared where something moved away; a wall settles at its
+// second sighting, and something driving ahead does not close a corridor;
+// plans are reused while
 // nothing changed; a decision with guidance allocates nothing (the
 // navigator's test in navigation_encoding_test.cpp runs it).
 #include "swarm/core/guidance_map.hpp"
@@ -100,7 +102,10 @@ TEST(GuidanceMap, TheWayLeadsOutOfAUOpenBehindTheRobot) {
   const Walls walls{{{1.5, -1.0, 1.5, 1.0}, {-1.0, 1.0, 1.5, 1.0}, {-1.0, -1.0, 1.5, -1.0}}};
   auto map = std::make_unique<GuidanceMap<>>();
   map->reset(0.0, 0.0, 5.0, 0.0, 0.2, GuidanceSettings{});
+  // Seen at two decisions: the U's walls have settled.
   map->integrate(scan_of(0.0, 0.0, 0.0, walls));
+  map->integrate(scan_of(0.0, 0.0, 0.0, walls));
+  ASSERT_TRUE(map->settled_at(1.5, 0.0));
   const auto g = map->guide(0.0, 0.0, 0.0);
   ASSERT_TRUE(g.has_value());
   EXPECT_GT(std::fabs(bearing_of(*g, 0.0, 0.0)), kPi / 2.0) << "the way should leave the U";
@@ -111,6 +116,57 @@ TEST(GuidanceMap, TheWayLeadsOutOfAUOpenBehindTheRobot) {
   ASSERT_TRUE(out.has_value());
   EXPECT_GT(std::fabs(bearing_of(*out, -1.6, 0.0)), kPi / 4.0);
   EXPECT_GT(map->way_length(), 7.0);
+}
+
+TEST(GuidanceMap, AWallSettlesAtItsSecondSightingAndAtOnceWhenSeenAgain) {
+  const Walls wall{{{1.5, -1.0, 1.5, 1.0}}};
+  auto map = std::make_unique<GuidanceMap<>>();
+  map->reset(0.0, 0.0, 5.0, 0.0, 0.2, GuidanceSettings{});  // settled_hits 2
+  map->integrate(scan_of(0.0, 0.0, 0.0, wall));
+  EXPECT_TRUE(map->obstacle_at(1.5, 0.0));
+  EXPECT_FALSE(map->settled_at(1.5, 0.0)) << "seen once, the wall is young";
+  map->integrate(scan_of(0.0, 0.0, 0.0, wall));
+  EXPECT_TRUE(map->settled_at(1.5, 0.0));
+  // Cleared by two scans through it, then seen once more: it settled
+  // before, so it settles at once.
+  map->integrate(scan_of(0.0, 0.0, 0.0, kNoWalls));
+  map->integrate(scan_of(0.0, 0.0, 0.0, kNoWalls));
+  ASSERT_FALSE(map->obstacle_at(1.5, 0.0));
+  map->integrate(scan_of(0.0, 0.0, 0.0, wall));
+  EXPECT_TRUE(map->settled_at(1.5, 0.0));
+}
+
+// A robot ahead in a 1.6 m corridor drives away from the robot (its face
+// moves 0.25 m a decision). Its cells stay young and do not close the
+// corridor; when every hit settles at once, they do, and the way leaves
+// the corridor round the walls' ends.
+TEST(GuidanceMap, SomethingDrivingAheadDoesNotCloseTheCorridor) {
+  const auto way_after_driving = [](std::uint8_t settled_hits) {
+    GuidanceSettings s;
+    s.settled_hits = settled_hits;
+    s.replan_period = 0.0;
+    s.refresh_period = 0.0;
+    auto map = std::make_unique<GuidanceMap<>>();
+    map->reset(0.0, 0.0, 6.0, 0.0, 0.2, s);
+    const Segment upper{-1.0, 0.8, 3.0, 0.8};
+    const Segment lower{-1.0, -0.8, 3.0, -0.8};
+    // The corridor seen from along it first.
+    for (int i = 0; i <= 10; ++i) {
+      const double x = 0.25 * static_cast<double>(i);
+      map->integrate(scan_of(x, 0.0, 0.0, Walls{{upper, lower, Segment{}}}));
+      map->integrate(scan_of(x, 0.0, 0.0, Walls{{upper, lower, Segment{}}}));
+    }
+    double way = 0.0;
+    for (int i = 0; i < 6; ++i) {
+      const double face = 0.9 + 0.25 * static_cast<double>(i);
+      map->integrate(scan_of(0.0, 0.0, 0.0, Walls{{upper, lower, Segment{face, -0.2, face, 0.2}}}));
+      EXPECT_TRUE(map->guide(0.0, 0.0, 0.5 * static_cast<double>(i)).has_value());
+      way = map->way_length();
+    }
+    return way;
+  };
+  EXPECT_LT(way_after_driving(2), 6.0 + 0.5) << "the way stays in the corridor";
+  EXPECT_GT(way_after_driving(1), 6.0 + 1.0) << "settled at once, the robot ahead closes it";
 }
 
 TEST(GuidanceMap, WhatMovedAwayIsClearedByTheRaysThroughIt) {
@@ -188,8 +244,10 @@ TEST(GuidanceMap, AWallNextToTheRobotIsNotPlannedThrough) {
   const Walls wall{{{0.5, -4.0, 0.5, 4.0}}};
   auto map = std::make_unique<GuidanceMap<>>();
   map->reset(0.0, 0.0, 5.0, 0.0, 0.2, GuidanceSettings{});
+  // Seen at two decisions (settled; seen once, a wall is young and cheap).
   map->integrate(scan_of(0.0, 0.0, 0.0, wall));
-  ASSERT_TRUE(map->obstacle_at(0.5, 0.0));
+  map->integrate(scan_of(0.0, 0.0, 0.0, wall));
+  ASSERT_TRUE(map->settled_at(0.5, 0.0));
   const auto g = map->guide(0.0, 0.0, 0.0);
   ASSERT_TRUE(g.has_value());
   EXPECT_LT(g->x, 0.5) << "the guidance point must not lie beyond the wall";
@@ -284,6 +342,9 @@ TEST(GuidanceMap, SettingsAreValidated) {
   rejected([](GuidanceSettings& s) { s.surface_join = std::nan(""); }, "surface_join");
   rejected([](GuidanceSettings& s) { s.replan_period = -1.0; }, "replan_period");
   rejected([](GuidanceSettings& s) { s.hit_evidence = 0; }, "hit_evidence");
+  rejected([](GuidanceSettings& s) { s.settled_hits = 0; }, "settled_hits");
+  rejected([](GuidanceSettings& s) { s.young_cost = 0.5; }, "young_cost");
+  rejected([](GuidanceSettings& s) { s.young_cost = 1000.0; }, "young_cost");
   // The navigator refuses them too.
   NavigatorSettings n = default_navigator_settings();
   n.guidance.lookahead = -1.0;

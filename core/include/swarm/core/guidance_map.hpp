@@ -19,18 +19,30 @@
 // Neighbouring rays' hits closer than `surface_join` are joined into one
 // surface, so the gaps the scan's spacing leaves in a wall stay shut.
 //
+// An obstacle cell settles once it has been hit at `settled_hits` decisions
+// in a row (or, having settled before, at its next hit: a wall's edge that
+// a grazing ray cleared). Until then it is young: it costs `young_cost`
+// and the cells within the robot's radius plus `clearance` of it
+// `near_cost` (a settled cell's are blocked there, and near out to the
+// comfort). A robot driving ahead, or an obstacle crossing, at a cell or
+// more a decision (0.4 m/s for 0.2 m cells and two decisions a second,
+// with settled_hits 2) leaves only young cells behind it, so it does not
+// close a passage in the plan; a wall settles at its second sighting.
+//
 // The way: A* from the goal's cell to the robot's (8-connected, octile
-// heuristic), every cell passable at a cost: obstacle cells `obstacle_cost`,
-// cells whose centre is within the robot's radius plus `clearance` of an
-// obstacle `blocked_cost`, within the radius plus `comfort` `near_cost`,
-// else 1 (times the step's length). So there is always a way, and it keeps
+// heuristic), every cell passable at a cost: settled obstacle cells
+// `obstacle_cost`, young ones `young_cost`, cells whose centre is within
+// the robot's radius plus `clearance` of a settled obstacle
+// `blocked_cost`, within the radius plus `comfort` `near_cost`, else 1
+// (times the step's length). So there is always a way, and it keeps
 // away from walls where there is room. Within kSunkCells of the robot the
 // blocked and near costs are sunk (the robot is already there), never the
 // obstacle cells' cost. The guidance point is the farthest cell of the
 // way, at most `lookahead` metres along it, that the robot sees in a
-// straight line (so it drives the way's chords).
+// straight line through no obstacle cell and no cell as dear as
+// blocked_cost (so it drives the way's chords).
 //
-// Fixed memory (about 33 bytes a cell, 304 kB for 96 x 96), allocation-free.
+// Fixed memory (about 35 bytes a cell, 316 kB for 96 x 96), allocation-free.
 #pragma once
 
 #include <algorithm>
@@ -87,6 +99,14 @@ struct GuidanceSettings {
   double replan_period = 1.0;
   double refresh_period = 4.0;
   std::uint8_t hit_evidence = 2;  // a hit sets this; a ray through takes one off
+  // An obstacle cell hit at fewer than `settled_hits` decisions in a row is
+  // young: it costs `young_cost`, and the cells within the robot's radius
+  // plus clearance of it are near (not blocked), until then.
+  // What moves (a robot ahead, an obstacle crossing) leaves young cells
+  // behind it and does not close a passage in the plan; a wall settles at
+  // its second sighting. 1: every hit settles at once.
+  std::uint8_t settled_hits = 2;
+  double young_cost = 30.0;
 };
 
 // nullopt when the settings are usable; otherwise what is wrong. Checked
@@ -113,6 +133,9 @@ inline std::optional<std::string> validate_guidance(const GuidanceSettings& s) {
     return std::string("guidance.replan_period and refresh_period must be finite and >= 0");
   if (!finite(s.traffic_cost) || !(s.traffic_cost >= 0.0))
     return std::string("guidance.traffic_cost must be a finite number >= 0");
+  if (s.settled_hits < 1 || !finite(s.young_cost) || !(s.young_cost >= 1.0) ||
+      !(s.young_cost <= s.obstacle_cost))
+    return std::string("guidance.settled_hits must be >= 1 and 1 <= young_cost <= obstacle_cost");
   if (s.hit_evidence < 1)
     return std::string("guidance.hit_evidence must be >= 1");
   return std::nullopt;
@@ -147,6 +170,8 @@ class GuidanceMap {
     for (std::size_t cell = 0; cell < kCells; ++cell) {
       if (evidence_[cell] > 0 && hits_[cell] < s.lasting_hits)
         set_evidence(static_cast<int>(cell), 0);
+      if (evidence_[cell] == 0)
+        settled_[cell] = 0;  // what moved, or what was not seen long enough
     }
   }
 
@@ -175,6 +200,8 @@ class GuidanceMap {
     way_blocked_ = false;
     near_.fill(0);
     blocked_.fill(0);
+    inflated_.fill(0);
+    settled_.fill(0);
     // The discs of cells around an obstacle cell that inflation marks.
     disc_size_ = 0;
     const double near_radius = (robot_radius + s.comfort) / cell_;
@@ -333,6 +360,11 @@ class GuidanceMap {
     const int cell = cell_index(x, y);
     return cell >= 0 && evidence_[static_cast<std::size_t>(cell)] > 0;
   }
+  // Whether the cell at (x, y) is a settled obstacle (see the file comment).
+  bool settled_at(double x, double y) const noexcept {
+    const int cell = cell_index(x, y);
+    return cell >= 0 && inflated_[static_cast<std::size_t>(cell)] == kSettled;
+  }
   double cell_size() const noexcept { return cell_; }
   // Decisions at which the cell at (x, y) was hit since it was last free.
   std::uint8_t hits_at(double x, double y) const noexcept {
@@ -361,7 +393,7 @@ class GuidanceMap {
   struct DiscCell {
     std::int8_t dx;
     std::int8_t dy;
-    bool blocked;
+    bool blocked;  // a settled cell's blocked disc; a young cell's near one
   };
 
   bool inside(double x, double y, double margin) const noexcept {
@@ -403,45 +435,75 @@ class GuidanceMap {
       if (hits_[c] < 255)
         ++hits_[c];
     }
+    // A cell that settled before settles again at once (a wall's edge that
+    // a grazing ray cleared).
+    const bool settles = hits_[c] >= settings_.settled_hits || settled_[c] != 0;
+    if (inflated_[c] != kSettled)
+      inflate(cell, settles ? kSettled : kYoung);
   }
 
   void set_evidence(int cell, std::uint8_t value) noexcept {
-    std::uint8_t& e = evidence_[static_cast<std::size_t>(cell)];
+    const auto c = static_cast<std::size_t>(cell);
+    std::uint8_t& e = evidence_[c];
     const bool was = e > 0;
     e = value;
     const bool is = e > 0;
     if (was == is)
       return;
     ++changes_;
-    if (!is) {
-      const auto c = static_cast<std::size_t>(cell);
-      hits_[c] = 0;  // a cell free again starts its count anew
-      if (mover_[c] != 0 && traffic_[c] < 255)
-        ++traffic_[c];
-      mover_[c] = 0;
-    }
-    const bool watch_way = is && planned_;
+    if (is)
+      return;      // record_hit inflates it
+    hits_[c] = 0;  // a cell free again starts its count anew
+    if (mover_[c] != 0 && traffic_[c] < 255)
+      ++traffic_[c];
+    mover_[c] = 0;
+    inflate(cell, kFree);
+  }
+
+  // Inflation levels of a cell: free, a young obstacle, a settled one.
+  static constexpr std::uint8_t kFree = 0;
+  static constexpr std::uint8_t kYoung = 1;
+  static constexpr std::uint8_t kSettled = 2;
+  // Moves the cell's discs of blocked and near cells from its level to `to`.
+  void inflate(int cell, std::uint8_t to) noexcept {
+    const auto c = static_cast<std::size_t>(cell);
+    const std::uint8_t from = inflated_[c];
+    if (from == to)
+      return;
+    inflated_[c] = to;
+    if (to == kSettled)
+      settled_[c] = 1;
+    ++changes_;
+    const bool watch_way = to > from && planned_;
     const int side = static_cast<int>(Side);
     const int cx = cell % side;
     const int cy = cell / side;
-    const int change = is ? 1 : -1;
+    const auto near_of = [](const DiscCell& d, std::uint8_t level) {
+      return level == kSettled || (level == kYoung && d.blocked) ? 1 : 0;
+    };
+    const auto blocked_of = [](const DiscCell& d, std::uint8_t level) {
+      return level == kSettled && d.blocked ? 1 : 0;
+    };
     for (std::size_t k = 0; k < disc_size_; ++k) {
       const int x = cx + disc_[k].dx;
       const int y = cy + disc_[k].dy;
       if (x < 0 || y < 0 || x >= side || y >= side)
         continue;
       const std::size_t index = static_cast<std::size_t>(y) * Side + static_cast<std::size_t>(x);
-      near_[index] = static_cast<std::uint16_t>(near_[index] + change);
-      if (watch_way && way_[index] == stamp_)
+      const int near_change = near_of(disc_[k], to) - near_of(disc_[k], from);
+      const int blocked_change = blocked_of(disc_[k], to) - blocked_of(disc_[k], from);
+      near_[index] = static_cast<std::uint16_t>(near_[index] + near_change);
+      blocked_[index] = static_cast<std::uint16_t>(blocked_[index] + blocked_change);
+      if (watch_way && (near_change > 0 || blocked_change > 0 || index == c) &&
+          way_[index] == stamp_)
         way_blocked_ = true;
-      if (disc_[k].blocked)
-        blocked_[index] = static_cast<std::uint16_t>(blocked_[index] + change);
     }
   }
 
   float cell_cost(std::size_t cell) const noexcept {
     if (evidence_[cell] > 0)
-      return static_cast<float>(settings_.obstacle_cost);
+      return static_cast<float>(inflated_[cell] == kSettled ? settings_.obstacle_cost
+                                                            : settings_.young_cost);
     if (blocked_[cell] > 0)
       return static_cast<float>(settings_.blocked_cost);
     const float traffic =
@@ -460,7 +522,7 @@ class GuidanceMap {
     for (int i = 1; i <= steps; ++i) {
       const double t = static_cast<double>(i) / static_cast<double>(steps);
       const int cell = cell_index(x0 + t * (x1 - x0), y0 + t * (y1 - y0));
-      if (cell < 0 ||
+      if (cell < 0 || evidence_[static_cast<std::size_t>(cell)] > 0 ||
           static_cast<double>(cell_cost(static_cast<std::size_t>(cell))) >= settings_.blocked_cost)
         return false;
     }
@@ -637,6 +699,8 @@ class GuidanceMap {
   std::uint16_t scan_ = 0;
   std::array<std::uint16_t, kCells> near_{};
   std::array<std::uint16_t, kCells> blocked_{};
+  std::array<std::uint8_t, kCells> inflated_{};  // kFree, kYoung or kSettled (its discs are in)
+  std::array<std::uint8_t, kCells> settled_{};   // 1: the cell settled before (this map)
   // A* (a search's cells are those whose seen_ is its stamp).
   std::array<float, kCells> cost_{};
   std::array<float, kCells> key_{};
