@@ -20,11 +20,11 @@
 // surface, so the gaps the scan's spacing leaves in a wall stay shut.
 //
 // An obstacle cell settles once it has been hit at `settled_hits` decisions
-// in a row (or, having settled before, at its next hit: a wall's edge that
-// a grazing ray cleared). Until then it is young: it costs `young_cost`
-// and the cells within the robot's radius plus `clearance` of it
-// `near_cost` (a settled cell's are blocked there, and near out to the
-// comfort). A robot driving ahead, or an obstacle crossing, at a cell or
+// since it was last free (or, having settled before, at its next hit: a
+// wall's edge that a grazing ray cleared). Until then it is young: it
+// costs `young_cost` and the cells within the robot's radius plus
+// `clearance` of it `near_cost` (a settled cell's are blocked there, and
+// near out to the comfort). A robot driving ahead, or an obstacle crossing, at a cell or
 // more a decision (0.4 m/s for 0.2 m cells and two decisions a second,
 // with settled_hits 2) leaves only young cells behind it, so it does not
 // close a passage in the plan; a wall settles at its second sighting.
@@ -99,12 +99,12 @@ struct GuidanceSettings {
   double replan_period = 1.0;
   double refresh_period = 4.0;
   std::uint8_t hit_evidence = 2;  // a hit sets this; a ray through takes one off
-  // An obstacle cell hit at fewer than `settled_hits` decisions in a row is
-  // young: it costs `young_cost`, and the cells within the robot's radius
-  // plus clearance of it are near (not blocked), until then.
-  // What moves (a robot ahead, an obstacle crossing) leaves young cells
-  // behind it and does not close a passage in the plan; a wall settles at
-  // its second sighting. 1: every hit settles at once.
+  // An obstacle cell hit at fewer than `settled_hits` decisions since it
+  // was last free is young: it costs `young_cost`, and the cells within
+  // the robot's radius plus clearance of it are near (not blocked). What
+  // moves (a robot ahead, an obstacle crossing) leaves young cells behind
+  // it and does not close a passage in the plan; a wall settles at its
+  // second sighting. 1: every hit settles at once.
   std::uint8_t settled_hits = 2;
   double young_cost = 30.0;
 };
