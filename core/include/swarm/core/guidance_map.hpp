@@ -24,10 +24,11 @@
 // wall's edge that a grazing ray cleared). Until then it is young: it
 // costs `young_cost` and the cells within the robot's radius plus
 // `clearance` of it `near_cost` (a settled cell's are blocked there, and
-// near out to the comfort). A robot driving ahead, or an obstacle crossing, at a cell or
-// more a decision (0.4 m/s for 0.2 m cells and two decisions a second,
-// with settled_hits 2) leaves only young cells behind it, so it does not
-// close a passage in the plan; a wall settles at its second sighting.
+// near out to the comfort). A robot driving ahead, or an obstacle
+// crossing, at a cell or more a decision (0.4 m/s for 0.2 m cells and two
+// decisions a second, with settled_hits 2) leaves only young cells behind
+// it, so it does not close a passage in the plan; a wall settles at its
+// second sighting.
 //
 // The way: A* from the goal's cell to the robot's (8-connected, octile
 // heuristic), every cell passable at a cost: settled obstacle cells
