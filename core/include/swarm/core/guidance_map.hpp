@@ -24,11 +24,13 @@
 // wall's edge that a grazing ray cleared). Until then it is young: it
 // costs `young_cost` and the cells within the robot's radius plus
 // `clearance` of it `near_cost` (a settled cell's are blocked there, and
-// near out to the comfort). A robot driving ahead, or an obstacle
-// crossing, at a cell or more a decision (0.4 m/s for 0.2 m cells and two
-// decisions a second, with settled_hits 2) leaves only young cells behind
-// it, so it does not close a passage in the plan; a wall settles at its
-// second sighting.
+// near out to the comfort). A robot driving away ahead of the robot at a
+// cell or more a decision (0.4 m/s for 0.2 m cells and two decisions a
+// second, with settled_hits 2) leaves only young cells behind it, so it
+// does not close a passage in the plan; a wall settles at its second
+// sighting. (The face of something crossing the robot's view hits the
+// same cells at two decisions when it is wider than its travel in one,
+// and settles.)
 //
 // The way: A* from the goal's cell to the robot's (8-connected, octile
 // heuristic), every cell passable at a cost: settled obstacle cells
@@ -43,7 +45,7 @@
 // straight line through no obstacle cell and no cell as dear as
 // blocked_cost (so it drives the way's chords).
 //
-// Fixed memory (about 35 bytes a cell, 316 kB for 96 x 96), allocation-free.
+// Fixed memory (about 35 bytes a cell, 324 kB for 96 x 96), allocation-free.
 #pragma once
 
 #include <algorithm>
@@ -69,9 +71,9 @@ struct GuidanceSettings {
   double blocked_cost = 200.0;
   double obstacle_cost = 400.0;
   // The guidance point: the farthest cell of the way, at most `lookahead`
-  // m along it, that the robot sees in a straight line through cells
-  // cheaper than blocked_cost (so the robot drives the way's chords, not
-  // its grid steps).
+  // m along it, that the robot sees in a straight line through no
+  // obstacle cell and only cells cheaper than blocked_cost (so the robot
+  // drives the way's chords, not its grid steps).
   double lookahead = 1.5;
   // Neighbouring rays' hits closer together than this (m) are one surface:
   // the cells between them are obstacles too (a gap the robot could not
@@ -102,10 +104,10 @@ struct GuidanceSettings {
   std::uint8_t hit_evidence = 2;  // a hit sets this; a ray through takes one off
   // An obstacle cell hit at fewer than `settled_hits` decisions since it
   // was last free is young: it costs `young_cost`, and the cells within
-  // the robot's radius plus clearance of it are near (not blocked). What
-  // moves (a robot ahead, an obstacle crossing) leaves young cells behind
-  // it and does not close a passage in the plan; a wall settles at its
-  // second sighting. 1: every hit settles at once.
+  // the robot's radius plus clearance of it are near (not blocked). A
+  // robot driving away ahead leaves young cells behind it and does not
+  // close a passage in the plan; a wall settles at its second sighting.
+  // 1: every hit settles at once.
   std::uint8_t settled_hits = 2;
   double young_cost = 30.0;
 };
@@ -516,7 +518,8 @@ class GuidanceMap {
     return 1.0F + traffic;
   }
 
-  // Whether the segment crosses only cells cheaper than blocked_cost.
+  // Whether the segment crosses no obstacle cell and only cells cheaper
+  // than blocked_cost.
   bool in_sight(double x0, double y0, double x1, double y1) const noexcept {
     const double length = std::hypot(x1 - x0, y1 - y0);
     const int steps = static_cast<int>(length / (0.5 * cell_)) + 1;
@@ -701,7 +704,7 @@ class GuidanceMap {
   std::array<std::uint16_t, kCells> near_{};
   std::array<std::uint16_t, kCells> blocked_{};
   std::array<std::uint8_t, kCells> inflated_{};  // kFree, kYoung or kSettled (its discs are in)
-  std::array<std::uint8_t, kCells> settled_{};   // 1: the cell settled before (this map)
+  std::array<std::uint8_t, kCells> settled_{};   // 1: the cell settled before (this episode)
   // A* (a search's cells are those whose seen_ is its stamp).
   std::array<float, kCells> cost_{};
   std::array<float, kCells> key_{};
