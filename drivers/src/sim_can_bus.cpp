@@ -28,7 +28,15 @@ namespace {
 constexpr std::uint64_t kBusMagic = 0x314e4143'4d525753ULL;  // "SWRMCAN1"
 constexpr std::uint32_t kBusLayoutVersion = 2;
 constexpr std::uint32_t kMaxTxQueueFrames = 64;
-constexpr off_t kNodeLockBase = 1 << 20;  // byte-range locks of node slots, past the mapping
+// Byte-range locks past the mapping, one byte a slot in each range: the
+// claim lock (held from the moment a node takes the slot) and the joined
+// lock (held once it reads the bus). The kernel drops both when the holder
+// dies, so a killed node leaves no live slot behind; the joined lock is what
+// other nodes check, so a slot being taken over is not live before its new
+// node has its cursor (its in_use, left set by a killed node, says nothing).
+constexpr off_t kNodeLockBase = 1 << 20;
+constexpr off_t kJoinedLockBase = kNodeLockBase + 4096;
+static_assert(kSimBusNodes <= 4096);
 constexpr std::int64_t kWatchdogNs = 100'000'000;  // see State::arm_watchdog
 
 static_assert(std::atomic_ref<std::uint64_t>::is_always_lock_free);
@@ -37,7 +45,7 @@ static_assert(std::atomic_ref<std::uint32_t>::is_always_lock_free);
 // Shared memory: plain integers accessed through std::atomic_ref, so that the
 // layout is the same in every process and no constructor runs on the mapping.
 struct alignas(64) SharedNode {
-  std::uint32_t in_use;        // 1 while a node holds the slot
+  std::uint32_t in_use;        // 1 from its node's join to its close (a killed node leaves 1)
   std::uint32_t armed;         // 1: the node is about to sleep; wake it
   std::uint64_t generation;    // +1 per join
   std::int64_t bus_off_until;  // CLOCK_MONOTONIC ns of the injected bus-off's end
@@ -144,20 +152,21 @@ bool make_directories(const std::string& path) {
   return true;
 }
 
-bool lock_node_slot(int fd, std::size_t slot, int type, int command) noexcept {
+bool lock_node_slot(int fd, off_t base, std::size_t slot, int type, int command) noexcept {
   struct flock lock {};
   lock.l_type = static_cast<short>(type);
   lock.l_whence = SEEK_SET;
-  lock.l_start = kNodeLockBase + static_cast<off_t>(slot);
+  lock.l_start = base + static_cast<off_t>(slot);
   lock.l_len = 1;
   return ::fcntl(fd, command, &lock) == 0;
 }
 
+// Whether another process's node has joined the slot (holds its joined lock).
 bool node_slot_alive(int fd, std::size_t slot) noexcept {
   struct flock lock {};
   lock.l_type = F_WRLCK;
   lock.l_whence = SEEK_SET;
-  lock.l_start = kNodeLockBase + static_cast<off_t>(slot);
+  lock.l_start = kJoinedLockBase + static_cast<off_t>(slot);
   lock.l_len = 1;
   if (::fcntl(fd, F_OFD_GETLK, &lock) != 0)
     return false;
@@ -529,7 +538,7 @@ SimCanPort::OpenResult SimCanPort::open(std::string_view name, const CanPortOpti
   }
   bool claimed = false;
   for (std::size_t slot = 0; slot < kSimBusNodes && !claimed; ++slot) {
-    if (lock_node_slot(state->bus_fd, slot, F_WRLCK, F_OFD_SETLK)) {
+    if (lock_node_slot(state->bus_fd, kNodeLockBase, slot, F_WRLCK, F_OFD_SETLK)) {
       state->slot = slot;
       state->slot_claimed = true;
       claimed = true;
@@ -580,6 +589,14 @@ SimCanPort::OpenResult SimCanPort::open(std::string_view name, const CanPortOpti
   if (load(bus.head, std::memory_order_seq_cst) != state->cursor) {
     const char byte = 1;
     (void)!::write(state->wake_fds[state->slot], &byte, 1);
+  }
+  // Joined: live to the other nodes from here on. Its holder held the claim
+  // lock too, and both went when it closed or died.
+  if (!lock_node_slot(state->bus_fd, kJoinedLockBase, state->slot, F_WRLCK, F_OFD_SETLK)) {
+    result.error = errno_text("sim bus: cannot mark node slot " + std::to_string(state->slot) +
+                                  " of " + state->name + " joined",
+                              errno);
+    return result;
   }
 
   result.port = std::unique_ptr<SimCanPort>(new SimCanPort(std::move(state)));

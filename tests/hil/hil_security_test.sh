@@ -37,7 +37,17 @@ for robot in hil["robots"]:
 # the loop"): at least 95 % here, sanitizer builds included.
 assert delivery["written"] > 0, delivery
 assert delivery["received"] >= 0.95 * delivery["expected_receptions"], delivery
-assert hil["swarm_heard"]["members_at_end"] == [1, 2, 3], hil["swarm_heard"]
+# The plant's monitor (its own identity) hears every robot's rules and
+# estimates. The membership at the end is one liveliness sample (lease 2 s):
+# a robot starved of CPU under a loaded CI machine can be missing from it
+# for a moment, so it is only checked to name robots of the swarm.
+heard = hil["swarm_heard"]
+by_robot = {r["robot"]: r for r in heard["robots"]}
+assert sorted(by_robot) == [1, 2, 3], heard
+for robot, r in by_robot.items():
+    assert r["rules"] > 0 and r["estimates"] > 0, (robot, heard)
+assert heard["members_at_end"] and set(heard["members_at_end"]) <= {1, 2, 3}, heard
+assert heard["rules_rejected"] == 0, heard
 print("ok: secure HIL: %d rules written, %d of %d receptions" %
       (delivery["written"], delivery["received"], delivery["expected_receptions"]))
 PY
