@@ -408,6 +408,7 @@ int hil_command(HilOptions h) {
     fleet_settings.evaluation = o.evaluation;
     fleet_settings.map_guidance = o.guidance == "map";
     fleet_settings.commit_motion = o.commit_motion == "on";
+    fleet_settings.predict_movers = o.movers == "on";
     fleet_settings.share_rules = o.share == "on";
     fleet_settings.dds_domain = o.dds_domain;
     fleet_settings.dds_partition = dds_partition;
@@ -748,6 +749,12 @@ CLI::App* add_hil_command(CLI::App& app, HilOptions& hil) {
       ->add_option(
           "--commit-motion", hil.run.commit_motion,
           "evaluation: a motion is not reversed at the next decision (learner.commit_motion)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  hil_cmd
+      ->add_option("--movers", hil.run.movers,
+                   "the firmware's learner tracks moving obstacles and robots and masks the "
+                   "motions that would meet one within 2 s (learner.movers; as swarm_sim run)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   hil_cmd->add_flag("--save-populations", hil.run.save_populations,

@@ -165,6 +165,7 @@ std::string FirmwareFleet::config_text(std::size_t i) const {
   y += std::string("  evaluation: ") + (s.evaluation ? "true" : "false") + "\n";
   y += std::string("  guidance: ") + (s.map_guidance ? "map" : "goal") + "\n";
   y += std::string("  commit_motion: ") + (s.commit_motion ? "true" : "false") + "\n";
+  y += std::string("  movers: ") + (s.predict_movers ? "true" : "false") + "\n";
   y += std::string("  share_rules: ") + (s.share_rules && s.dds ? "true" : "false") + "\n";
   y += "persistence:\n";
   y += "  population_file: " + quoted(population_path(i)) + "\n";

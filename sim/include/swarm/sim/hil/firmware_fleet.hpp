@@ -58,8 +58,9 @@ struct FirmwareFleetSettings {
   std::string method = "xcsgd";
   std::size_t population_size = 4000;
   bool evaluation = false;
-  bool map_guidance = true;   // learner.guidance: map (false: goal)
-  bool commit_motion = true;  // learner.commit_motion
+  bool map_guidance = true;     // learner.guidance: map (false: goal)
+  bool commit_motion = true;    // learner.commit_motion
+  bool predict_movers = false;  // learner.movers (swarm_sim run --movers)
   bool share_rules = true;
   bool dds = true;
   std::uint32_t dds_domain = 0;
