@@ -1,5 +1,6 @@
 #include "swarm/firmware_app/command_line.hpp"
 
+#include <cerrno>
 #include <cstdlib>
 
 namespace swarm::firmware_app {
@@ -72,6 +73,21 @@ CommandLineResult parse_command_line(std::span<const std::string_view> arguments
       result.command_line.duration_s = seconds;
       continue;
     }
+    std::string lifeline;
+    if (value_of("--lifeline", lifeline)) {
+      if (!result.error.empty())
+        return result;
+      char* end = nullptr;
+      errno = 0;
+      const long fd = std::strtol(lifeline.c_str(), &end, 10);
+      // 0-2 are the standard streams, never a lifeline.
+      if (end == lifeline.c_str() || *end != '\0' || errno != 0 || fd < 3 || fd > 1'000'000) {
+        result.error = "--lifeline: '" + lifeline + "' is not a file descriptor number >= 3";
+        return result;
+      }
+      result.command_line.lifeline_fd = static_cast<int>(fd);
+      continue;
+    }
     result.error = "unknown argument '" + std::string(argument) + "'";
     return result;
   }
@@ -82,11 +98,14 @@ CommandLineResult parse_command_line(std::span<const std::string_view> arguments
 
 std::string usage() {
   return "usage: firmware_app --config FILE [--check] [--stats FILE] [--duration SECONDS]\n"
+         "                    [--lifeline FD]\n"
          "       firmware_app --help | --version\n"
          "  --config FILE       the robot's YAML configuration (firmware_app/config/robot.yaml)\n"
          "  --check             validate the configuration and exit (0: usable, 2: not)\n"
          "  --stats FILE        write the loop statistics as JSON at exit\n"
          "  --duration SECONDS  stop by itself after this long (as at SIGTERM)\n"
+         "  --lifeline FD       an inherited pipe's read end: stop (as at SIGTERM) when its\n"
+         "                      write end closes (the starting process ended or was killed)\n"
          "Runs until SIGTERM or SIGINT; saves the population every save interval and at exit.\n"
          "Exit codes: 0 stopped cleanly, 1 failed at start-up or while running, 2 bad\n"
          "command line or configuration.\n";

@@ -5,7 +5,9 @@
 //     (control_loop.hpp), real-time set-up first;
 //   - the communication thread, inside transport::SwarmNode;
 //   - the main thread (here): signals, supervision, saving the population.
+#include <poll.h>
 #include <pthread.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -38,6 +40,20 @@
 #endif
 
 namespace {
+
+// Whether the write end of the lifeline pipe closed (anything written to
+// it is read and ignored).
+bool lifeline_closed(int fd) noexcept {
+  pollfd watch{fd, POLLIN, 0};
+  if (::poll(&watch, 1, 0) != 1)
+    return false;
+  if ((watch.revents & POLLIN) != 0) {
+    char sink[64];
+    const ssize_t got = ::read(fd, sink, sizeof sink);
+    return got == 0 || (got < 0 && errno != EAGAIN && errno != EINTR);
+  }
+  return (watch.revents & (POLLHUP | POLLERR | POLLNVAL)) != 0;
+}
 
 using namespace swarm::firmware_app;
 
@@ -139,6 +155,14 @@ int run(const CommandLine& command_line) {
   sigaddset(&stop_signals, SIGINT);
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
 
+  if (command_line.lifeline_fd >= 0) {
+    struct stat about {};
+    if (::fstat(command_line.lifeline_fd, &about) != 0 || !S_ISFIFO(about.st_mode)) {
+      std::fprintf(stderr, "firmware_app: --lifeline %d: not an open pipe\n",
+                   command_line.lifeline_fd);
+      return 2;
+    }
+  }
   const ConfigResult loaded = load_firmware_config(command_line.config_path);
   if (!loaded) {
     say(loaded.error);
@@ -286,6 +310,10 @@ int run(const CommandLine& command_line) {
     const int signal = sigtimedwait(&stop_signals, nullptr, &wait);
     if (signal == SIGTERM || signal == SIGINT) {
       stopped_by = signal;
+      break;
+    }
+    if (command_line.lifeline_fd >= 0 && lifeline_closed(command_line.lifeline_fd)) {
+      say("the lifeline closed (the process that started firmware_app is gone): stopping");
       break;
     }
     const std::int64_t now = monotonic_now_ns();

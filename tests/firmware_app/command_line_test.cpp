@@ -49,5 +49,19 @@ TEST(CommandLine, ReadsCheckStatsAndDuration) {
             "--duration: '1s' is not a number of seconds > 0");
 }
 
+TEST(CommandLine, ReadsTheLifelineDescriptor) {
+  EXPECT_EQ(parse({"--config", "a.yaml"}).command_line.lifeline_fd, -1) << "none by default";
+  const auto parsed = parse({"--config", "a.yaml", "--lifeline", "3"});
+  ASSERT_TRUE(parsed) << parsed.error;
+  EXPECT_EQ(parsed.command_line.lifeline_fd, 3);
+  EXPECT_EQ(parse({"--config", "a.yaml", "--lifeline=12"}).command_line.lifeline_fd, 12);
+  for (const char* bad : {"2", "-1", "x", "3x", "99999999999"}) {
+    EXPECT_EQ(parse({"--config", "a.yaml", "--lifeline", bad}).error,
+              std::string("--lifeline: '") + bad + "' is not a file descriptor number >= 3")
+        << bad;
+  }
+  EXPECT_EQ(parse({"--config", "a.yaml", "--lifeline"}).error, "--lifeline needs a value");
+}
+
 }  // namespace
 }  // namespace swarm::firmware_app

@@ -160,6 +160,31 @@ case_cleanup() {
   [ "$left" -eq 0 ] || fail "cleanup: $left namespaces of the stopped run left: $(ip netns list)"
   pgrep -f "$tmp/cleanup2/hil/robot-" > /dev/null && fail "cleanup: firmware processes left running"
   echo "cleanup: a failed and a stopped multi-host run left no namespace and no process"
+  # A plant killed outright (SIGKILL: no clean-up of its own): the firmware
+  # processes see their lifeline close and stop by themselves, saving
+  # their populations and statistics.
+  "$sim" hil --scenario "$scenarios/u_trap.yaml" --firmware "$firmware" --out "$tmp/cleanup3" \
+    --no-progress --bus-prefix "hilfault$$-c3" --robots 2 --episodes 50 \
+    > "$tmp/cleanup3.stdout" 2> "$tmp/cleanup3.stderr" &
+  plant=$!
+  local k
+  for _ in $(seq 100); do
+    grep -q "first control step" "$tmp/cleanup3/hil/robot-2.log" 2> /dev/null && break
+    sleep 0.1
+  done
+  kill -KILL "$plant"
+  wait "$plant" 2> /dev/null
+  for _ in $(seq 100); do
+    pgrep -f "$tmp/cleanup3/hil/robot-" > /dev/null || break
+    sleep 0.1
+  done
+  pgrep -f "$tmp/cleanup3/hil/robot-" > /dev/null && fail "cleanup: firmware processes still run 10 s after the plant was killed"
+  for k in 1 2; do
+    grep -q "the lifeline closed" "$tmp/cleanup3/hil/robot-$k.log" ||
+      fail "cleanup: robot $k's log does not say the lifeline closed: $(tail -3 "$tmp/cleanup3/hil/robot-$k.log")"
+    [ -s "$tmp/cleanup3/hil/robot-$k-stats.json" ] || fail "cleanup: robot $k wrote no statistics after the plant was killed"
+  done
+  echo "cleanup: the firmware processes of a killed plant stopped by themselves"
 }
 
 case_rogue() {

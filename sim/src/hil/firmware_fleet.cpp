@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <array>
 #include <cerrno>
 #include <chrono>
 #include <cinttypes>
@@ -94,6 +95,10 @@ FirmwareFleet::FirmwareFleet(FirmwareFleetSettings settings, std::span<const Fir
 
 FirmwareFleet::~FirmwareFleet() {
   (void)stop_all(5.0);
+  for (const int fd : {lifeline_read_, lifeline_write_}) {
+    if (fd >= 0)
+      ::close(fd);
+  }
 }
 
 std::string FirmwareFleet::config_path(std::size_t i) const {
@@ -194,6 +199,29 @@ FirmwareFleet::CreateResult FirmwareFleet::create(const FirmwareFleetSettings& s
     return result;
   }
   std::unique_ptr<FirmwareFleet> fleet(new FirmwareFleet(settings, robots));
+  // The lifeline: every firmware process gets the read end as descriptor
+  // kLifelineFd; the write end stays here (close-on-exec), so the
+  // processes stop when the plant ends, even when it is killed.
+  std::array<int, 2> ends{-1, -1};
+  if (!settings.attach) {
+    if (::pipe2(ends.data(), O_CLOEXEC) != 0) {
+      result.error =
+          std::string("cannot make the firmware's lifeline pipe: ") + std::strerror(errno);
+      return result;
+    }
+    if (ends[0] == kLifelineFd) {  // posix_spawn's dup2 onto itself would keep close-on-exec
+      const int moved = ::fcntl(ends[0], F_DUPFD_CLOEXEC, kLifelineFd + 1);
+      ::close(ends[0]);
+      ends[0] = moved;
+    }
+    fleet->lifeline_read_ = ends[0];
+    fleet->lifeline_write_ = ends[1];
+    if (ends[0] < 0) {
+      result.error =
+          std::string("cannot make the firmware's lifeline pipe: ") + std::strerror(errno);
+      return result;
+    }
+  }
   std::error_code code;
   std::filesystem::create_directories(settings.folder, code);
   if (code) {
@@ -225,8 +253,13 @@ FirmwareFleet::CreateResult FirmwareFleet::create(const FirmwareFleetSettings& s
 }
 
 std::string FirmwareFleet::start(std::size_t i) {
-  std::vector<std::string> argv{settings_.firmware_path, "--config", config_path(i), "--stats",
-                                stats_path(i)};
+  std::vector<std::string> argv{settings_.firmware_path,
+                                "--config",
+                                config_path(i),
+                                "--stats",
+                                stats_path(i),
+                                "--lifeline",
+                                std::to_string(kLifelineFd)};
   if (settings_.wrap)
     argv = settings_.wrap(i, std::move(argv));
   const int log = ::open(log_path(i).c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
@@ -248,6 +281,7 @@ std::string FirmwareFleet::start(std::size_t i) {
   posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
   posix_spawn_file_actions_adddup2(&actions, log, STDOUT_FILENO);
   posix_spawn_file_actions_adddup2(&actions, log, STDERR_FILENO);
+  posix_spawn_file_actions_adddup2(&actions, lifeline_read_, kLifelineFd);
   // The firmware takes SIGTERM and SIGINT itself; a terminal's ^C goes to
   // the plant, which stops the robots in order.
   posix_spawnattr_t attributes;

@@ -15,6 +15,10 @@ struct CommandLine {
   bool check_only = false;  // --check: validate the configuration and exit
   std::string stats_path;   // --stats FILE: loop statistics as JSON at exit
   double duration_s = 0.0;  // --duration SECONDS: stop by itself; 0 = until a signal
+  // --lifeline FD: an inherited descriptor (a pipe's read end) whose other
+  // end the starting process holds; when that end closes (the process
+  // exited or was killed) the firmware stops as at SIGTERM. -1: none.
+  int lifeline_fd = -1;
 };
 
 struct CommandLineResult {
@@ -24,7 +28,7 @@ struct CommandLineResult {
 };
 
 // Parses argv[1..]: --config FILE (required to run), --check, --stats FILE,
-// --duration SECONDS, --help, --version.
+// --duration SECONDS, --lifeline FD, --help, --version.
 CommandLineResult parse_command_line(std::span<const std::string_view> arguments);
 
 std::string usage();

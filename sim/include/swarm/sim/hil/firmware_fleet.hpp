@@ -146,6 +146,11 @@ class FirmwareFleet {
   std::vector<FirmwareProcess> processes_;
   std::function<void(std::size_t)> on_restart_;
   bool stopping_ = false;
+  // The lifeline pipe (firmware_app --lifeline): its read end is each
+  // process's descriptor kLifelineFd; the write end closes with the plant.
+  static constexpr int kLifelineFd = 3;
+  int lifeline_read_ = -1;
+  int lifeline_write_ = -1;
 };
 
 }  // namespace swarm::sim::hil
