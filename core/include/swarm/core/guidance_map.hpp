@@ -497,8 +497,7 @@ class GuidanceMap {
       const int blocked_change = blocked_of(disc_[k], to) - blocked_of(disc_[k], from);
       near_[index] = static_cast<std::uint16_t>(near_[index] + near_change);
       blocked_[index] = static_cast<std::uint16_t>(blocked_[index] + blocked_change);
-      if (watch_way && (near_change > 0 || blocked_change > 0) &&
-          way_[index] == stamp_)
+      if (watch_way && (near_change > 0 || blocked_change > 0) && way_[index] == stamp_)
         way_blocked_ = true;
     }
   }
