@@ -26,7 +26,7 @@ namespace swarm::drivers {
 namespace {
 
 constexpr std::uint64_t kBusMagic = 0x314e4143'4d525753ULL;  // "SWRMCAN1"
-constexpr std::uint32_t kBusLayoutVersion = 2;
+constexpr std::uint32_t kBusLayoutVersion = 3;               // 3: the joined locks
 constexpr std::uint32_t kMaxTxQueueFrames = 64;
 // Byte-range locks past the mapping, one byte a slot in each range: the
 // claim lock (held from the moment a node takes the slot) and the joined
@@ -271,7 +271,7 @@ struct SimCanPort::State {
     if (epoll_fd >= 0)
       ::close(epoll_fd);
     if (bus_fd >= 0)
-      ::close(bus_fd);  // releases the node slot's lock
+      ::close(bus_fd);  // releases the node slot's claim and joined locks
   }
   State(const State&) = delete;
   State& operator=(const State&) = delete;
@@ -579,10 +579,10 @@ SimCanPort::OpenResult SimCanPort::open(std::string_view name, const CanPortOpti
   node.pid = static_cast<std::int32_t>(::getpid());
   std::memset(node.label, 0, sizeof node.label);
   std::memcpy(node.label, state->label.data(), state->label.size());
-  // The cursor first, then in use (live_nodes counts it from here on, and
-  // writers wake it). A frame written in between is the node's to read,
-  // but no writer woke it: it wakes itself, so that a loop that polls
-  // before its first read does not sleep through it.
+  // The cursor first, then in use (writers wake it from here on; the
+  // joined lock below makes it live to the others). A frame written in between is the node's to
+  // read, but no writer woke it: it wakes itself, so that a loop that polls before its first read
+  // does not sleep through it.
   store(node.armed, 1U, std::memory_order_seq_cst);
   state->cursor = load(bus.head, std::memory_order_seq_cst);
   store(node.in_use, 1U, std::memory_order_seq_cst);
@@ -898,8 +898,8 @@ SimBusStatistics SimCanPort::bus_statistics() const noexcept {
   statistics.busy_ns = load(bus.busy_ns);
   statistics.model_since_ns = load(bus.model_since);
   for (std::size_t slot = 0; slot < kSimBusNodes; ++slot) {
-    // Live: the slot's lock is held (by a process that is alive) and the
-    // node finished joining (it receives from here on).
+    // Live: the slot's joined lock is held (by a process that is alive:
+    // its node has its cursor and receives from here on) and in use.
     if (slot == s.slot || (load(bus.nodes[slot].in_use) != 0U && node_slot_alive(s.bus_fd, slot))) {
       ++statistics.live_nodes;
     }

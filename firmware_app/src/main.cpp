@@ -5,6 +5,7 @@
 //     (control_loop.hpp), real-time set-up first;
 //   - the communication thread, inside transport::SwarmNode;
 //   - the main thread (here): signals, supervision, saving the population.
+#include <fcntl.h>
 #include <poll.h>
 #include <pthread.h>
 #include <sys/stat.h>
@@ -41,17 +42,12 @@
 
 namespace {
 
-// Whether the write end of the lifeline pipe closed (anything written to
-// it is read and ignored).
+// Whether the write end of the lifeline pipe closed. Nothing is read (the
+// robots share the read end; anything written to it is left there).
 bool lifeline_closed(int fd) noexcept {
   pollfd watch{fd, POLLIN, 0};
   if (::poll(&watch, 1, 0) != 1)
     return false;
-  if ((watch.revents & POLLIN) != 0) {
-    char sink[64];
-    const ssize_t got = ::read(fd, sink, sizeof sink);
-    return got == 0 || (got < 0 && errno != EAGAIN && errno != EINTR);
-  }
   return (watch.revents & (POLLHUP | POLLERR | POLLNVAL)) != 0;
 }
 
@@ -157,8 +153,10 @@ int run(const CommandLine& command_line) {
 
   if (command_line.lifeline_fd >= 0) {
     struct stat about {};
-    if (::fstat(command_line.lifeline_fd, &about) != 0 || !S_ISFIFO(about.st_mode)) {
-      std::fprintf(stderr, "firmware_app: --lifeline %d: not an open pipe\n",
+    const int flags = ::fcntl(command_line.lifeline_fd, F_GETFL);
+    if (::fstat(command_line.lifeline_fd, &about) != 0 || !S_ISFIFO(about.st_mode) || flags < 0 ||
+        (flags & O_ACCMODE) != O_RDONLY) {
+      std::fprintf(stderr, "firmware_app: --lifeline %d: not the read end of an open pipe\n",
                    command_line.lifeline_fd);
       return 2;
     }

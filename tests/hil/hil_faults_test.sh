@@ -167,18 +167,26 @@ case_cleanup() {
     --no-progress --bus-prefix "hilfault$$-c3" --robots 2 --episodes 50 \
     > "$tmp/cleanup3.stdout" 2> "$tmp/cleanup3.stderr" &
   plant=$!
-  local k
-  for _ in $(seq 100); do
-    grep -q "first control step" "$tmp/cleanup3/hil/robot-2.log" 2> /dev/null && break
+  local k started=0
+  for _ in $(seq 300); do
+    if grep -q "first control step" "$tmp/cleanup3/hil/robot-1.log" 2> /dev/null &&
+      grep -q "first control step" "$tmp/cleanup3/hil/robot-2.log" 2> /dev/null; then
+      started=1
+      break
+    fi
     sleep 0.1
   done
-  kill -KILL "$plant"
+  [ "$started" -eq 1 ] || fail "cleanup: the robots of run 3 did not take a first step within 30 s: $(tail -3 "$tmp/cleanup3.stderr")"
+  kill -KILL "$plant" || fail "cleanup: the plant of run 3 was gone before it was killed: $(tail -3 "$tmp/cleanup3.stderr")"
   wait "$plant" 2> /dev/null
   for _ in $(seq 100); do
     pgrep -f "$tmp/cleanup3/hil/robot-" > /dev/null || break
     sleep 0.1
   done
-  pgrep -f "$tmp/cleanup3/hil/robot-" > /dev/null && fail "cleanup: firmware processes still run 10 s after the plant was killed"
+  if pgrep -f "$tmp/cleanup3/hil/robot-" > /dev/null; then
+    fail "cleanup: firmware processes still run 10 s after the plant was killed"
+    pkill -KILL -f "$tmp/cleanup3/hil/robot-"
+  fi
   for k in 1 2; do
     grep -q "the lifeline closed" "$tmp/cleanup3/hil/robot-$k.log" ||
       fail "cleanup: robot $k's log does not say the lifeline closed: $(tail -3 "$tmp/cleanup3/hil/robot-$k.log")"

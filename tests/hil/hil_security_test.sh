@@ -37,15 +37,17 @@ for robot in hil["robots"]:
 # the loop"): at least 95 % here, sanitizer builds included.
 assert delivery["written"] > 0, delivery
 assert delivery["received"] >= 0.95 * delivery["expected_receptions"], delivery
-# The plant's monitor (its own identity) hears every robot's rules and
-# estimates. The membership at the end is one liveliness sample (lease 2 s):
-# a robot starved of CPU under a loaded CI machine can be missing from it
-# for a moment, so it is only checked to name robots of the swarm.
+# The plant's monitor (its own identity) hears every robot's estimates and
+# the rules the robots wrote (a robot whose sharing gate stayed shut writes
+# none). The membership at the end is one liveliness sample (lease 2 s): a
+# robot starved of CPU under a loaded CI machine can be missing from it for
+# a moment, so it is only checked to name robots of the swarm.
 heard = hil["swarm_heard"]
 by_robot = {r["robot"]: r for r in heard["robots"]}
 assert sorted(by_robot) == [1, 2, 3], heard
 for robot, r in by_robot.items():
-    assert r["rules"] > 0 and r["estimates"] > 0, (robot, heard)
+    assert r["estimates"] > 0, (robot, heard)
+assert sum(r["rules"] for r in by_robot.values()) > 0, heard
 assert heard["members_at_end"] and set(heard["members_at_end"]) <= {1, 2, 3}, heard
 assert heard["rules_rejected"] == 0, heard
 print("ok: secure HIL: %d rules written, %d of %d receptions" %

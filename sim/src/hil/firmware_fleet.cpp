@@ -209,14 +209,18 @@ FirmwareFleet::CreateResult FirmwareFleet::create(const FirmwareFleetSettings& s
           std::string("cannot make the firmware's lifeline pipe: ") + std::strerror(errno);
       return result;
     }
-    if (ends[0] == kLifelineFd) {  // posix_spawn's dup2 onto itself would keep close-on-exec
-      const int moved = ::fcntl(ends[0], F_DUPFD_CLOEXEC, kLifelineFd + 1);
-      ::close(ends[0]);
-      ends[0] = moved;
+    // Both ends above the descriptors the children's file actions set (a
+    // plant started with a standard stream closed gets the pipe there).
+    for (int& end : ends) {
+      if (end >= 0 && end <= kLifelineFd) {
+        const int moved = ::fcntl(end, F_DUPFD_CLOEXEC, 10);
+        ::close(end);
+        end = moved;
+      }
     }
     fleet->lifeline_read_ = ends[0];
     fleet->lifeline_write_ = ends[1];
-    if (ends[0] < 0) {
+    if (ends[0] < 0 || ends[1] < 0) {
       result.error =
           std::string("cannot make the firmware's lifeline pipe: ") + std::strerror(errno);
       return result;
