@@ -301,6 +301,48 @@ TEST_F(SimCanBusProcesses, KilledNodeLeavesAndLateJoinerHearsOnlyTheFuture) {
   EXPECT_TRUE(rl.order_ok);
 }
 
+// A node that takes over the slot of a killed node (whose shared in_use
+// flag the kill left set) is live to the others only once it reads the
+// bus: a frame written as soon as it counts is one it hears. The plant
+// watches the count without pausing, so it would catch the window between
+// the new node's claim of the slot and its read cursor.
+TEST_F(SimCanBusProcesses, ATakenOverSlotIsLiveOnlyOnceItsNodeReads) {
+  auto plant = open();
+  ASSERT_TRUE(plant);
+  constexpr int kRounds = 40;
+  int missed = 0;
+  for (int round = 0; round < kRounds; ++round) {
+    Child victim([this](ChildReport& report, int go_fd) {
+      auto port = open();
+      report.opened = port != nullptr;
+      wait_for_go(go_fd);  // never comes: it is killed
+    });
+    ASSERT_TRUE(wait_for_nodes(*plant, 2)) << "round " << round;
+    victim.kill_hard();
+    ASSERT_TRUE(wait_for_nodes(*plant, 1)) << "round " << round;
+    Child late([this](ChildReport& report, int go_fd) {
+      auto port = open();
+      report.opened = port != nullptr;
+      if (!port)
+        return;
+      wait_for_go(go_fd);
+      read_into(*port, report, 1, 5000);
+    });
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (plant->bus_statistics().live_nodes != 2 && std::chrono::steady_clock::now() < deadline) {
+    }
+    ASSERT_EQ(plant->bus_statistics().live_nodes, 2U) << "round " << round;
+    ASSERT_EQ(plant->write(numbered(0x100, static_cast<std::uint16_t>(round))), WriteStatus::kSent);
+    late.go();
+    ChildReport report;
+    ASSERT_TRUE(late.report(report)) << "round " << round;
+    ASSERT_TRUE(report.opened);
+    if (report.frames != 1U)
+      ++missed;
+  }
+  EXPECT_EQ(missed, 0) << "rounds in which the new node missed the frame written once it counted";
+}
+
 TEST_F(SimCanBusProcesses, FaultInjectionIsCountedAcrossProcesses) {
   constexpr std::uint16_t kFrames = 4000;
   auto plant = open({}, "plant");
