@@ -4,12 +4,12 @@
 // Each child is a fork() that opens its own port and reports through a pipe.
 #include <gtest/gtest.h>
 #include <poll.h>
-#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <array>
 #include <chrono>
+#include <csignal>
 #include <cstring>
 #include <filesystem>
 #include <functional>
@@ -184,6 +184,27 @@ class SimCanBusProcesses : public ::testing::Test {
     auto opened = SimCanPort::open("mp", options, settings);
     return std::move(opened.port);
   }
+  // A child's body: a node that joins and waits (for a "go" that never
+  // comes: it is killed).
+  std::function<void(ChildReport&, int)> idle_node() const {
+    return [this](ChildReport& report, int go_fd) {
+      auto port = open();
+      report.opened = port != nullptr;
+      wait_for_go(go_fd);
+    };
+  }
+  // A child's body: a node that joins, waits for "go", then reads `count`
+  // frames or for `timeout_ms`.
+  std::function<void(ChildReport&, int)> reading_node(std::uint64_t count, int timeout_ms) const {
+    return [this, count, timeout_ms](ChildReport& report, int go_fd) {
+      auto port = open();
+      report.opened = port != nullptr;
+      if (!port)
+        return;
+      wait_for_go(go_fd);
+      read_into(*port, report, count, timeout_ms);
+    };
+  }
   // Waits until the bus has `count` live nodes.
   bool wait_for_nodes(const SimCanPort& port, std::size_t count) const {
     for (int i = 0; i < 2000; ++i) {
@@ -229,14 +250,7 @@ TEST_F(SimCanBusProcesses, ThreeProcessesShareOneOrderAndLoopbackIsPerNode) {
   };
   Child a(writer(0x101, true));
   Child b(writer(0x102, false));
-  Child listener([this](ChildReport& report, int go_fd) {
-    auto port = open();
-    report.opened = port != nullptr;
-    if (!port)
-      return;
-    wait_for_go(go_fd);
-    read_into(*port, report, 2U * kEach, 10000);
-  });
+  Child listener(reading_node(std::uint64_t{2} * kEach, 10000));
   ASSERT_TRUE(wait_for_nodes(*observer, 4));
   for (Child* child : {&a, &b, &listener})
     child->go();
@@ -261,32 +275,14 @@ TEST_F(SimCanBusProcesses, ThreeProcessesShareOneOrderAndLoopbackIsPerNode) {
 TEST_F(SimCanBusProcesses, KilledNodeLeavesAndLateJoinerHearsOnlyTheFuture) {
   auto plant = open();
   ASSERT_TRUE(plant);
-  Child victim([this](ChildReport& report, int go_fd) {
-    auto port = open();
-    report.opened = port != nullptr;
-    wait_for_go(go_fd);  // never comes: it is killed
-  });
-  Child steady([this](ChildReport& report, int go_fd) {
-    auto port = open();
-    report.opened = port != nullptr;
-    if (!port)
-      return;
-    wait_for_go(go_fd);
-    read_into(*port, report, 200, 10000);
-  });
+  Child victim(idle_node());
+  Child steady(reading_node(200, 10000));
   ASSERT_TRUE(wait_for_nodes(*plant, 3));
   steady.go();
   write_all(*plant, 0x100, 100);
   victim.kill_hard();
   EXPECT_TRUE(wait_for_nodes(*plant, 2)) << "the killed node's slot is free again";
-  Child late([this](ChildReport& report, int go_fd) {
-    auto port = open();
-    report.opened = port != nullptr;
-    if (!port)
-      return;
-    wait_for_go(go_fd);
-    read_into(*port, report, 100, 10000);
-  });
+  Child late(reading_node(100, 10000));
   ASSERT_TRUE(wait_for_nodes(*plant, 3));
   late.go();
   for (std::uint16_t i = 100; i < 200; ++i)
@@ -312,22 +308,11 @@ TEST_F(SimCanBusProcesses, ATakenOverSlotIsLiveOnlyOnceItsNodeReads) {
   constexpr int kRounds = 40;
   int missed = 0;
   for (int round = 0; round < kRounds; ++round) {
-    Child victim([this](ChildReport& report, int go_fd) {
-      auto port = open();
-      report.opened = port != nullptr;
-      wait_for_go(go_fd);  // never comes: it is killed
-    });
+    Child victim(idle_node());
     ASSERT_TRUE(wait_for_nodes(*plant, 2)) << "round " << round;
     victim.kill_hard();
     ASSERT_TRUE(wait_for_nodes(*plant, 1)) << "round " << round;
-    Child late([this](ChildReport& report, int go_fd) {
-      auto port = open();
-      report.opened = port != nullptr;
-      if (!port)
-        return;
-      wait_for_go(go_fd);
-      read_into(*port, report, 1, 5000);
-    });
+    Child late(reading_node(1, 5000));
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
     while (plant->bus_statistics().live_nodes != 2 && std::chrono::steady_clock::now() < deadline) {
     }
