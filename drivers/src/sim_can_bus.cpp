@@ -152,22 +152,25 @@ bool make_directories(const std::string& path) {
   return true;
 }
 
-bool lock_node_slot(int fd, off_t base, std::size_t slot, int type, int command) noexcept {
+// The write lock of a slot's byte in the range at `base`.
+struct flock slot_lock(off_t base, std::size_t slot) noexcept {
   struct flock lock {};
-  lock.l_type = static_cast<short>(type);
+  lock.l_type = F_WRLCK;
   lock.l_whence = SEEK_SET;
   lock.l_start = base + static_cast<off_t>(slot);
   lock.l_len = 1;
-  return ::fcntl(fd, command, &lock) == 0;
+  return lock;
+}
+
+// Takes the slot's lock in the range at `base`; false if another holds it.
+bool lock_node_slot(int fd, off_t base, std::size_t slot) noexcept {
+  struct flock lock = slot_lock(base, slot);
+  return ::fcntl(fd, F_OFD_SETLK, &lock) == 0;
 }
 
 // Whether another process's node has joined the slot (holds its joined lock).
 bool node_slot_alive(int fd, std::size_t slot) noexcept {
-  struct flock lock {};
-  lock.l_type = F_WRLCK;
-  lock.l_whence = SEEK_SET;
-  lock.l_start = kJoinedLockBase + static_cast<off_t>(slot);
-  lock.l_len = 1;
+  struct flock lock = slot_lock(kJoinedLockBase, slot);
   if (::fcntl(fd, F_OFD_GETLK, &lock) != 0)
     return false;
   return lock.l_type != F_UNLCK;
@@ -538,7 +541,7 @@ SimCanPort::OpenResult SimCanPort::open(std::string_view name, const CanPortOpti
   }
   bool claimed = false;
   for (std::size_t slot = 0; slot < kSimBusNodes && !claimed; ++slot) {
-    if (lock_node_slot(state->bus_fd, kNodeLockBase, slot, F_WRLCK, F_OFD_SETLK)) {
+    if (lock_node_slot(state->bus_fd, kNodeLockBase, slot)) {
       state->slot = slot;
       state->slot_claimed = true;
       claimed = true;
@@ -580,9 +583,10 @@ SimCanPort::OpenResult SimCanPort::open(std::string_view name, const CanPortOpti
   std::memset(node.label, 0, sizeof node.label);
   std::memcpy(node.label, state->label.data(), state->label.size());
   // The cursor first, then in use (writers wake it from here on; the
-  // joined lock below makes it live to the others). A frame written in between is the node's to
-  // read, but no writer woke it: it wakes itself, so that a loop that polls before its first read
-  // does not sleep through it.
+  // joined lock below makes it live to the others). A frame written in
+  // between is the node's to read, but no writer woke it: it wakes itself,
+  // so that a loop that polls before its first read does not sleep
+  // through it.
   store(node.armed, 1U, std::memory_order_seq_cst);
   state->cursor = load(bus.head, std::memory_order_seq_cst);
   store(node.in_use, 1U, std::memory_order_seq_cst);
@@ -592,7 +596,7 @@ SimCanPort::OpenResult SimCanPort::open(std::string_view name, const CanPortOpti
   }
   // Joined: live to the other nodes from here on. Its holder held the claim
   // lock too, and both went when it closed or died.
-  if (!lock_node_slot(state->bus_fd, kJoinedLockBase, state->slot, F_WRLCK, F_OFD_SETLK)) {
+  if (!lock_node_slot(state->bus_fd, kJoinedLockBase, state->slot)) {
     result.error = errno_text("sim bus: cannot mark node slot " + std::to_string(state->slot) +
                                   " of " + state->name + " joined",
                               errno);

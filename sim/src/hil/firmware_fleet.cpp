@@ -5,7 +5,6 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <array>
 #include <cerrno>
 #include <chrono>
 #include <cinttypes>
@@ -17,6 +16,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
+
+#include "pipe.hpp"
 
 extern char** environ;
 
@@ -95,10 +96,6 @@ FirmwareFleet::FirmwareFleet(FirmwareFleetSettings settings, std::span<const Fir
 
 FirmwareFleet::~FirmwareFleet() {
   (void)stop_all(5.0);
-  for (const int fd : {lifeline_read_, lifeline_write_}) {
-    if (fd >= 0)
-      ::close(fd);
-  }
 }
 
 std::string FirmwareFleet::config_path(std::size_t i) const {
@@ -202,25 +199,11 @@ FirmwareFleet::CreateResult FirmwareFleet::create(const FirmwareFleetSettings& s
   // The lifeline: every firmware process gets the read end as descriptor
   // kLifelineFd; the write end stays here (close-on-exec), so the
   // processes stop when the plant ends, even when it is killed.
-  std::array<int, 2> ends{-1, -1};
+  // Both ends are kept above the descriptors the children's file actions
+  // set (a plant started with a standard stream closed gets the pipe there).
   if (!settings.attach) {
-    if (::pipe2(ends.data(), O_CLOEXEC) != 0) {
-      result.error =
-          std::string("cannot make the firmware's lifeline pipe: ") + std::strerror(errno);
-      return result;
-    }
-    // Both ends above the descriptors the children's file actions set (a
-    // plant started with a standard stream closed gets the pipe there).
-    for (int& end : ends) {
-      if (end >= 0 && end <= kLifelineFd) {
-        const int moved = ::fcntl(end, F_DUPFD_CLOEXEC, 10);
-        ::close(end);
-        end = moved;
-      }
-    }
-    fleet->lifeline_read_ = ends[0];
-    fleet->lifeline_write_ = ends[1];
-    if (ends[0] < 0 || ends[1] < 0) {
+    fleet->lifeline_ = std::make_unique<Pipe>();
+    if (!fleet->lifeline_->ok() || !fleet->lifeline_->keep_above(kLifelineFd)) {
       result.error =
           std::string("cannot make the firmware's lifeline pipe: ") + std::strerror(errno);
       return result;
@@ -285,7 +268,7 @@ std::string FirmwareFleet::start(std::size_t i) {
   posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
   posix_spawn_file_actions_adddup2(&actions, log, STDOUT_FILENO);
   posix_spawn_file_actions_adddup2(&actions, log, STDERR_FILENO);
-  posix_spawn_file_actions_adddup2(&actions, lifeline_read_, kLifelineFd);
+  posix_spawn_file_actions_adddup2(&actions, lifeline_->read_end(), kLifelineFd);
   // The firmware takes SIGTERM and SIGINT itself; a terminal's ^C goes to
   // the plant, which stops the robots in order.
   posix_spawnattr_t attributes;

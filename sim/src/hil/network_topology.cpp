@@ -24,6 +24,8 @@
 #include <string_view>
 #include <utility>
 
+#include "pipe.hpp"
+
 extern char** environ;
 
 namespace swarm::sim::hil {
@@ -44,35 +46,6 @@ struct CommandOutcome {
   int exit_status = -1;  // exit code when the program exited, else -1
   std::string out;
   std::string err;
-};
-
-class Pipe {
- public:
-  Pipe() {
-    if (::pipe2(fds_, O_CLOEXEC) != 0) {
-      fds_[0] = fds_[1] = -1;
-    }
-  }
-  Pipe(const Pipe&) = delete;
-  Pipe& operator=(const Pipe&) = delete;
-  ~Pipe() {
-    close_read();
-    close_write();
-  }
-  bool ok() const { return fds_[0] >= 0; }
-  int read_end() const { return fds_[0]; }
-  int write_end() const { return fds_[1]; }
-  void close_read() { close_fd(fds_[0]); }
-  void close_write() { close_fd(fds_[1]); }
-
- private:
-  static void close_fd(int& fd) {
-    if (fd >= 0) {
-      ::close(fd);
-      fd = -1;
-    }
-  }
-  int fds_[2] = {-1, -1};
 };
 
 // Reads both pipes to their end; both at once, so that a child filling one

@@ -90,6 +90,8 @@ struct FirmwareProcess {
   std::string last_exit;      // "exit 0", "killed by signal 9", ...
 };
 
+class Pipe;  // sim/src/hil/pipe.hpp
+
 class FirmwareFleet {
  public:
   struct CreateResult {
@@ -149,8 +151,7 @@ class FirmwareFleet {
   // The lifeline pipe (firmware_app --lifeline): its read end is each
   // process's descriptor kLifelineFd; the write end closes with the plant.
   static constexpr int kLifelineFd = 3;
-  int lifeline_read_ = -1;
-  int lifeline_write_ = -1;
+  std::unique_ptr<Pipe> lifeline_;
 };
 
 }  // namespace swarm::sim::hil
