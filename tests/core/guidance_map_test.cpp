@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -17,8 +18,10 @@
 #include <numbers>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "swarm/core/learning_navigator.hpp"
+#include "swarm/core/map_codec.hpp"
 
 namespace swarm::core {
 namespace {
@@ -421,6 +424,137 @@ TEST(GuidanceMap, OffTheMapThereIsNoGuidance) {
   map->reset(0.0, 0.0, 5.0, 0.0, 0.2, GuidanceSettings{});
   EXPECT_FALSE(map->guide(-40.0, 0.0, 0.0).has_value());
   EXPECT_TRUE(map->guide(0.0, 0.0, 0.0).has_value());
+}
+
+// A map that learned a wall and a lane, saved and loaded into a fresh map
+// (map_codec.hpp): the next episode plans round the wall and counts the
+// lane as before, and saving the loaded map gives the same bytes.
+TEST(MapCodec, ASavedMapLoadsAsTheMapANewEpisodeWouldKeep) {
+  const GuidanceSettings s;
+  auto learned = std::make_unique<GuidanceMap<>>();
+  learned->reset(0.0, 0.0, 5.0, 0.0, 0.2, s);
+  constexpr Segment kWall{2.0, -3.0, 2.0, 1.0};
+  const Walls wall{{kWall}};
+  for (int k = 0; k < s.lasting_hits; ++k)
+    learned->integrate(scan_of(0.0, 0.0, 0.0, wall));
+  learned->integrate(scan_of(0.0, 0.0, 0.0, Walls{{kWall, {0.0, 1.2, 0.6, 1.2}}}));  // a trail
+  learned->integrate(scan_of(0.5, -0.4, 0.0, Walls{{kWall, {0.2, -1.2, 0.8, -1.2}}}), 0xFFU);
+  learned->integrate(scan_of(0.5, -0.4, 0.0, wall));  // what moved is gone: a passage
+  // Something moving seen once more and still there at the save: its
+  // cells are forgotten by the next episode, which counts their passage.
+  learned->integrate(scan_of(0.5, -0.4, 0.0, Walls{{kWall, {0.2, -1.6, 0.8, -1.6}}}), 0xFFU);
+  ASSERT_TRUE(learned->obstacle_at(2.0, 0.0));
+  ASSERT_TRUE(learned->obstacle_at(0.5, -1.6));
+  ASSERT_EQ(learned->traffic_at(0.5, -1.2), 1U);
+  ASSERT_EQ(learned->traffic_at(0.5, -1.6), 0U);
+  const std::vector<std::uint8_t> bytes = save_map(*learned);
+  EXPECT_EQ(bytes.size(), map_file_bytes(96));
+
+  auto loaded = std::make_unique<GuidanceMap<>>();
+  const MapLoadResult result = load_map(*loaded, bytes, s);
+  ASSERT_TRUE(result) << result.error;
+  EXPECT_GT(result.obstacle_cells, 0U);
+  EXPECT_GE(result.traffic_cells, 1U);
+  EXPECT_EQ(save_map(*loaded), bytes);
+  EXPECT_TRUE(loaded->obstacle_at(2.0, 0.0)) << "the wall";
+  EXPECT_FALSE(loaded->obstacle_at(0.3, 1.21)) << "not the trail";
+  EXPECT_EQ(loaded->traffic_at(0.5, -1.2), 1U) << "the lane";
+  EXPECT_FALSE(loaded->obstacle_at(0.5, -1.6)) << "not what moved";
+  EXPECT_EQ(loaded->traffic_at(0.5, -1.6), 1U) << "its passage, as a new episode counts it";
+
+  // Both maps, in a new episode with the same start and goal, are the same
+  // map (the thing's cells, forgotten, counted their passage in both) and
+  // plan alike.
+  learned->start_episode(0.1, 0.1, 5.0, 0.2, 0.2, s);
+  loaded->start_episode(0.1, 0.1, 5.0, 0.2, 0.2, s);
+  EXPECT_EQ(save_map(*loaded), save_map(*learned));
+  EXPECT_TRUE(loaded->obstacle_at(2.0, 0.0)) << "kept by the episode";
+  EXPECT_TRUE(loaded->settled_at(2.0, 0.0));
+  const auto a = learned->guide(0.1, 0.1, 0.0);
+  const auto b = loaded->guide(0.1, 0.1, 0.0);
+  ASSERT_TRUE(a.has_value());
+  ASSERT_TRUE(b.has_value());
+  EXPECT_EQ(a->x, b->x);
+  EXPECT_EQ(a->y, b->y);
+  EXPECT_GT(bearing_of(*b, 0.1, 0.1), 0.2) << "planned round the wall from the start";
+  EXPECT_EQ(learned->way_length(), loaded->way_length());
+}
+
+TEST(MapCodec, BadBytesAreRefusedWithAReasonAndChangeNothing) {
+  const GuidanceSettings s;
+  auto learned = std::make_unique<GuidanceMap<>>();
+  learned->reset(0.0, 0.0, 5.0, 0.0, 0.2, s);
+  for (int k = 0; k < s.lasting_hits; ++k)
+    learned->integrate(scan_of(0.0, 0.0, 0.0, Walls{{{2.0, -3.0, 2.0, 1.0}}}));
+  const std::vector<std::uint8_t> good = save_map(*learned);
+
+  auto target = std::make_unique<GuidanceMap<>>();
+  target->reset(10.0, 10.0, 12.0, 10.0, 0.2, s);
+  for (int k = 0; k < s.lasting_hits; ++k)
+    target->integrate(scan_of(10.0, 10.0, 0.0, Walls{{{11.0, 9.0, 11.0, 11.0}}}));
+  const std::vector<std::uint8_t> before = save_map(*target);
+  // Rewrites the CRC so that only the change is wrong.
+  const auto with_crc = [](std::vector<std::uint8_t> b) {
+    const std::uint32_t crc = crc32(std::span<const std::uint8_t>(b).first(b.size() - 4));
+    for (std::size_t i = 0; i < 4; ++i)
+      b[b.size() - 4 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
+    return b;
+  };
+  const auto refused = [&](const std::vector<std::uint8_t>& bytes, const std::string& reason) {
+    const MapLoadResult r = load_map(*target, bytes, s);
+    EXPECT_FALSE(r);
+    EXPECT_NE(r.error.find(reason), std::string::npos) << r.error;
+    EXPECT_EQ(save_map(*target), before) << "unchanged after: " << r.error;
+  };
+  refused({}, "truncated");
+  refused(std::vector<std::uint8_t>(good.begin(), good.end() - 1), "truncated");
+  auto longer = good;
+  longer.push_back(0);
+  refused(longer, "trailing bytes");
+  auto magic = good;
+  magic[0] = 'X';
+  refused(magic, "bad magic");
+  auto version = good;
+  version[8] = 2;
+  refused(with_crc(version), "unsupported format version 2");
+  auto side = good;
+  side[10] = 95;
+  refused(with_crc(side), "map size differs");
+  auto flipped = good;
+  flipped[kMapHeaderBytes + 100] ^= 1U;
+  refused(flipped, "checksum mismatch");
+  auto reserved = good;
+  reserved[12] = 1;
+  refused(with_crc(reserved), "reserved");
+  auto cell = good;
+  std::fill(cell.begin() + 32, cell.begin() + 40, std::uint8_t{0});  // cell size 0
+  refused(with_crc(cell), "cell size");
+  auto origin = good;
+  std::fill(origin.begin() + 16, origin.begin() + 24, std::uint8_t{0xFF});  // NaN
+  refused(with_crc(origin), "origin");
+  auto radius = good;
+  std::fill(radius.begin() + 40, radius.begin() + 48, std::uint8_t{0});
+  refused(with_crc(radius), "robot radius");
+  // An obstacle cell with too few hits, and a free cell with hits.
+  constexpr std::size_t kCells = GuidanceMap<>::kCells;
+  std::size_t wall_cell = kCells;
+  for (std::size_t c = 0; c < kCells && wall_cell == kCells; ++c)
+    wall_cell = good[kMapHeaderBytes + c] != 0 ? c : kCells;
+  ASSERT_LT(wall_cell, kCells);
+  auto few = good;
+  few[kMapHeaderBytes + kCells + wall_cell] = 1;
+  refused(with_crc(few), "hit at 1 decisions");
+  auto free_hits = good;
+  free_hits[kMapHeaderBytes + kCells + (wall_cell + kCells / 2) % kCells] = 7;
+  refused(with_crc(free_hits), "a free cell with a hit count");
+  auto mover = good;
+  mover[kMapHeaderBytes + 2 * kCells + wall_cell] = 2;
+  refused(with_crc(mover), "a mover mark that is not 0 or 1");
+  auto free_mover = good;
+  free_mover[kMapHeaderBytes + 2 * kCells + (wall_cell + kCells / 2) % kCells] = 1;
+  refused(with_crc(free_mover), "a mover mark");
+  // A map never laid out saves a file that is refused, not an empty map.
+  refused(save_map(*std::make_unique<GuidanceMap<>>()), "cell size");
 }
 
 }  // namespace

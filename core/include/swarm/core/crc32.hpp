@@ -30,4 +30,17 @@ constexpr std::uint32_t crc32(std::span<const std::uint8_t> bytes, std::uint32_t
   return ~crc;
 }
 
+// Whether the last 4 bytes of `bytes` are the CRC-32, little-endian, of the
+// bytes before them (the saved files' trailer); false for fewer than 4.
+constexpr bool crc32_trailer_matches(std::span<const std::uint8_t> bytes) noexcept {
+  const std::size_t n = bytes.size();
+  if (n < 4)
+    return false;
+  const std::uint32_t stored = static_cast<std::uint32_t>(bytes[n - 4]) |
+                               static_cast<std::uint32_t>(bytes[n - 3]) << 8U |
+                               static_cast<std::uint32_t>(bytes[n - 2]) << 16U |
+                               static_cast<std::uint32_t>(bytes[n - 1]) << 24U;
+  return crc32(bytes.first(n - 4)) == stored;
+}
+
 }  // namespace swarm::core

@@ -144,6 +144,44 @@ inline std::optional<std::string> validate_guidance(const GuidanceSettings& s) {
   return std::nullopt;
 }
 
+// Whether (x, y) lies on a Side x Side map of `cell` m cells whose cell 0
+// has its corner at (origin_x, origin_y), at least `margin` from its edge.
+template <std::size_t Side>
+constexpr bool on_map(double origin_x, double origin_y, double cell, double x, double y,
+                      double margin) noexcept {
+  const double side = cell * static_cast<double>(Side);
+  return x >= origin_x + margin && y >= origin_y + margin && x <= origin_x + side - margin &&
+         y <= origin_y + side - margin;
+}
+
+// What a new episode keeps of a robot's map (GuidanceMap::start_episode):
+// its geometry, and per cell the evidence, hit count and mover mark of the
+// lasting obstacle cells (0 elsewhere) and the traffic count (with the
+// passages that forgetting the other obstacle cells counts). Plain values,
+// for saving a map (map_codec.hpp) and for copying it out of a control
+// loop without allocating. Large (4 bytes a cell): allocate it once.
+template <std::size_t Side = 96>
+struct KeptMap {
+  static constexpr std::size_t kCells = Side * Side;
+  bool laid = false;      // false: a map never laid out (nothing to keep)
+  double origin_x = 0.0;  // m, world: the corner of cell 0
+  double origin_y = 0.0;
+  double cell_size = 0.0;     // m
+  double robot_radius = 0.0;  // m the map's obstacles were inflated for
+  std::array<std::uint8_t, kCells> evidence{};
+  std::array<std::uint8_t, kCells> hit_count{};
+  std::array<std::uint8_t, kCells> mover{};  // 1: the cell's hit was of something moving
+  std::array<std::uint8_t, kCells> traffic{};
+
+  // Whether a new episode of a robot of `radius` with its start or goal at
+  // (x, y) keeps this map (GuidanceMap::start_episode's test, with
+  // `settings.margin`).
+  bool serves(double x, double y, double radius, const GuidanceSettings& settings) const noexcept {
+    return laid && settings.keep_map && radius == robot_radius &&
+           on_map<Side>(origin_x, origin_y, cell_size, x, y, 0.5 * settings.margin);
+  }
+};
+
 template <std::size_t Side = 96>
 class GuidanceMap {
  public:
@@ -181,16 +219,71 @@ class GuidanceMap {
   // An empty map over the start and the goal.
   void reset(double start_x, double start_y, double goal_x, double goal_y, double robot_radius,
              const GuidanceSettings& s) noexcept {
+    const double extent =
+        std::fmax(std::fabs(goal_x - start_x), std::fabs(goal_y - start_y)) + 2.0 * s.margin;
+    const double cell = std::fmax(s.cell_size, extent / static_cast<double>(Side));
+    lay_out(0.5 * (start_x + goal_x) - 0.5 * cell * static_cast<double>(Side),
+            0.5 * (start_y + goal_y) - 0.5 * cell * static_cast<double>(Side), cell, robot_radius,
+            s);
+    goal_x_ = goal_x;
+    goal_y_ = goal_y;
+  }
+
+  bool laid() const noexcept { return laid_; }
+
+  // What a new episode would keep of the map (KeptMap), with this map's
+  // lasting_hits. No allocation.
+  void keep_into(KeptMap<Side>& out) const noexcept {
+    out.laid = laid_;
+    out.origin_x = laid_ ? origin_x_ : 0.0;
+    out.origin_y = laid_ ? origin_y_ : 0.0;
+    out.cell_size = laid_ ? cell_ : 0.0;
+    out.robot_radius = laid_ ? robot_radius_ : 0.0;
+    for (std::size_t c = 0; c < kCells; ++c) {
+      const bool obstacle = laid_ && evidence_[c] > 0;
+      const bool lasting = obstacle && hits_[c] >= settings_.lasting_hits;
+      out.evidence[c] = lasting ? evidence_[c] : 0;
+      out.hit_count[c] = lasting ? hits_[c] : 0;
+      out.mover[c] = lasting ? mover_[c] : 0;
+      // A forgotten cell that a mover's hit made counts its passage
+      // (set_evidence), as start_episode would.
+      const bool passage = obstacle && !lasting && mover_[c] != 0 && traffic_[c] < 255;
+      out.traffic[c] = laid_ ? static_cast<std::uint8_t>(traffic_[c] + (passage ? 1 : 0)) : 0;
+    }
+  }
+
+  // The map `kept` describes, as a new episode would keep it: laid out with
+  // its geometry, its obstacle cells with their hit counts and mover marks
+  // (settled when hit at settled_hits decisions or more, else young), its
+  // traffic counts; `s` for the rest. The caller validated `kept`
+  // (map_codec.hpp: laid, origin finite, cell size and radius > 0, a cell
+  // with evidence has a hit count of at least s.lasting_hits).
+  void restore(const KeptMap<Side>& kept, const GuidanceSettings& s) noexcept {
+    lay_out(kept.origin_x, kept.origin_y, kept.cell_size, kept.robot_radius, s);
+    goal_x_ = kept.origin_x + 0.5 * kept.cell_size * static_cast<double>(Side);
+    goal_y_ = kept.origin_y + 0.5 * kept.cell_size * static_cast<double>(Side);
+    for (std::size_t c = 0; c < kCells; ++c) {
+      traffic_[c] = kept.traffic[c];
+      if (kept.evidence[c] == 0)
+        continue;
+      evidence_[c] = kept.evidence[c];
+      hits_[c] = kept.hit_count[c];
+      mover_[c] = kept.mover[c];
+      inflate(static_cast<int>(c), hits_[c] >= s.settled_hits ? kSettled : kYoung);
+    }
+    changes_ = 0;
+  }
+
+ private:
+  // An empty map with this geometry.
+  void lay_out(double origin_x, double origin_y, double cell, double robot_radius,
+               const GuidanceSettings& s) noexcept {
     settings_ = s;
     laid_ = true;
     robot_radius_ = robot_radius;
-    const double extent =
-        std::fmax(std::fabs(goal_x - start_x), std::fabs(goal_y - start_y)) + 2.0 * s.margin;
-    cell_ = std::fmax(s.cell_size, extent / static_cast<double>(Side));
-    origin_x_ = 0.5 * (start_x + goal_x) - 0.5 * cell_ * static_cast<double>(Side);
-    origin_y_ = 0.5 * (start_y + goal_y) - 0.5 * cell_ * static_cast<double>(Side);
-    goal_x_ = goal_x;
-    goal_y_ = goal_y;
+    cell_ = cell;
+    origin_x_ = origin_x;
+    origin_y_ = origin_y;
     evidence_.fill(0);
     hits_.fill(0);
     traffic_.fill(0);
@@ -220,6 +313,7 @@ class GuidanceMap {
     }
   }
 
+ public:
   // Traces the scan of `o` (ranges from the robot's rim) into the map.
   // `moving_sectors` (bit s: sector s of navigation_encoding.hpp): the
   // sectors where something comes at the robot; their hits are of movers.
@@ -400,9 +494,7 @@ class GuidanceMap {
   };
 
   bool inside(double x, double y, double margin) const noexcept {
-    const double side = cell_ * static_cast<double>(Side);
-    return x >= origin_x_ + margin && y >= origin_y_ + margin && x <= origin_x_ + side - margin &&
-           y <= origin_y_ + side - margin;
+    return on_map<Side>(origin_x_, origin_y_, cell_, x, y, margin);
   }
 
   int cell_index(double x, double y) const noexcept {

@@ -279,6 +279,8 @@ class LearningNavigator {
   const NavigatorSettings& settings() const noexcept { return settings_; }
   bool escaping() const noexcept { return escape_.escaping(); }
   const GuidanceMap<>& guidance_map() const noexcept { return map_; }
+  // For loading a saved map (map_codec.hpp) before an episode starts.
+  GuidanceMap<>& guidance_map() noexcept { return map_; }
   MotionPrimitive last_action() const noexcept { return last_action_; }
   // Decisions at which commit_motion kept a motion the learner would have reversed.
   std::uint64_t committed_motions() const noexcept { return committed_motions_; }

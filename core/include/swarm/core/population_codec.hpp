@@ -187,11 +187,7 @@ PopulationLoadResult load_population(Learner& learner, std::span<const std::uint
                 std::to_string(bytes.size()) + " bytes, " + std::to_string(count) +
                 " classifiers need " + std::to_string(expected_size));
   }
-  const std::uint32_t stored_crc = static_cast<std::uint32_t>(bytes[bytes.size() - 4]) |
-                                   static_cast<std::uint32_t>(bytes[bytes.size() - 3]) << 8U |
-                                   static_cast<std::uint32_t>(bytes[bytes.size() - 2]) << 16U |
-                                   static_cast<std::uint32_t>(bytes[bytes.size() - 1]) << 24U;
-  if (crc32(bytes.first(bytes.size() - 4)) != stored_crc)
+  if (!crc32_trailer_matches(bytes))
     return fail("checksum mismatch (corrupt file)");
   if (length != p.condition_length || actions != p.number_of_actions) {
     return fail("learner mismatch: file has condition length " + std::to_string(length) + " and " +
