@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <array>
+#include <optional>
+#include <vector>
 
+#include "swarm/core/map_codec.hpp"
 #include "swarm/core/population_codec.hpp"
 #include "swarm/core/random.hpp"
 #include "swarm/sim/baselines.hpp"
@@ -70,6 +73,7 @@ std::unique_ptr<RobotController> make_controller(std::string_view name, std::uin
   options.map_guidance = context.map_guidance;
   options.commit_motion = context.commit_motion;
   options.predict_movers = context.predict_movers;
+  options.initial_map = context.initial_map;
   if (name == "xcsgd" || name == "xcs") {
     options.gradient_descent = name == "xcsgd";
     options.initial_population = context.initial_population;
@@ -98,6 +102,34 @@ std::string check_population_for(std::string_view controller, std::span<const st
   auto probe = std::make_unique<XcsNavigationController::Navigator::Learner>(
       XcsNavigationController::Navigator::completed(core::default_navigator_settings()).xcs);
   return core::load_population(*probe, bytes).error;
+}
+
+std::string read_saved_map(std::span<const std::uint8_t> bytes, core::KeptMap<>& kept) {
+  // The learning controllers' guidance settings are the defaults (their
+  // `enabled` aside), so a map read here restores in every one of them.
+  return core::read_map(kept, bytes, core::default_navigator_settings().guidance).error;
+}
+
+namespace {
+template <class Controller>
+std::optional<std::vector<std::uint8_t>> map_if(RobotController& controller) {
+  auto* learning = dynamic_cast<Controller*>(&controller);
+  if (learning == nullptr)
+    return std::nullopt;
+  if (learning->navigator() == nullptr || !learning->navigator()->guidance_map().laid())
+    return std::vector<std::uint8_t>{};
+  return core::save_map(learning->navigator()->guidance_map());
+}
+}  // namespace
+
+std::vector<std::uint8_t> map_of(RobotController& controller) {
+  if (auto bytes = map_if<XcsNavigationController>(controller))
+    return *bytes;
+  if (auto bytes = map_if<StrengthLcsNavigationController>(controller))
+    return *bytes;
+  if (auto bytes = map_if<QLearningNavigationController>(controller))
+    return *bytes;
+  return {};
 }
 
 std::vector<std::uint8_t> population_of(RobotController& controller) {

@@ -71,6 +71,9 @@ void NavigationController<N>::start_episode(const Observation& first) {
     core_options.sharing = options_.sharing;
     core_ = std::make_unique<Core>(settings, core_options,
                                    options_.board != nullptr ? &link_ : nullptr);
+    if (options_.initial_map != nullptr)
+      core_->navigator().guidance_map().restore(*options_.initial_map,
+                                                core_->navigator().settings().guidance);
     if constexpr (Core::kSharesRules) {
       if (!options_.initial_population.empty()) {
         // Checked by the caller (check_population_for): a failure leaves the

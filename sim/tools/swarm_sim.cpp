@@ -217,6 +217,9 @@ UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
   std::vector<std::unique_ptr<RobotController>> owned;
   std::vector<RobotController*> controllers;
   for (std::size_t i = 0; context.remote == nullptr && i < context.robots; ++i) {
+    if (!context.initial_maps.empty())
+      controller_context.initial_map =
+          context.initial_maps[context.initial_maps.size() == 1 ? 0 : i].get();
     owned.push_back(
         swarm::sim::make_controller(context.controller, unit.seed, i, controller_context));
     controllers.push_back(owned.back().get());
@@ -311,19 +314,24 @@ UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
     episodes_done.fetch_add(1, std::memory_order_relaxed);
   }
   if (!context.populations_dir.empty()) {
+    // Each robot's population (XCS kinds) and map (learning kinds, what a
+    // new episode would keep) as seedS_robotR.swxcs and .swmap.
     for (std::size_t i = 0; i < owned.size(); ++i) {
-      const std::vector<std::uint8_t> bytes = swarm::sim::population_of(*owned[i]);
-      if (bytes.empty())
-        continue;
-      const std::string path = context.populations_dir + "/seed" + std::to_string(unit.seed) +
-                               "_robot" + std::to_string(i) + ".swxcs";
-      std::ofstream file(path, std::ios::binary);
-      file.write(reinterpret_cast<const char*>(bytes.data()),
-                 static_cast<std::streamsize>(bytes.size()));
-      if (!file) {
-        out.error = "cannot write " + path;
+      const std::string stem = context.populations_dir + "/seed" + std::to_string(unit.seed) +
+                               "_robot" + std::to_string(i);
+      const auto write = [&out](const std::vector<std::uint8_t>& bytes, const std::string& path) {
+        if (bytes.empty())
+          return true;
+        std::ofstream file(path, std::ios::binary);
+        file.write(reinterpret_cast<const char*>(bytes.data()),
+                   static_cast<std::streamsize>(bytes.size()));
+        if (!file)
+          out.error = "cannot write " + path;
+        return static_cast<bool>(file);
+      };
+      if (!write(swarm::sim::population_of(*owned[i]), stem + ".swxcs") ||
+          !write(swarm::sim::map_of(*owned[i]), stem + ".swmap"))
         return out;
-      }
     }
   }
   return out;
@@ -441,6 +449,7 @@ nlohmann::ordered_json summarise(const RunOptions& o, const Scenario& s, std::si
       {"transport", o.transport},
       {"evaluation", o.evaluation},
       {"loaded_population", o.load},
+      {"loaded_map", o.load_map},
       {"robot_episodes", rows.size()},
       {"success_rate", static_cast<double>(reached) / n},
       {"success_rate_last50",
@@ -508,6 +517,21 @@ int run_plot_script(std::vector<std::string> arguments) {
       return -1;
   }
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// The items of a comma-separated list (an empty item stays empty: the
+// caller names it).
+std::vector<std::string> split_list(const std::string& list) {
+  std::vector<std::string> items;
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t comma = list.find(',', start);
+    items.push_back(
+        list.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+    if (comma == std::string::npos)
+      return items;
+    start = comma + 1;
+  }
 }
 
 // A whole file's bytes (C stdio), nullopt when it cannot be read.
@@ -618,12 +642,46 @@ int execute_run(const RunOptions& o, RunReport& report, const RemoteRunHooks* re
       return kExitBadInput;
     }
   }
+  if (!o.load_map.empty()) {
+    if (!kind->learns || !context.map_guidance) {
+      std::fprintf(stderr, "swarm_sim: --load-map: %s\n",
+                   kind->learns ? "--guidance goal steers without a map"
+                                : ("controller '" + o.controller + "' keeps no map").c_str());
+      return kExitBadInput;
+    }
+    // One file for every robot, or one per robot (comma-separated).
+    for (const std::string& path : split_list(o.load_map)) {
+      if (path.empty()) {
+        std::fprintf(stderr, "swarm_sim: --load-map '%s': empty name in the list\n",
+                     o.load_map.c_str());
+        return kExitBadInput;
+      }
+      std::optional<std::vector<std::uint8_t>> bytes = read_file_bytes(path);
+      if (!bytes) {
+        std::fprintf(stderr, "swarm_sim: --load-map %s: cannot read the file\n", path.c_str());
+        return kExitBadInput;
+      }
+      auto kept = std::make_unique<swarm::core::KeptMap<>>();
+      const std::string problem = swarm::sim::read_saved_map(*bytes, *kept);
+      if (!problem.empty()) {
+        std::fprintf(stderr, "swarm_sim: --load-map %s: %s\n", path.c_str(), problem.c_str());
+        return kExitBadInput;
+      }
+      context.initial_maps.push_back(std::move(kept));
+    }
+  }
   if (o.evaluation && !kind->learns) {
     std::fprintf(stderr, "swarm_sim: --eval needs a learning controller, not '%s'\n",
                  o.controller.c_str());
     return kExitBadInput;
   }
   context.robots = o.robots.value_or(scenario->robots.size());
+  if (context.initial_maps.size() > 1 && context.initial_maps.size() != context.robots) {
+    std::fprintf(stderr,
+                 "swarm_sim: --load-map: %zu maps for %zu robots (give one, or one a robot)\n",
+                 context.initial_maps.size(), context.robots);
+    return kExitBadInput;
+  }
   context.episodes = o.episodes;
   context.trace = trace;
   const std::uint32_t step_limit = o.step_limit.value_or(scenario->step_limit);
@@ -998,33 +1056,23 @@ std::string comparison_markdown(const nlohmann::ordered_json& table) {
 
 int experiment_command(const ExperimentOptions& o, const std::string& command_line) {
   std::vector<std::string> names;
-  {
-    std::string rest = o.controllers;
-    std::size_t start = 0;
-    while (start <= rest.size()) {
-      const std::size_t comma = rest.find(',', start);
-      const std::string name =
-          rest.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-      if (name.empty()) {
-        std::fprintf(stderr, "swarm_sim: --controllers '%s': empty name in the list\n",
-                     o.controllers.c_str());
-        return kExitBadInput;
-      }
-      const auto* kind = swarm::sim::find_controller_kind(name);
-      if (kind == nullptr) {
-        std::fprintf(stderr, "swarm_sim: --controllers: unknown controller '%s'\n", name.c_str());
-        return kExitBadInput;
-      }
-      const std::string canonical(kind->name);
-      if (std::find(names.begin(), names.end(), canonical) != names.end()) {
-        std::fprintf(stderr, "swarm_sim: --controllers: '%s' is listed twice\n", name.c_str());
-        return kExitBadInput;
-      }
-      names.push_back(canonical);
-      if (comma == std::string::npos)
-        break;
-      start = comma + 1;
+  for (const std::string& name : split_list(o.controllers)) {
+    if (name.empty()) {
+      std::fprintf(stderr, "swarm_sim: --controllers '%s': empty name in the list\n",
+                   o.controllers.c_str());
+      return kExitBadInput;
     }
+    const auto* kind = swarm::sim::find_controller_kind(name);
+    if (kind == nullptr) {
+      std::fprintf(stderr, "swarm_sim: --controllers: unknown controller '%s'\n", name.c_str());
+      return kExitBadInput;
+    }
+    const std::string canonical(kind->name);
+    if (std::find(names.begin(), names.end(), canonical) != names.end()) {
+      std::fprintf(stderr, "swarm_sim: --controllers: '%s' is listed twice\n", name.c_str());
+      return kExitBadInput;
+    }
+    names.push_back(canonical);
   }
   const auto scenario = load_or_report(o.scenario_file);
   if (!scenario)
@@ -1271,9 +1319,12 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();
   run_cmd->add_option("--load", run.load, "population file every robot starts from");
+  run_cmd->add_option("--load-map", run.load_map,
+                      "map file (a .swmap of --save-populations) every robot's map starts from, "
+                      "or one a robot: FILE0,FILE1,...");
   run_cmd->add_flag("--eval", run.evaluation, "evaluation: exploit only, no learning");
   run_cmd->add_flag("--save-populations", run.save_populations,
-                    "write each robot's population to DIR/populations/ at the end");
+                    "write each robot's population and map to DIR/populations/ at the end");
   run_cmd->add_flag("--plot", run.plot, "draw figures with sim/tools/plot_run.py");
 
   BenchOptions bench;

@@ -7,11 +7,13 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "swarm/core/guidance_map.hpp"
 #include "swarm/sim/controller.hpp"
 #include "swarm/sim/episode_runner.hpp"
 #include "swarm/sim/scenario.hpp"
@@ -60,7 +62,8 @@ struct RunOptions {
   std::string transport = "inprocess";  // inprocess | dds (rules and estimates over Fast DDS)
   std::uint32_t dds_domain = 0;
   std::string dds_profiles = kDefaultDdsProfiles;
-  std::string load;  // population file every robot starts from
+  std::string load;      // population file every robot starts from
+  std::string load_map;  // map file every learning robot's map starts from, or one a robot (a,b,c)
   bool evaluation = false;
   bool save_populations = false;
   bool plot = false;
@@ -82,7 +85,9 @@ struct RunContext {
   std::uint32_t dds_domain = 0;
   std::string dds_profiles;
   std::vector<std::uint8_t> initial_population;
-  std::string populations_dir;  // non-empty: save each robot's population at the end
+  std::vector<std::unique_ptr<swarm::core::KeptMap<>>>
+      initial_maps;             // --load-map: one, or one a robot
+  std::string populations_dir;  // non-empty: save each robot's population and map at the end
   std::size_t robots = 0;
   std::size_t episodes = 0;
   EpisodeRunSettings runner_settings;

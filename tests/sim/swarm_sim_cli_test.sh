@@ -95,6 +95,45 @@ expect_bad_input "not a population file" run --scenario "$scenarios/static.yaml"
 expect_bad_input "does not learn" run --scenario "$scenarios/static.yaml" --controller bug2 --load "$tmp/learn/populations/seed1_robot0.swxcs" --out "$tmp/x"
 expect_bad_input "--eval needs a learning controller" run --scenario "$scenarios/static.yaml" --controller apf --eval --out "$tmp/x"
 
+# The robots' maps are saved beside their populations; an evaluation can
+# start every robot from one (--load-map), and the summary names it.
+[ -s "$tmp/learn/populations/seed1_robot0.swmap" ] || fail "--save-populations wrote no map"
+map="$tmp/learn/populations/seed1_robot0.swmap"
+"$sim" run --scenario "$scenarios/static.yaml" --controller xcsgd --episodes 2 --step-limit 200 \
+  --load "$tmp/learn/populations/seed1_robot0.swxcs" --load-map "$map" --eval \
+  --out "$tmp/eval_map" --no-progress > "$tmp/eval_map.out" 2> "$tmp/eval_map.err" ||
+  fail "--load-map exited $?: $(cat "$tmp/eval_map.err")"
+tail -n 1 "$tmp/eval_map.out" | grep -qF "\"loaded_map\":\"$map\"" || fail "--load-map not in the summary"
+tail -n 1 "$tmp/eval.out" | grep -qF '"loaded_map":""' || fail "no loaded_map in a summary without --load-map"
+expect_bad_input "not a map file (bad magic)" run --scenario "$scenarios/static.yaml" --controller xcsgd --load-map "$tmp/learn/populations/seed1_robot0.swxcs" --out "$tmp/x"
+head -c 100 "$map" > "$tmp/short.swmap"
+expect_bad_input "short.swmap: truncated" run --scenario "$scenarios/static.yaml" --controller xcsgd --load-map "$tmp/short.swmap" --out "$tmp/x"
+expect_bad_input "cannot read the file" run --scenario "$scenarios/static.yaml" --controller xcsgd --load-map "$tmp/none.swmap" --out "$tmp/x"
+expect_bad_input "controller 'bug2' keeps no map" run --scenario "$scenarios/static.yaml" --controller bug2 --load-map "$map" --out "$tmp/x"
+# One map a robot: robot i's own.
+maps="$tmp/learn/populations/seed1_robot0.swmap,$tmp/learn/populations/seed1_robot1.swmap,$tmp/learn/populations/seed1_robot2.swmap"
+"$sim" run --scenario "$scenarios/static.yaml" --controller xcsgd --episodes 1 --step-limit 100 \
+  --load-map "$maps" --eval --load "$tmp/learn/populations/seed1_robot0.swxcs" \
+  --out "$tmp/eval_maps" --no-progress > /dev/null 2> "$tmp/eval_maps.err" ||
+  fail "--load-map with one map a robot exited $?: $(cat "$tmp/eval_maps.err")"
+expect_bad_input "2 maps for 3 robots" run --scenario "$scenarios/static.yaml" --controller xcsgd --load-map "$map,$map" --out "$tmp/x"
+expect_bad_input "empty name in the list" run --scenario "$scenarios/static.yaml" --controller xcsgd --load-map "$map," --out "$tmp/x"
+expect_bad_input "--guidance goal steers without a map" run --scenario "$scenarios/static.yaml" --controller xcsgd --guidance goal --load-map "$map" --out "$tmp/x"
+# Robot i gets the i-th map: given in reverse, each robot's map after one
+# short episode keeps the geometry (header bytes 16-47) of the map it got.
+rmaps="$tmp/learn/populations/seed1_robot2.swmap,$tmp/learn/populations/seed1_robot1.swmap,$tmp/learn/populations/seed1_robot0.swmap"
+"$sim" run --scenario "$scenarios/static.yaml" --controller xcsgd --episodes 1 --step-limit 20 \
+  --load-map "$rmaps" --save-populations --out "$tmp/eval_rmaps" --no-progress > /dev/null 2> "$tmp/eval_rmaps.err" ||
+  fail "--load-map in reverse exited $?: $(cat "$tmp/eval_rmaps.err")"
+for i in 0 1 2; do
+  given="$tmp/learn/populations/seed1_robot$((2 - i)).swmap"
+  cmp -s <(head -c 48 "$given" | tail -c 32) <(head -c 48 "$tmp/eval_rmaps/populations/seed1_robot$i.swmap" | tail -c 32) ||
+    fail "robot $i did not start from the map given for it ($given)"
+done
+cmp -s <(head -c 48 "$tmp/learn/populations/seed1_robot0.swmap" | tail -c 32) \
+  <(head -c 48 "$tmp/learn/populations/seed1_robot2.swmap" | tail -c 32) &&
+  fail "robots 0 and 2 have maps of the same geometry: the check above proves nothing"
+
 # --guidance: the learners steer by their own map (default) or the goal's
 # bearing; the summary says which.
 tail -n 1 "$tmp/eval.out" | grep -q '"guidance":"map"' || fail "guidance map not in the summary"

@@ -12,6 +12,7 @@
 #include <string_view>
 #include <vector>
 
+#include "swarm/core/guidance_map.hpp"
 #include "swarm/sim/controller.hpp"
 
 namespace swarm::sim {
@@ -47,6 +48,9 @@ struct ControllerContext {
   // robot starts from; empty: start empty. Checked with
   // check_population_for before use.
   std::span<const std::uint8_t> initial_population;
+  // Learning kinds: the map (read_saved_map) the robot's map starts from;
+  // null: an empty map.
+  const core::KeptMap<>* initial_map = nullptr;
 };
 
 // Empty when `bytes` is a population the controller can load (the XCS
@@ -54,6 +58,13 @@ struct ControllerContext {
 std::string check_population_for(std::string_view controller, std::span<const std::uint8_t> bytes);
 // The saved population of an XCS controller (empty for the others).
 std::vector<std::uint8_t> population_of(RobotController& controller);
+// Reads a saved map (core/map_codec.hpp) for the learning controllers into
+// `kept` (validated with their guidance settings); empty, or what is wrong
+// with it (`kept` unchanged then).
+std::string read_saved_map(std::span<const std::uint8_t> bytes, core::KeptMap<>& kept);
+// The saved map of a learning controller (empty for the others, and for
+// one that never started an episode).
+std::vector<std::uint8_t> map_of(RobotController& controller);
 
 std::span<const ControllerKind> controller_kinds() noexcept;
 const ControllerKind* find_controller_kind(std::string_view name) noexcept;
