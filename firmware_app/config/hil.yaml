@@ -30,6 +30,7 @@ learner:
 
 persistence:
   population_file: robot-1.pop   # next to this file
+  map_file: robot-1.swmap
   save_interval_s: 10
 
 realtime:

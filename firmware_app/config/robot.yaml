@@ -82,6 +82,11 @@ persistence:
   # The learned population, saved atomically and loaded at start; "" (the
   # default) does not persist.
   population_file: /var/lib/swarm/robot-1.pop
+  # The robot's map (its lasting walls and the lanes where things moved,
+  # core/map_codec.hpp), saved with the population and loaded at start, so
+  # that a restarted robot plans round what it saw before; "" (the default)
+  # does not persist. Not the population's file.
+  map_file: /var/lib/swarm/robot-1.swmap
   save_interval_s: 30      # [1, 86400] s, default 30
 
 safety:

@@ -63,6 +63,7 @@ ControlLoop::ControlLoop(const FirmwareConfig& config, drivers::CanPort& port,
       link_(link),
       state_publisher_(state_publisher),
       snapshot_(std::make_unique<OnboardSnapshot>()),
+      map_snapshot_(std::make_unique<OnboardKeptMap>()),
       goal_x_(config.robot.goal[0]),
       goal_y_(config.robot.goal[1]),
       wakeup_(std::make_unique<LatencyHistogram>()),
@@ -81,6 +82,10 @@ ControlLoop::~ControlLoop() = default;
 
 OnboardNavigator::Learner& ControlLoop::learner() noexcept {
   return controller_->navigator().learner();
+}
+
+OnboardMap& ControlLoop::guidance_map() noexcept {
+  return controller_->navigator().guidance_map();
 }
 
 double ControlLoop::seconds(std::int64_t now_ns) const noexcept {
@@ -521,12 +526,14 @@ void ControlLoop::take_requested_snapshot() noexcept {
                                                std::memory_order_acquire))
     return;
   snapshot_->capture(controller_->navigator().learner());
+  controller_->navigator().guidance_map().keep_into(*map_snapshot_);
   ++counters_.snapshots;
   snapshot_state_.store(kSnapshotReady, std::memory_order_release);
 }
 
 void ControlLoop::capture_snapshot_now() noexcept {
   snapshot_->capture(controller_->navigator().learner());
+  controller_->navigator().guidance_map().keep_into(*map_snapshot_);
   ++counters_.snapshots;
   snapshot_state_.store(kSnapshotReady, std::memory_order_release);
 }

@@ -847,11 +847,16 @@ void read_learner(const Section& root, LearnerSection& learner, const ControlSec
 
 void read_persistence(const Section& root, PersistenceSection& persistence,
                       const std::string& config_path) {
-  const auto s = section(root, "persistence", {"population_file", "save_interval_s"});
+  const auto s = section(root, "persistence", {"population_file", "map_file", "save_interval_s"});
   if (!s)
     return;
   if (const Entry* e = s->find("population_file"))
     persistence.population_file = resolve_path(text(*e), config_path);
+  if (const Entry* e = s->find("map_file")) {
+    persistence.map_file = resolve_path(text(*e), config_path);
+    if (!persistence.map_file.empty() && persistence.map_file == persistence.population_file)
+      fail(e->line, "persistence.map_file: the same file as persistence.population_file");
+  }
   if (const Entry* e = s->find("save_interval_s"))
     persistence.save_interval_s = number_in(*e, {1.0, 86400.0, false, "s"});
 }

@@ -80,6 +80,7 @@ std::string loop_statistics_json(const ControlLoop& loop, const RunFacts& facts)
       {"macro_classifiers", learned.macro_classifiers},
       {"micro_classifiers", learned.micro_classifiers},
       {"population_loaded", facts.population_loaded},
+      {"map_cells_loaded", facts.map_cells_loaded},
       {"saves", facts.saves},
       {"save_failures", facts.save_failures},
       {"skipped_saves", facts.skipped_saves},

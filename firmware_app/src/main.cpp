@@ -26,6 +26,7 @@
 #include <thread>
 #include <vector>
 
+#include "swarm/core/map_codec.hpp"
 #include "swarm/core/population_codec.hpp"
 #include "swarm/drivers/can_port.hpp"
 #include "swarm/firmware_app/command_line.hpp"
@@ -88,57 +89,116 @@ static_assert(static_cast<int>(LoopStatus::kFault) ==
               static_cast<int>(swarm::transport::RobotStatus::kFault));
 #endif
 
-// Loads the saved population, or sets a corrupt file aside. False only when
-// the file exists and cannot be read (nothing is overwritten then).
-bool load_population(const std::string& path, OnboardNavigator::Learner& learner,
-                     std::size_t& loaded) {
+// Loads a saved file with `load` (which returns the error, or "" and says
+// what it loaded), or sets a corrupt file aside and starts with an empty
+// `what`. False only when the file exists and cannot be read (nothing is
+// overwritten then).
+template <class Load>
+bool load_saved(const std::string& path, const char* what, Load&& load) {
   ReadResult read = read_whole_file(path);
   if (read.status == ReadResult::Status::kAbsent) {
-    say("no population at " + path + " yet: starting with an empty one");
+    say(std::string("no ") + what + " at " + path + " yet: starting with an empty one");
     return true;
   }
   if (read.status == ReadResult::Status::kFailed) {
     say(read.error);
     return false;
   }
-  const swarm::core::PopulationLoadResult result =
-      swarm::core::load_population(learner, read.bytes);
-  if (result) {
-    loaded = result.macro_classifiers;
-    std::fprintf(stderr, "firmware_app: loaded %zu classifiers (%zu micro) from %s\n",
-                 result.macro_classifiers, result.micro_classifiers, path.c_str());
+  const std::string error = load(read.bytes);
+  if (error.empty())
     return true;
-  }
   const SetAsideResult aside = set_aside_corrupt_file(path);
   if (!aside) {
-    say(path + ": " + result.error + "; cannot set it aside: " + aside.error);
+    say(path + ": " + error + "; cannot set it aside: " + aside.error);
     return false;
   }
-  say(path + ": " + result.error + "; set aside as " + aside.moved_to +
-      "; starting with an empty population");
+  say(path + ": " + error + "; set aside as " + aside.moved_to + "; starting with an empty " +
+      what);
   return true;
 }
 
-// The population's folder must take new files (FILE.tmp): found at start,
-// not at the first save an interval later.
-bool population_path_writable(const std::string& path) {
+bool load_population(const std::string& path, OnboardNavigator::Learner& learner,
+                     std::size_t& loaded) {
+  return load_saved(path, "population", [&](const std::vector<std::uint8_t>& bytes) {
+    const swarm::core::PopulationLoadResult result = swarm::core::load_population(learner, bytes);
+    if (result) {
+      loaded = result.macro_classifiers;
+      std::fprintf(stderr, "firmware_app: loaded %zu classifiers (%zu micro) from %s\n",
+                   result.macro_classifiers, result.micro_classifiers, path.c_str());
+    }
+    return result.error;
+  });
+}
+
+// The first episode keeps a loaded map when the robot's start and goal lie
+// on it (GuidanceMap::start_episode): a map made for another robot radius
+// or that does not hold robot.goal is set aside (a new map would be saved
+// over it otherwise). With learner.guidance goal the map is not used and
+// its file is left as it is (a map never laid out is not saved).
+bool load_map(const std::string& path, const FirmwareConfig& config, OnboardMap& map,
+              std::size_t& loaded) {
+  const swarm::core::GuidanceSettings& guidance = config.learner.navigator.guidance;
+  if (!guidance.enabled) {
+    say("persistence.map_file: learner.guidance is goal, so the map at " + path +
+        " is not used (the file is left as it is)");
+    return true;
+  }
+  return load_saved(path, "map", [&](const std::vector<std::uint8_t>& bytes) {
+    auto kept = std::make_unique<OnboardKeptMap>();
+    swarm::core::MapLoadResult result = swarm::core::read_map(*kept, bytes, guidance);
+    const double goal_x = config.robot.goal[0];
+    const double goal_y = config.robot.goal[1];
+    if (result && !kept->serves(goal_x, goal_y, config.robot.radius_m, guidance)) {
+      char what[200];
+      std::snprintf(what, sizeof what,
+                    "a map for a robot of radius %g m, %g m square from (%g, %g): not for this "
+                    "robot (robot.radius_m %g, robot.goal (%g, %g))",
+                    kept->robot_radius, kept->cell_size * static_cast<double>(OnboardMap::kSide),
+                    kept->origin_x, kept->origin_y, config.robot.radius_m, goal_x, goal_y);
+      result.error = what;
+    }
+    if (result) {
+      map.restore(*kept, guidance);
+      loaded = result.obstacle_cells;
+      std::fprintf(stderr,
+                   "firmware_app: loaded a map of %zu obstacle cells (%zu with traffic) from %s\n",
+                   result.obstacle_cells, result.traffic_cells, path.c_str());
+    }
+    return result.error;
+  });
+}
+
+// A saved file's folder must take new files (FILE.tmp): found at start, not
+// at the first save an interval later.
+bool path_writable(const std::string& path, const char* key) {
   if (path.empty())
     return true;
   const std::filesystem::path folder = std::filesystem::path(path).parent_path();
   const std::string where = folder.empty() ? "." : folder.string();
   if (::access(where.c_str(), W_OK | X_OK) != 0) {
-    say("persistence.population_file: cannot write in " + where + ": " + std::strerror(errno));
+    say(std::string(key) + ": cannot write in " + where + ": " + std::strerror(errno));
     return false;
   }
   return true;
 }
 
-bool save_population(const std::string& path, const OnboardSnapshot& snapshot) {
-  const std::vector<std::uint8_t> bytes = swarm::core::save_population(snapshot);
-  const SaveResult saved = save_file_atomically(path, bytes);
-  if (!saved)
-    say("saving the population failed: " + saved.error);
-  return static_cast<bool>(saved);
+// Saves the snapshot's population and map to the files that are set (a map
+// never laid out, learner.guidance goal or no episode yet, is not written).
+bool save_snapshot(const PersistenceSection& persistence, const ControlLoop& loop) {
+  const auto save = [](const std::string& path, const char* what,
+                       const std::vector<std::uint8_t>& bytes) {
+    const SaveResult saved = save_file_atomically(path, bytes);
+    if (!saved)
+      say(std::string("saving the ") + what + " failed: " + saved.error);
+    return static_cast<bool>(saved);
+  };
+  bool ok = true;
+  if (!persistence.population_file.empty())
+    ok = save(persistence.population_file, "population",
+              swarm::core::save_population(loop.snapshot()));
+  if (!persistence.map_file.empty() && loop.map_snapshot().laid)
+    ok = save(persistence.map_file, "map", swarm::core::save_map(loop.map_snapshot())) && ok;
+  return ok;
 }
 
 int run(const CommandLine& command_line) {
@@ -226,7 +286,8 @@ int run(const CommandLine& command_line) {
     say("dds.enabled, but this build has no DDS: the robot runs alone");
 #endif
 
-  if (!population_path_writable(config.persistence.population_file))
+  if (!path_writable(config.persistence.population_file, "persistence.population_file") ||
+      !path_writable(config.persistence.map_file, "persistence.map_file"))
     return 1;
   auto loop = std::make_unique<ControlLoop>(config, *port.port, link, state_publisher);
   RunFacts facts;
@@ -234,6 +295,11 @@ int run(const CommandLine& command_line) {
   if (!population_path.empty() &&
       !load_population(population_path, loop->learner(), facts.population_loaded))
     return 1;
+  const std::string& map_path = config.persistence.map_file;
+  if (!map_path.empty() &&
+      !load_map(map_path, config, loop->guidance_map(), facts.map_cells_loaded))
+    return 1;
+  const bool persists = !population_path.empty() || !map_path.empty();
 
   // Everything is allocated: lock it in memory, start the control thread.
   lock_process_memory(config.realtime.lock_memory, facts.realtime);
@@ -337,7 +403,7 @@ int run(const CommandLine& command_line) {
     } else {
       port_failed_since = 0;
     }
-    if (!population_path.empty() && now >= next_save_ns) {
+    if (persists && now >= next_save_ns) {
       // Never two saves back to back after a long wait.
       next_save_ns = std::max(next_save_ns + interval_ns, now + interval_ns / 2);
       loop->request_snapshot();
@@ -353,13 +419,13 @@ int run(const CommandLine& command_line) {
       while (!loop->snapshot_ready())  // the loop is capturing right now
         std::this_thread::sleep_for(std::chrono::milliseconds(1));
       try {
-        if (save_population(population_path, loop->snapshot())) {
+        if (save_snapshot(config.persistence, *loop)) {
           ++facts.saves;
         } else {
           ++facts.save_failures;
         }
       } catch (const std::exception& e) {  // bad_alloc under a memory lock limit
-        say(std::string("saving the population failed: ") + e.what());
+        say(std::string("saving the population or the map failed: ") + e.what());
         ++facts.save_failures;
       }
       loop->release_snapshot();
@@ -387,9 +453,9 @@ int run(const CommandLine& command_line) {
 #endif
   if (stopped_by != 0)
     std::fprintf(stderr, "firmware_app: %s: stopping\n", strsignal(stopped_by));
-  if (!population_path.empty()) {
+  if (persists) {
     loop->capture_snapshot_now();
-    if (save_population(population_path, loop->snapshot())) {
+    if (save_snapshot(config.persistence, *loop)) {
       ++facts.saves;
     } else {
       ++facts.save_failures;

@@ -264,6 +264,7 @@ TEST(FirmwareConfig, AbsentKeysKeepTheDefaults) {
   EXPECT_TRUE(c.learner.share_rules);
   EXPECT_EQ(c.learner.sharing.rules_per_publication, d.learner.sharing.rules_per_publication);
   EXPECT_EQ(c.persistence.population_file, "");
+  EXPECT_EQ(c.persistence.map_file, "") << "no map persisted unless asked";
   EXPECT_DOUBLE_EQ(c.persistence.save_interval_s, 30.0);
   EXPECT_DOUBLE_EQ(c.safety.motor.max_speed_mps, d.safety.motor.max_speed_mps);
   EXPECT_DOUBLE_EQ(c.safety.resume_after_s, d.safety.resume_after_s);
@@ -295,6 +296,7 @@ TEST(FirmwareConfig, LoadsTheRobotExample) {
   EXPECT_EQ(c.dds.profiles_file, kProfilesFile);
   EXPECT_EQ(c.dds.participant_profile, "swarm.participant");
   EXPECT_EQ(c.persistence.population_file, "/var/lib/swarm/robot-1.pop");
+  EXPECT_EQ(c.persistence.map_file, "/var/lib/swarm/robot-1.swmap");
   EXPECT_EQ(c.realtime.fifo_priority, 80);
   EXPECT_EQ(c.realtime.cpu, 1);
   EXPECT_DOUBLE_EQ(c.control.rate_hz, 100.0);
@@ -313,6 +315,7 @@ TEST(FirmwareConfig, LoadsTheHilExample) {
   EXPECT_EQ(c.dds.participant_profile, "swarm.participant.loopback");
   EXPECT_EQ(c.control.clock, ClockSource::kSync);
   EXPECT_EQ(c.persistence.population_file, kConfigDir + "/robot-1.pop");
+  EXPECT_EQ(c.persistence.map_file, kConfigDir + "/robot-1.swmap");
 }
 
 TEST(FirmwareConfig, RelativePathsAreTakenFromTheConfigsFolder) {
@@ -322,11 +325,13 @@ TEST(FirmwareConfig, RelativePathsAreTakenFromTheConfigsFolder) {
   std::ofstream(dir / "profiles.xml") << "<dds/>\n";
   std::ofstream(dir / "etc" / "robot.yaml") << "robot: {id: 3, goal: [1, 1]}\n"
                                                "dds: {profiles_file: ../profiles.xml}\n"
-                                               "persistence: {population_file: state/r3.pop}\n";
+                                               "persistence: {population_file: state/r3.pop, "
+                                               "map_file: state/r3.swmap}\n";
   const ConfigResult result = load_firmware_config((dir / "etc" / "robot.yaml").string());
   EXPECT_TRUE(result) << result.error;
   EXPECT_EQ(result.config.dds.profiles_file, (dir / "profiles.xml").string());
   EXPECT_EQ(result.config.persistence.population_file, (dir / "etc" / "state" / "r3.pop").string());
+  EXPECT_EQ(result.config.persistence.map_file, (dir / "etc" / "state" / "r3.swmap").string());
   // An absolute path is kept as it is.
   const ConfigResult absolute =
       parse("robot: {id: 1, goal: [0, 0]}\ndds: {profiles_file: " + kProfilesFile + "}\n");
@@ -696,6 +701,10 @@ TEST(FirmwareConfigRejects, PersistenceAndRealtime) {
 TEST(FirmwareConfigRejects, ControlCharactersInText) {
   EXPECT_TRUE(rejected_at(kBase + "persistence:\n  population_file: \"a\\0b\"\n", 7,
                           {"persistence.population_file: must not contain control characters"}));
+  EXPECT_TRUE(rejected_at(kBase + "persistence:\n  population_file: r.pop\n  map_file: r.pop\n", 8,
+                          {"persistence.map_file: the same file as persistence.population_file"}));
+  const ConfigResult no_map = parse(kBase + "persistence:\n  map_file: \"\"\n");
+  EXPECT_TRUE(no_map) << no_map.error << ": \"\" (the default) does not persist the map";
 }
 
 TEST(FirmwareConfigRejects, EchoedTextIsEscapedAndShortened) {

@@ -1,6 +1,7 @@
 // firmware_app as a process, with this test as its plant on a simulated CAN
 // bus (lock-step, SYNC): bad configurations, a run stopped by SIGTERM with
-// its population saved and reloaded, a corrupt population set aside, and
+// its population saved and reloaded, a corrupt population set aside, the
+// robot's map saved and reloaded (a corrupt one set aside), and
 // SIGKILL at an arbitrary moment losing at most one save interval. Under a
 // cross build the program runs through the same emulator as the tests.
 #include "firmware_process.hpp"
@@ -21,6 +22,7 @@
 #include <vector>
 
 #include "sim_plant.hpp"
+#include "swarm/core/map_codec.hpp"
 #include "swarm/core/population_codec.hpp"
 #include "swarm/firmware_app/firmware_config.hpp"
 #include "swarm/firmware_app/population_store.hpp"
@@ -45,7 +47,8 @@ class FirmwareProcessTest : public ::testing::Test {
     ::unsetenv("SWARM_CAN_SIM_DIR");
     fs::remove_all(folder_);
   }
-  fs::path write_config(const std::string& extra = "", double save_interval_s = 30.0) {
+  fs::path write_config(const std::string& extra = "", double save_interval_s = 30.0,
+                        const std::string& map_file = "") {
     fs::path path = folder_ / "robot.yaml";
     std::ofstream(path) << "robot:\n  id: 2\n  goal: [50.0, 0.0]\n"
                         << "can:\n  port: \"sim:" << bus_ << "?node=robot\"\n"
@@ -54,6 +57,7 @@ class FirmwareProcessTest : public ::testing::Test {
                         << "control:\n  clock: sync\n  sync_timeout_s: 2.0\n"
                         << "persistence:\n  population_file: robot.pop\n  save_interval_s: "
                         << save_interval_s << "\n"
+                        << (map_file.empty() ? "" : "  map_file: " + map_file + "\n")
                         << "realtime:\n  lock_memory: false\n"
                         << extra;
     return path;
@@ -149,6 +153,80 @@ TEST_F(FirmwareProcessTest, ACorruptPopulationIsSetAsideNotOverwritten) {
   }
   EXPECT_EQ(aside, 1U);
   EXPECT_TRUE(load(folder_ / "robot.pop"));
+}
+
+TEST_F(FirmwareProcessTest, TheMapIsSavedWithThePopulationAndLoadedAtTheNextStart) {
+  std::ofstream(folder_ / "robot.swmap") << "this is not a map";
+  testing::Plant plant(bus_);
+  const fs::path config = write_config("", 30.0, "robot.swmap");
+  std::uint32_t tick = 0;
+  {
+    testing::FirmwareProcess first(folder_, config, "first");
+    drive(plant, tick, 600);
+    first.signal(SIGTERM);
+    ASSERT_EQ(first.wait(), 0) << first.err();
+    EXPECT_NE(
+        first.err().find("robot.swmap: truncated: 17 bytes, a map needs at least 52; set aside as"),
+        std::string::npos)
+        << first.err();
+  }
+  std::size_t aside = 0;
+  for (const auto& entry : fs::directory_iterator(folder_))
+    aside += entry.path().filename().string().starts_with("robot.swmap.corrupt-") ? 1U : 0U;
+  EXPECT_EQ(aside, 1U);
+  const std::vector<std::uint8_t> bytes = read_whole_file((folder_ / "robot.swmap").string()).bytes;
+  auto kept = std::make_unique<core::KeptMap<>>();
+  const core::MapLoadResult saved =
+      core::read_map(*kept, bytes, FirmwareConfig{}.learner.navigator.guidance);
+  ASSERT_TRUE(saved) << saved.error;
+  EXPECT_GT(saved.obstacle_cells, 0U) << "the plant's readings left no lasting obstacle";
+  EXPECT_FALSE(fs::exists(folder_ / "robot.swmap.tmp"));
+
+  testing::FirmwareProcess second(folder_, config, "second");
+  drive(plant, tick, 50);
+  second.signal(SIGTERM);
+  ASSERT_EQ(second.wait(), 0) << second.err();
+  EXPECT_NE(second.err().find("loaded a map of " + std::to_string(saved.obstacle_cells) +
+                              " obstacle cells"),
+            std::string::npos)
+      << second.err();
+  EXPECT_NE(second.stats().find("\"map_cells_loaded\": " + std::to_string(saved.obstacle_cells)),
+            std::string::npos)
+      << second.stats();
+  // The second run kept the loaded map (the same geometry, its walls still
+  // there), rather than saving a new one over it.
+  const std::vector<std::uint8_t> again = read_whole_file((folder_ / "robot.swmap").string()).bytes;
+  auto kept_again = std::make_unique<core::KeptMap<>>();
+  const core::MapLoadResult resaved =
+      core::read_map(*kept_again, again, FirmwareConfig{}.learner.navigator.guidance);
+  ASSERT_TRUE(resaved) << resaved.error;
+  EXPECT_EQ(kept_again->origin_x, kept->origin_x);
+  EXPECT_EQ(kept_again->origin_y, kept->origin_y);
+  EXPECT_EQ(kept_again->cell_size, kept->cell_size);
+  EXPECT_GE(resaved.obstacle_cells, saved.obstacle_cells / 2);
+}
+
+TEST_F(FirmwareProcessTest, AMapForAnotherGoalIsSetAsideNotOverwritten) {
+  auto elsewhere = std::make_unique<core::GuidanceMap<>>();
+  elsewhere->reset(0.0, 0.0, 1.0, 1.0, 0.2, core::GuidanceSettings{});  // robot.goal is (50, 0)
+  const std::vector<std::uint8_t> foreign = core::save_map(*elsewhere);
+  ASSERT_TRUE(save_file_atomically((folder_ / "robot.swmap").string(), foreign));
+  testing::Plant plant(bus_);
+  testing::FirmwareProcess robot(folder_, write_config("", 30.0, "robot.swmap"), "foreign");
+  std::uint32_t tick = 0;
+  drive(plant, tick, 50);
+  robot.signal(SIGTERM);
+  ASSERT_EQ(robot.wait(), 0) << robot.err();
+  EXPECT_NE(robot.err().find("not for this robot (robot.radius_m 0.2, robot.goal (50, 0)); set "
+                             "aside as"),
+            std::string::npos)
+      << robot.err();
+  bool kept_aside = false;
+  for (const auto& entry : fs::directory_iterator(folder_)) {
+    if (entry.path().filename().string().starts_with("robot.swmap.corrupt-"))
+      kept_aside = read_whole_file(entry.path().string()).bytes == foreign;
+  }
+  EXPECT_TRUE(kept_aside) << "the foreign map is kept, byte for byte";
 }
 
 TEST_F(FirmwareProcessTest, SigkillLosesAtMostOneSaveInterval) {

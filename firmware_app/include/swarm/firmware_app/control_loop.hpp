@@ -49,6 +49,8 @@ namespace swarm::firmware_app {
 using OnboardNavigator = FirmwareNavigator;
 using OnboardController = core::RobotController<OnboardNavigator>;
 using OnboardSnapshot = PopulationSnapshot<OnboardNavigator::Learner>;
+using OnboardMap = core::GuidanceMap<>;
+using OnboardKeptMap = core::KeptMap<OnboardMap::kSide>;
 
 // Fault flags (the heartbeat's fault_flags and swarm/state's status).
 enum FaultFlag : std::uint16_t {
@@ -130,8 +132,10 @@ class ControlLoop {
   ControlLoop(const ControlLoop&) = delete;
   ControlLoop& operator=(const ControlLoop&) = delete;
 
-  // Start-up, before the loop runs: the learner (to load a population into).
+  // Start-up, before the loop runs: the learner (to load a population into)
+  // and the robot's map (to load a saved map into, core/map_codec.hpp).
   OnboardNavigator::Learner& learner() noexcept;
+  OnboardMap& guidance_map() noexcept;
 
   // One step at `now_ns` on the loop's clock (monotonic, or the plant's in
   // lock-step). `sync` is the SYNC frame that triggered it (lock-step) or
@@ -159,6 +163,8 @@ class ControlLoop {
   // With the loop stopped (run() returned, or never started): take it now.
   void capture_snapshot_now() noexcept;
   [[nodiscard]] const OnboardSnapshot& snapshot() const noexcept { return *snapshot_; }
+  // What the robot's map keeps, taken with the same snapshot.
+  [[nodiscard]] const OnboardKeptMap& map_snapshot() const noexcept { return *map_snapshot_; }
 
   // Read these after run() returned (or from the thread that steps).
   [[nodiscard]] const LoopCounters& counters() const noexcept { return counters_; }
@@ -207,6 +213,7 @@ class ControlLoop {
   StatePublisher* state_publisher_;
   std::unique_ptr<OnboardController> controller_;
   std::unique_ptr<OnboardSnapshot> snapshot_;
+  std::unique_ptr<OnboardKeptMap> map_snapshot_;
   // The goal: robot.goal until an episode goal frame names another.
   double goal_x_;
   double goal_y_;

@@ -139,7 +139,10 @@ struct LearnerSection {
 };
 
 struct PersistenceSection {
-  std::string population_file;    // persistence.population_file: "" = do not persist
+  std::string population_file;  // persistence.population_file: "" = do not persist
+  // persistence.map_file: the robot's map (core/map_codec.hpp), saved with
+  // the population and loaded at start; "" = do not persist
+  std::string map_file;
   double save_interval_s = 30.0;  // persistence.save_interval_s: [1, 86400]
 };
 

@@ -14,6 +14,7 @@ struct RunFacts {
   double run_seconds = 0.0;  // wall-clock time the loop ran
   double startup_to_first_step_s = 0.0;
   std::size_t population_loaded = 0;  // macroclassifiers loaded at start
+  std::size_t map_cells_loaded = 0;   // obstacle cells of the map loaded at start
   std::uint64_t saves = 0;
   std::uint64_t save_failures = 0;
   std::uint64_t skipped_saves = 0;  // the loop did not answer a snapshot request in time
