@@ -680,10 +680,12 @@ int hil_command(HilOptions h) {
       std::error_code code;
       std::filesystem::create_directories(folder, code);
       for (std::size_t i = 0; i < session.fleet->robots() && !code; ++i) {
-        std::filesystem::copy_file(
-            session.fleet->population_path(i),
-            folder / ("seed" + std::to_string(o.seed) + "_robot" + std::to_string(i) + ".swxcs"),
-            std::filesystem::copy_options::overwrite_existing, code);
+        const std::string stem = "seed" + std::to_string(o.seed) + "_robot" + std::to_string(i);
+        std::filesystem::copy_file(session.fleet->population_path(i), folder / (stem + ".swxcs"),
+                                   std::filesystem::copy_options::overwrite_existing, code);
+        if (!code && std::filesystem::exists(session.fleet->map_path(i), code))
+          std::filesystem::copy_file(session.fleet->map_path(i), folder / (stem + ".swmap"),
+                                     std::filesystem::copy_options::overwrite_existing, code);
       }
       if (code && problem.empty())
         problem = "saving the populations: " + code.message();

@@ -29,10 +29,13 @@ tail -n 1 "$tmp/a.stdout" | python3 -c 'import json, sys; json.loads(sys.stdin.r
   fail "lock-step was not faster than real time: $(json "$tmp/a/summary.json" 'd["hil"]["real_time_factor"]')"
 for k in 1 2 3; do
   i=$((k - 1))
-  for f in "robot-$k.yaml" "robot-$k.log" "robot-$k-stats.json" "robot-$k.pop" "robot-$k-can.log"; do
+  for f in "robot-$k.yaml" "robot-$k.log" "robot-$k-stats.json" "robot-$k.pop" "robot-$k.swmap" "robot-$k-can.log"; do
     [ -s "$tmp/a/hil/$f" ] || fail "no hil/$f"
   done
   [ -s "$tmp/a/populations/seed4_robot$i.swxcs" ] || fail "no populations/seed4_robot$i.swxcs"
+  # The firmware's map (persistence.map_file) loads in swarm_sim.
+  cmp -s "$tmp/a/hil/robot-$k.swmap" "$tmp/a/populations/seed4_robot$i.swmap" ||
+    fail "populations/seed4_robot$i.swmap is not robot $k's map"
   # Every step answered, and the firmware stepped once per SYNC.
   [ "$(json "$tmp/a/summary.json" "d['hil']['robots'][$i]['response_timeouts']")" = 0 ] ||
     fail "robot $k missed answers"
@@ -53,6 +56,10 @@ for k in 1 2 3; do
   grep -q "seed: " "$tmp/a/hil/robot-$k.yaml" || fail "robot-$k.yaml has no learner seed"
 done
 grep -q '"event":"joined","robot":3' "$tmp/a/hil/swarm.jsonl" || fail "the monitor did not see robot 3 join"
+
+"$sim" run --scenario "$scenarios/static.yaml" --controller xcsgd --episodes 1 --step-limit 50 \
+  --load-map "$tmp/a/populations/seed4_robot0.swmap" --out "$tmp/map_in_sim" --no-progress \
+  > /dev/null 2> "$tmp/map_in_sim.err" || fail "the firmware's map does not load in swarm_sim: $(cat "$tmp/map_in_sim.err")"
 
 # 2. Starting from a saved population: the firmware loads it.
 hil b --robots 2 --episodes 1 --step-limit 50 --load "$tmp/a/populations/seed4_robot0.swxcs" --eval \

@@ -107,6 +107,9 @@ std::string FirmwareFleet::stats_path(std::size_t i) const {
 std::string FirmwareFleet::population_path(std::size_t i) const {
   return settings_.folder + "/robot-" + std::to_string(robots_[i].id) + ".pop";
 }
+std::string FirmwareFleet::map_path(std::size_t i) const {
+  return settings_.folder + "/robot-" + std::to_string(robots_[i].id) + ".swmap";
+}
 std::string FirmwareFleet::log_path(std::size_t i) const {
   return settings_.folder + "/robot-" + std::to_string(robots_[i].id) + ".log";
 }
@@ -171,6 +174,7 @@ std::string FirmwareFleet::config_text(std::size_t i) const {
   y += std::string("  share_rules: ") + (s.share_rules && s.dds ? "true" : "false") + "\n";
   y += "persistence:\n";
   y += "  population_file: " + quoted(population_path(i)) + "\n";
+  y += "  map_file: " + quoted(map_path(i)) + "\n";
   y += "  save_interval_s: 1\n";
   y += "safety:\n";
   y += "  max_speed_mps: " + number(r.max_speed_mps) + "\n";
@@ -224,6 +228,7 @@ FirmwareFleet::CreateResult FirmwareFleet::create(const FirmwareFleetSettings& s
     // A run starts from the given population, or from nothing: never from
     // what an earlier run left in the folder.
     std::filesystem::remove(fleet->population_path(i), code);
+    std::filesystem::remove(fleet->map_path(i), code);
     std::filesystem::remove(fleet->stats_path(i), code);
     if (!settings.initial_population.empty()) {
       std::filesystem::copy_file(settings.initial_population, fleet->population_path(i),
@@ -420,6 +425,7 @@ std::string FirmwareFleet::write_manifest() const {
                                 {"config", config_path(i)},
                                 {"stats", stats_path(i)},
                                 {"population", population_path(i)},
+                                {"map", map_path(i)},
                                 {"log", log_path(i)}};
     if (settings_.namespace_of)
       r["namespace"] = settings_.namespace_of(i);

@@ -131,6 +131,7 @@ class FirmwareFleet {
   [[nodiscard]] std::string config_path(std::size_t i) const;
   [[nodiscard]] std::string stats_path(std::size_t i) const;
   [[nodiscard]] std::string population_path(std::size_t i) const;
+  [[nodiscard]] std::string map_path(std::size_t i) const;  // robot-ID.swmap
   [[nodiscard]] std::string log_path(std::size_t i) const;
   // The configuration text robot i gets (also for attach mode's hint).
   [[nodiscard]] std::string config_text(std::size_t i) const;
