@@ -6,19 +6,25 @@
 # and off. Each `swarm_sim experiment` writes comparison.md/.json and the
 # figures into runs/paper/<scenario>/ (and <scenario>_share4_on|off/); the
 # last part of each scenario evaluates a saved XCS-GD population (the best
-# of seed 1's robots on validation seeds 2001-2003) in every robot, exploit
-# only, on new start jitter (seeds 1001...). Uses the `release` build.
+# of the robots of training seed S, --train-seed, default 1, on validation
+# seeds 2001-2003) in every robot, exploit only, on new start jitter (seeds
+# 1001...): robot i's map starts from the map robot i saved in training
+# (<scenario>_eval/), and again from an empty map (<scenario>_eval_nomap/). --movers on|off goes to every XCS-GD run (the
+# mover tracker, default off). Uses the `release` build.
 #   scripts/paper_experiments.sh [--seeds K] [--episodes E] [--jobs J]
-#                                [--evaluation-only] [--out DIR] [scenario ...]
+#                                [--movers on|off] [--train-seed S] [--evaluation-only]
+#                                [--out DIR] [scenario ...]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-seeds=10 episodes=300 jobs=2 evaluation_only=0 out=runs/paper
+seeds=10 episodes=300 jobs=2 evaluation_only=0 out=runs/paper movers=off train_seed=1
 scenarios=()
 while (($#)); do
   case "$1" in
     --seeds) seeds=$2; shift 2 ;;
     --episodes) episodes=$2; shift 2 ;;
     --jobs) jobs=$2; shift 2 ;;
+    --movers) movers=$2; shift 2 ;;
+    --train-seed) train_seed=$2; shift 2 ;;
     --evaluation-only) evaluation_only=1; shift ;;
     --out) out=$2; shift 2 ;;
     -*) echo "paper_experiments.sh: unknown flag $1" >&2; exit 2 ;;
@@ -37,14 +43,15 @@ for scenario in "${scenarios[@]}"; do
   file="sim/scenarios/$scenario.yaml"
   if ((!evaluation_only)); then
   "$sim" experiment --scenario "$file" --controllers xcsgd,xcs,lcs,qlearn,apf,bug2 \
-    --seeds "$seeds" --episodes "$episodes" --jobs "$jobs" --no-progress \
+    --movers "$movers" --seeds "$seeds" --episodes "$episodes" --jobs "$jobs" --no-progress \
     --out "$out/$scenario" 2> "$out/$scenario.log"
   # The same learner steering by the goal's bearing (no map): the ablation.
-  "$sim" experiment --scenario "$file" --controllers xcsgd --guidance goal \
+  "$sim" experiment --scenario "$file" --controllers xcsgd --guidance goal --movers "$movers" \
     --seeds "$seeds" --episodes "$episodes" --jobs "$jobs" --no-progress --no-plot \
     --out "$out/${scenario}_goal" 2>> "$out/$scenario.log"
   for share in on off; do
     "$sim" experiment --scenario "$file" --controllers xcsgd --robots 4 --share "$share" \
+      --movers "$movers" \
       --seeds "$seeds" --episodes "$episodes" --jobs "$jobs" --no-progress --no-plot \
       --out "$out/${scenario}_share4_$share" 2>> "$out/$scenario.log"
   done
@@ -52,12 +59,17 @@ for scenario in "${scenarios[@]}"; do
   # Evaluation: train seed 1 saving every robot's population, pick the one
   # that does best on validation episodes (seeds 2001-2003), then test it
   # in every robot, exploit only, on new start jitter (seeds 1001...).
-  "$sim" run --scenario "$file" --controller xcsgd --seeds 1 --seed 1 --episodes "$episodes" \
-    --save-populations --trace none --no-progress \
+  "$sim" run --scenario "$file" --controller xcsgd --seeds 1 --seed "$train_seed" \
+    --episodes "$episodes" \
+    --movers "$movers" --save-populations --trace none --no-progress \
     --out "$out/${scenario}_train" > /dev/null 2>> "$out/$scenario.log"
+  # Robot i's own map for robot i (another robot's map has robot i's goal,
+  # where that robot waited, as an obstacle).
+  maps=$(ls "$out/${scenario}_train"/populations/seed${train_seed}_robot*.swmap | sort -V | paste -sd, -)
   best="" best_rate=-1
-  for population in "$out/${scenario}_train"/populations/seed1_robot*.swxcs; do
+  for population in "$out/${scenario}_train"/populations/seed${train_seed}_robot*.swxcs; do
     rate=$("$sim" run --scenario "$file" --controller xcsgd --load "$population" --eval \
+      --load-map "$maps" --movers "$movers" \
       --episodes 20 --seeds 3 --seed 2001 --jobs "$jobs" --trace none --no-progress \
       --out "$out/${scenario}_validate" 2>> "$out/$scenario.log" | tail -n 1 |
       python3 -c 'import json, sys; print(json.load(sys.stdin)["success_without_contact_rate"])')
@@ -67,6 +79,11 @@ for scenario in "${scenarios[@]}"; do
     fi
   done
   "$sim" run --scenario "$file" --controller xcsgd --load "$best" --eval --episodes 50 \
+    --load-map "$maps" --movers "$movers" \
     --seeds "$seeds" --seed 1001 --jobs "$jobs" --trace none --no-progress \
     --out "$out/${scenario}_eval" 2>> "$out/$scenario.log" | tail -n 1
+  "$sim" run --scenario "$file" --controller xcsgd --load "$best" --eval --episodes 50 \
+    --movers "$movers" \
+    --seeds "$seeds" --seed 1001 --jobs "$jobs" --trace none --no-progress \
+    --out "$out/${scenario}_eval_nomap" 2>> "$out/$scenario.log" | tail -n 1
 done
