@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdio>
 #include <optional>
 #include <vector>
 
@@ -108,6 +109,32 @@ std::string read_saved_map(std::span<const std::uint8_t> bytes, core::KeptMap<>&
   // The learning controllers' guidance settings are the defaults (their
   // `enabled` aside), so a map read here restores in every one of them.
   return core::read_map(kept, bytes, core::default_navigator_settings().guidance).error;
+}
+
+std::string saved_map_misfit(const core::KeptMap<>& kept, double radius, Vec2 start, Vec2 goal) {
+  const core::GuidanceSettings settings = core::default_navigator_settings().guidance;
+  if (kept.serves(start.x, start.y, radius, settings) &&
+      kept.serves(goal.x, goal.y, radius, settings))
+    return {};
+  char text[200];
+  if (!kept.laid)
+    return "the map holds nothing (it was never laid out)";
+  if (radius != kept.robot_radius) {
+    std::snprintf(text, sizeof text,
+                  "the map is for a robot of radius %.3f m, this one's is %.3f m",
+                  kept.robot_radius, radius);
+    return text;
+  }
+  const bool start_fits = kept.serves(start.x, start.y, radius, settings);
+  const Vec2 off = start_fits ? goal : start;
+  const double margin = 0.5 * settings.margin;
+  const double side = kept.cell_size * static_cast<double>(core::KeptMap<>::kSide);
+  std::snprintf(text, sizeof text,
+                "the robot's %s (%.2f, %.2f) is not on the map: it covers x %.2f..%.2f m and "
+                "y %.2f..%.2f m less %.2f m at the edges",
+                start_fits ? "goal" : "start", off.x, off.y, kept.origin_x, kept.origin_x + side,
+                kept.origin_y, kept.origin_y + side, margin);
+  return text;
 }
 
 namespace {

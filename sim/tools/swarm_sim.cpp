@@ -668,6 +668,7 @@ int execute_run(const RunOptions& o, RunReport& report, const RemoteRunHooks* re
         return kExitBadInput;
       }
       context.initial_maps.push_back(std::move(kept));
+      context.initial_map_files.push_back(path);
     }
   }
   if (o.evaluation && !kind->learns) {
@@ -696,6 +697,25 @@ int execute_run(const RunOptions& o, RunReport& report, const RemoteRunHooks* re
   if (!first.error.empty()) {
     std::fprintf(stderr, "swarm_sim: %s\n", first.error.c_str());
     return kExitBadInput;
+  }
+  // A loaded map a robot's first episode would drop (another robot radius,
+  // its start or goal off the map) is bad input, not a silent empty map.
+  // Every seed's first episode is placed as run_unit places it.
+  for (std::size_t k = 0; !context.initial_maps.empty() && k < o.seeds; ++k) {
+    swarm::core::Random placement(derive_seed(o.seed + k, 0, 1));
+    const auto placed = swarm::sim::place_episode_robots(*scenario, context.robots, placement);
+    for (std::size_t i = 0; i < placed.robots.size(); ++i) {
+      const std::size_t m = context.initial_maps.size() == 1 ? 0 : i;
+      const RobotSetup& r = placed.robots[i];
+      const std::string misfit = swarm::sim::saved_map_misfit(*context.initial_maps[m], r.radius,
+                                                              {r.start.x, r.start.y}, r.goal);
+      if (!misfit.empty()) {
+        std::fprintf(stderr, "swarm_sim: --load-map %s: robot %zu (seed %llu): %s\n",
+                     context.initial_map_files[m].c_str(), i,
+                     static_cast<unsigned long long>(o.seed + k), misfit.c_str());
+        return kExitBadInput;
+      }
+    }
   }
 
   const std::filesystem::path out_dir(o.out);

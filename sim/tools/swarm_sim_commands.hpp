@@ -86,7 +86,8 @@ struct RunContext {
   std::string dds_profiles;
   std::vector<std::uint8_t> initial_population;
   std::vector<std::unique_ptr<swarm::core::KeptMap<>>>
-      initial_maps;             // --load-map: one, or one a robot
+      initial_maps;                            // --load-map: one, or one a robot
+  std::vector<std::string> initial_map_files;  // the files they were read from
   std::string populations_dir;  // non-empty: save each robot's population and map at the end
   std::size_t robots = 0;
   std::size_t episodes = 0;

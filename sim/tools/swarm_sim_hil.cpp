@@ -27,6 +27,7 @@
 #include <numbers>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "swarm/core/random.hpp"
@@ -416,6 +417,7 @@ int hil_command(HilOptions h) {
     fleet_settings.dds_profiles_file = std::filesystem::absolute(o.dds_profiles).string();
     fleet_settings.dds_participant_profile = h.participant_profile;
     fleet_settings.initial_population = o.load;
+    fleet_settings.initial_maps = context.initial_map_files;
     fleet_settings.max_restarts = h.max_restarts;
     fleet_settings.attach = h.attach;
     fleet_settings.fifo_priority = h.realtime_priority;
@@ -528,6 +530,21 @@ int hil_command(HilOptions h) {
       return kExitFailure;
     }
     session.monitor = std::move(monitor.monitor);
+    // The first step waits (up to --join-timeout) until the monitor hears
+    // every robot: its record of the swarm then starts with all of them,
+    // even for a run shorter than DDS discovery on a loaded machine.
+    const auto listening = std::chrono::steady_clock::now();
+    while (session.monitor->members().count < context.robots &&
+           std::chrono::steady_clock::now() - listening <
+               std::chrono::duration<double>(h.join_timeout_s)) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      session.monitor->poll();
+    }
+    if (const std::size_t heard = session.monitor->members().count; heard < context.robots)
+      std::fprintf(stderr,
+                   "swarm_sim hil: the swarm monitor heard %zu of %zu robots in %.0f s; the run "
+                   "goes on\n",
+                   heard, context.robots, h.join_timeout_s);
 #endif
     context.remote = session.swarm.get();
     session.started = std::chrono::steady_clock::now();
@@ -740,6 +757,8 @@ CLI::App* add_hil_command(CLI::App& app, HilOptions& hil) {
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   hil_cmd->add_option("--load", hil.run.load, "population file every robot starts from");
+  hil_cmd->add_option("--load-map", hil.run.load_map,
+                      "map file every robot's map starts from, or one a robot (FILE0,FILE1,...)");
   hil_cmd->add_flag("--eval", hil.run.evaluation, "evaluation: exploit only, no learning");
   hil_cmd
       ->add_option("--guidance", hil.run.guidance,

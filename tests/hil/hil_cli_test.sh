@@ -57,9 +57,20 @@ for k in 1 2 3; do
 done
 grep -q '"event":"joined","robot":3' "$tmp/a/hil/swarm.jsonl" || fail "the monitor did not see robot 3 join"
 
-"$sim" run --scenario "$scenarios/static.yaml" --controller xcsgd --episodes 1 --step-limit 50 \
+"$sim" run --scenario "$scenarios/u_trap.yaml" --controller xcsgd --episodes 1 --step-limit 50 \
   --load-map "$tmp/a/populations/seed4_robot0.swmap" --out "$tmp/map_in_sim" --no-progress \
   > /dev/null 2> "$tmp/map_in_sim.err" || fail "the firmware's map does not load in swarm_sim: $(cat "$tmp/map_in_sim.err")"
+
+# 1b. Starting from saved maps, one a robot: each firmware loads its own.
+hil maps --robots 2 --episodes 1 --step-limit 30 \
+  --load-map "$tmp/a/populations/seed4_robot0.swmap,$tmp/a/populations/seed4_robot1.swmap" ||
+  fail "run maps exited $?: $(tail -5 "$tmp/maps.stderr")"
+for k in 1 2; do
+  cells=$(json "$tmp/maps/hil/robot-$k-stats.json" 'd["map_cells_loaded"]')
+  [ "${cells:-0}" -gt 0 ] || fail "robot $k loaded no map cells from --load-map"
+done
+expect_hil_refused "--load-map with 3 maps for 2 robots" "3 maps for 2 robots" --robots 2 --episodes 1 \
+  --load-map "$tmp/a/populations/seed4_robot0.swmap,$tmp/a/populations/seed4_robot1.swmap,$tmp/a/populations/seed4_robot2.swmap"
 
 # 2. Starting from a saved population: the firmware loads it.
 hil b --robots 2 --episodes 1 --step-limit 50 --load "$tmp/a/populations/seed4_robot0.swxcs" --eval \

@@ -118,6 +118,11 @@ maps="$tmp/learn/populations/seed1_robot0.swmap,$tmp/learn/populations/seed1_rob
   fail "--load-map with one map a robot exited $?: $(cat "$tmp/eval_maps.err")"
 expect_bad_input "2 maps for 3 robots" run --scenario "$scenarios/static.yaml" --controller xcsgd --load-map "$map,$map" --out "$tmp/x"
 expect_bad_input "empty name in the list" run --scenario "$scenarios/static.yaml" --controller xcsgd --load-map "$map," --out "$tmp/x"
+# A map a robot's first episode would drop is refused, not run as an empty map.
+sed 's/radius: 0.2,/radius: 0.25,/' "$scenarios/static.yaml" > "$tmp/static_r25.yaml"
+expect_bad_input "robot 0 (seed 1): the map is for a robot of radius 0.200 m, this one's is 0.250 m" run --scenario "$tmp/static_r25.yaml" --controller xcsgd --load-map "$map" --out "$tmp/x"
+sed 's/width: 10.0, height: 10.0/width: 30.0, height: 30.0/; s/goal: \[9.0, 9.0\]/goal: [25.0, 25.0]/' "$scenarios/static.yaml" > "$tmp/static_far.yaml"
+expect_bad_input "robot 0 (seed 1): the robot's goal (25.00, 25.00) is not on the map" run --scenario "$tmp/static_far.yaml" --controller xcsgd --load-map "$map" --out "$tmp/x"
 expect_bad_input "--guidance goal steers without a map" run --scenario "$scenarios/static.yaml" --controller xcsgd --guidance goal --load-map "$map" --out "$tmp/x"
 # Robot i gets the i-th map: given in reverse, each robot's map after one
 # short episode keeps the geometry (header bytes 16-47) of the map it got.

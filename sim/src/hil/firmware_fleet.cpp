@@ -239,6 +239,15 @@ FirmwareFleet::CreateResult FirmwareFleet::create(const FirmwareFleetSettings& s
         return result;
       }
     }
+    if (!settings.initial_maps.empty()) {
+      const std::string& map = settings.initial_maps[settings.initial_maps.size() == 1 ? 0 : i];
+      std::filesystem::copy_file(map, fleet->map_path(i),
+                                 std::filesystem::copy_options::overwrite_existing, code);
+      if (code) {
+        result.error = "cannot copy " + map + " to " + fleet->map_path(i) + ": " + code.message();
+        return result;
+      }
+    }
   }
   result.fleet = std::move(fleet);
   return result;

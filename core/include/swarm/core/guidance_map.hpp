@@ -162,6 +162,7 @@ constexpr bool on_map(double origin_x, double origin_y, double cell, double x, d
 // loop without allocating. Large (4 bytes a cell): allocate it once.
 template <std::size_t Side = 96>
 struct KeptMap {
+  static constexpr std::size_t kSide = Side;
   static constexpr std::size_t kCells = Side * Side;
   bool laid = false;      // false: a map never laid out (nothing to keep)
   double origin_x = 0.0;  // m, world: the corner of cell 0

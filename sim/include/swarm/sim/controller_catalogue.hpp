@@ -62,6 +62,11 @@ std::vector<std::uint8_t> population_of(RobotController& controller);
 // `kept` (validated with their guidance settings); empty, or what is wrong
 // with it (`kept` unchanged then).
 std::string read_saved_map(std::span<const std::uint8_t> bytes, core::KeptMap<>& kept);
+// Why a learning controller's first episode would drop `kept` (read with
+// read_saved_map) for a robot of `radius` m starting at `start` with its
+// goal at `goal`: another robot radius, or the start or the goal off the
+// map or within half the guidance margin of its edge. Empty: it keeps it.
+std::string saved_map_misfit(const core::KeptMap<>& kept, double radius, Vec2 start, Vec2 goal);
 // The saved map of a learning controller (empty for the others, and for
 // one that never started an episode).
 std::vector<std::uint8_t> map_of(RobotController& controller);

@@ -71,6 +71,9 @@ struct FirmwareFleetSettings {
   // config gets dds.security.directory FOLDER/robot-K. Empty: off.
   std::string dds_security_folder;
   std::string initial_population;  // copied to every robot's population file before its first start
+  // Copied to robot i's map file before its first start: one file for every
+  // robot, or one a robot; empty: every robot starts with an empty map.
+  std::vector<std::string> initial_maps;
   std::size_t max_restarts = 3;
   // realtime.fifo_priority (0: SCHED_OTHER); with a priority the firmware
   // also locks its memory (realtime.lock_memory).
