@@ -9,14 +9,17 @@
 # of the robots of training seed S, --train-seed, default 1, on validation
 # seeds 2001-2003) in every robot, exploit only, on new start jitter (seeds
 # 1001...): robot i's map starts from the map robot i saved in training
-# (<scenario>_eval/), and again from an empty map (<scenario>_eval_nomap/). --movers on|off goes to every XCS-GD run (the
-# mover tracker, default off). Uses the `release` build.
+# (<scenario>_eval/), and again from an empty map (<scenario>_eval_nomap/).
+# --movers on|off goes to every XCS-GD run (the mover tracker, default off),
+# --stall-recovery on|off to the validation and evaluation runs (default
+# on). Uses the `release` build.
 #   scripts/paper_experiments.sh [--seeds K] [--episodes E] [--jobs J]
-#                                [--movers on|off] [--train-seed S] [--evaluation-only]
+#                                [--movers on|off] [--stall-recovery on|off]
+#                                [--train-seed S] [--evaluation-only]
 #                                [--out DIR] [scenario ...]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-seeds=10 episodes=300 jobs=2 evaluation_only=0 out=runs/paper movers=off train_seed=1
+seeds=10 episodes=300 jobs=2 evaluation_only=0 out=runs/paper movers=off train_seed=1 stall_recovery=on
 scenarios=()
 while (($#)); do
   case "$1" in
@@ -25,6 +28,7 @@ while (($#)); do
     --jobs) jobs=$2; shift 2 ;;
     --movers) movers=$2; shift 2 ;;
     --train-seed) train_seed=$2; shift 2 ;;
+    --stall-recovery) stall_recovery=$2; shift 2 ;;
     --evaluation-only) evaluation_only=1; shift ;;
     --out) out=$2; shift 2 ;;
     -*) echo "paper_experiments.sh: unknown flag $1" >&2; exit 2 ;;
@@ -69,7 +73,7 @@ for scenario in "${scenarios[@]}"; do
   best="" best_rate=-1
   for population in "$out/${scenario}_train"/populations/seed${train_seed}_robot*.swxcs; do
     rate=$("$sim" run --scenario "$file" --controller xcsgd --load "$population" --eval \
-      --load-map "$maps" --movers "$movers" \
+      --load-map "$maps" --movers "$movers" --stall-recovery "$stall_recovery" \
       --episodes 20 --seeds 3 --seed 2001 --jobs "$jobs" --trace none --no-progress \
       --out "$out/${scenario}_validate" 2>> "$out/$scenario.log" | tail -n 1 |
       python3 -c 'import json, sys; print(json.load(sys.stdin)["success_without_contact_rate"])')
@@ -79,11 +83,11 @@ for scenario in "${scenarios[@]}"; do
     fi
   done
   "$sim" run --scenario "$file" --controller xcsgd --load "$best" --eval --episodes 50 \
-    --load-map "$maps" --movers "$movers" \
+    --load-map "$maps" --movers "$movers" --stall-recovery "$stall_recovery" \
     --seeds "$seeds" --seed 1001 --jobs "$jobs" --trace none --no-progress \
     --out "$out/${scenario}_eval" 2>> "$out/$scenario.log" | tail -n 1
   "$sim" run --scenario "$file" --controller xcsgd --load "$best" --eval --episodes 50 \
-    --movers "$movers" \
+    --movers "$movers" --stall-recovery "$stall_recovery" \
     --seeds "$seeds" --seed 1001 --jobs "$jobs" --trace none --no-progress \
     --out "$out/${scenario}_eval_nomap" 2>> "$out/$scenario.log" | tail -n 1
 done

@@ -68,6 +68,7 @@ learner:
   evade: true              # default true: evade readings that come closer (needs shield)
   guidance: map            # default map: steer by the way through the robot's own map; goal: the goal's bearing
   commit_motion: true      # evaluation: keep a motion the learner would reverse at the next decision (breaks limit cycles)
+  stall_recovery: true     # evaluation, guidance map: no progress for 10 s, move towards the guidance point (breaks forward / back-off cycles)
   evaluation: false        # default false: exploit only, no learning
   share_rules: true        # default true: publish good rules and take in the others'
   sharing:

@@ -745,6 +745,7 @@ void read_learner(const Section& root, LearnerSection& learner, const ControlSec
                           "evade",
                           "guidance",
                           "commit_motion",
+                          "stall_recovery",
                           "movers",
                           "evaluation",
                           "share_rules",
@@ -794,6 +795,8 @@ void read_learner(const Section& root, LearnerSection& learner, const ControlSec
       nav.guidance.enabled = choice(*e, {"map", "goal"}) == "map";
     if (const Entry* e = s->find("commit_motion"))
       nav.commit_motion = boolean(*e);
+    if (const Entry* e = s->find("stall_recovery"))
+      nav.stall_recovery = boolean(*e);
     if (const Entry* e = s->find("movers"))
       nav.movers.enabled = boolean(*e);
     if (const Entry* e = s->find("evaluation"))

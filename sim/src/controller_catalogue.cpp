@@ -73,6 +73,7 @@ std::unique_ptr<RobotController> make_controller(std::string_view name, std::uin
   options.share_rules = context.share_rules;
   options.map_guidance = context.map_guidance;
   options.commit_motion = context.commit_motion;
+  options.stall_recovery = context.stall_recovery;
   options.predict_movers = context.predict_movers;
   options.initial_map = context.initial_map;
   if (name == "xcsgd" || name == "xcs") {

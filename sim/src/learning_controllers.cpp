@@ -1,6 +1,7 @@
 #include "swarm/sim/learning_controllers.hpp"
 
 #include <algorithm>
+#include <cstdlib>
 
 #include "swarm/core/population_codec.hpp"
 #include "swarm/sim/swarm_channel.hpp"
@@ -62,6 +63,7 @@ void NavigationController<N>::start_episode(const Observation& first) {
     settings.xcs.gradient_descent = options_.gradient_descent;
     settings.guidance.enabled = options_.map_guidance;
     settings.commit_motion = options_.commit_motion;
+    settings.stall_recovery = options_.stall_recovery;
     settings.movers.enabled = options_.predict_movers;
     core::learner_parameters<typename N::LearnerParameters>(settings).seed = options_.seed;
     core::RobotControllerOptions core_options;

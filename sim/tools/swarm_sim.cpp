@@ -211,6 +211,7 @@ UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
   controller_context.share_rules = context.share_rules && !context.evaluation;
   controller_context.map_guidance = context.map_guidance;
   controller_context.commit_motion = context.commit_motion;
+  controller_context.stall_recovery = context.stall_recovery;
   controller_context.predict_movers = context.predict_movers;
   controller_context.evaluation = context.evaluation;
   controller_context.initial_population = context.initial_population;
@@ -445,6 +446,7 @@ nlohmann::ordered_json summarise(const RunOptions& o, const Scenario& s, std::si
       {"share", o.share},
       {"guidance", o.guidance},
       {"commit_motion", o.commit_motion},
+      {"stall_recovery", o.stall_recovery},
       {"movers", o.movers},
       {"transport", o.transport},
       {"evaluation", o.evaluation},
@@ -616,6 +618,7 @@ int execute_run(const RunOptions& o, RunReport& report, const RemoteRunHooks* re
   context.share_rules = o.share == "on";
   context.map_guidance = o.guidance == "map";
   context.commit_motion = o.commit_motion == "on";
+  context.stall_recovery = o.stall_recovery == "on";
   context.predict_movers = o.movers == "on";
   context.evaluation = o.evaluation;
   context.dds = o.transport == "dds";
@@ -702,7 +705,8 @@ int execute_run(const RunOptions& o, RunReport& report, const RemoteRunHooks* re
   // its start or goal off the map) is bad input, not a silent empty map.
   // Every seed's first episode is placed as run_unit places it.
   for (std::size_t k = 0; !context.initial_maps.empty() && k < o.seeds; ++k) {
-    swarm::core::Random placement(derive_seed(o.seed + k, 0, 1));
+    const std::uint64_t seed = o.seed + k;
+    swarm::core::Random placement(derive_seed(seed, 0, 1));
     const auto placed = swarm::sim::place_episode_robots(*scenario, context.robots, placement);
     for (std::size_t i = 0; i < placed.robots.size(); ++i) {
       const std::size_t m = context.initial_maps.size() == 1 ? 0 : i;
@@ -711,8 +715,8 @@ int execute_run(const RunOptions& o, RunReport& report, const RemoteRunHooks* re
                                                               {r.start.x, r.start.y}, r.goal);
       if (!misfit.empty()) {
         std::fprintf(stderr, "swarm_sim: --load-map %s: robot %zu (seed %llu): %s\n",
-                     context.initial_map_files[m].c_str(), i,
-                     static_cast<unsigned long long>(o.seed + k), misfit.c_str());
+                     context.initial_map_files[m].c_str(), i, static_cast<unsigned long long>(seed),
+                     misfit.c_str());
         return kExitBadInput;
       }
     }
@@ -868,6 +872,7 @@ struct ExperimentOptions {
   std::string share = "on";
   std::string guidance = "map";
   std::string commit_motion = "on";
+  std::string stall_recovery = "on";
   std::string movers = "off";
   std::string transport = "inprocess";
   std::uint32_t dds_domain = 0;
@@ -1129,6 +1134,7 @@ int experiment_command(const ExperimentOptions& o, const std::string& command_li
     run.share = kind->shares_rules ? o.share : "off";
     run.guidance = o.guidance;
     run.commit_motion = o.commit_motion;
+    run.stall_recovery = o.stall_recovery;
     run.movers = o.movers;
     run.transport = o.transport;
     run.dds_domain = o.dds_domain;
@@ -1300,6 +1306,13 @@ void add_episode_options(CLI::App* command, Options& o) {
       ->add_option("--commit-motion", o.commit_motion,
                    "learning controllers in evaluation (--eval): a motion is not reversed at "
                    "the next decision (left-right on the spot, back-forth: breaks limit cycles)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  command
+      ->add_option("--stall-recovery", o.stall_recovery,
+                   "learning controllers in evaluation (--eval), steering by the map: a robot "
+                   "that came no nearer its goal for 10 s moves towards its guidance point "
+                   "(breaks forward / back-off cycles)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   command

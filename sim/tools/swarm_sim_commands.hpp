@@ -58,6 +58,7 @@ struct RunOptions {
   std::string share = "on";
   std::string guidance = "map";         // map | goal (learning controllers' goal bits)
   std::string commit_motion = "on";     // on | off (evaluation: NavigatorSettings::commit_motion)
+  std::string stall_recovery = "on";    // on | off (evaluation: NavigatorSettings::stall_recovery)
   std::string movers = "off";           // on | off (NavigatorSettings::movers.enabled)
   std::string transport = "inprocess";  // inprocess | dds (rules and estimates over Fast DDS)
   std::uint32_t dds_domain = 0;
@@ -79,6 +80,7 @@ struct RunContext {
   bool share_rules = true;
   bool map_guidance = true;     // --guidance map
   bool commit_motion = true;    // --commit-motion on
+  bool stall_recovery = true;   // --stall-recovery on
   bool predict_movers = false;  // --movers on
   bool evaluation = false;
   bool dds = false;  // --transport dds

@@ -409,6 +409,7 @@ int hil_command(HilOptions h) {
     fleet_settings.evaluation = o.evaluation;
     fleet_settings.map_guidance = o.guidance == "map";
     fleet_settings.commit_motion = o.commit_motion == "on";
+    fleet_settings.stall_recovery = o.stall_recovery == "on";
     fleet_settings.predict_movers = o.movers == "on";
     fleet_settings.share_rules = o.share == "on";
     fleet_settings.dds_domain = o.dds_domain;
@@ -770,6 +771,12 @@ CLI::App* add_hil_command(CLI::App& app, HilOptions& hil) {
       ->add_option(
           "--commit-motion", hil.run.commit_motion,
           "evaluation: a motion is not reversed at the next decision (learner.commit_motion)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  hil_cmd
+      ->add_option("--stall-recovery", hil.run.stall_recovery,
+                   "evaluation, guidance map: a robot that came no nearer its goal for 10 s moves "
+                   "towards its guidance point (learner.stall_recovery)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   hil_cmd

@@ -250,6 +250,7 @@ TEST(XcsNavigator, InEvaluationAMotionIsNotReversedAtTheNextDecision) {
     NavigatorSettings settings = default_navigator_settings();
     settings.xcs.seed = 6;
     settings.commit_motion = commit;
+    settings.stall_recovery = false;  // held in place: it would turn towards the goal
     auto navigator = std::make_unique<Navigator>(settings);
     NavigationObservation o = open_field();
     for (std::size_t k = 0; k < o.rays; ++k)
@@ -294,6 +295,73 @@ TEST(XcsNavigator, InEvaluationAMotionIsNotReversedAtTheNextDecision) {
   EXPECT_GE(shortest_run_before_a_reversal(held), hold + 1);
   (void)turns(true, XcsMode::kExplore, committed);
   EXPECT_EQ(committed, 0U) << "learning: the learner's choice stands";
+}
+
+// Evaluation, guided: a robot that came no nearer its goal for stall_time
+// moves towards its guidance point (here straight to the goal across an
+// open field) with the fastest motion the shield allows, whatever the
+// learner prefers, until it makes progress; while learning, or with
+// stall_recovery off, the learner's choice stands.
+TEST(XcsNavigator, InEvaluationAStalledRobotMovesTowardsItsGuidancePoint) {
+  using Navigator = XcsNavigator<4096>;
+  const NavigatorSettings defaults = default_navigator_settings();
+  struct Run {
+    std::vector<VelocityCommand> stalled;  // the commands from stall_time on
+    std::uint64_t recoveries_when_stalled = 0;
+    std::uint64_t recoveries_after_progress = 0;
+  };
+  const auto run = [&defaults](bool stall_recovery, XcsMode mode, double heading) {
+    NavigatorSettings settings = defaults;
+    settings.xcs.seed = 8;
+    settings.stall_recovery = stall_recovery;
+    settings.commit_motion = false;
+    auto navigator = std::make_unique<Navigator>(settings);
+    NavigationObservation o = open_field();
+    o.heading = heading;
+    navigator->start_episode(o);
+    Run r;
+    // Held in place (the commands are not driven): no progress.
+    for (int k = 0; k < 40; ++k) {
+      o.time += 0.5;
+      const VelocityCommand c = navigator->decide(o, mode);
+      if (o.time >= settings.stall_time)
+        r.stalled.push_back(c);
+    }
+    r.recoveries_when_stalled = navigator->stall_recoveries();
+    // 0.2 m nearer the goal: the learner's choice for the next stall_time.
+    o.x += 0.2;
+    for (int k = 0; k < 18; ++k) {
+      o.time += 0.5;
+      (void)navigator->decide(o, mode);
+    }
+    r.recoveries_after_progress = navigator->stall_recoveries() - r.recoveries_when_stalled;
+    return r;
+  };
+  const VelocityCommand forward =
+      command_for(MotionPrimitive::kForward, defaults.max_speed, defaults.max_turn_rate);
+  const VelocityCommand left =
+      command_for(MotionPrimitive::kTurnLeft, defaults.max_speed, defaults.max_turn_rate);
+  const VelocityCommand right =
+      command_for(MotionPrimitive::kTurnRight, defaults.max_speed, defaults.max_turn_rate);
+  std::uint64_t overrides = 0;
+  // The goal ahead: forward. Behind to the left (heading -100 degrees), or
+  // to the right (+100): the turn on the spot to that side.
+  for (const auto& [heading, want] :
+       {std::pair{0.0, forward}, std::pair{-1.75, left}, std::pair{1.75, right}}) {
+    const Run r = run(true, XcsMode::kExploit, heading);
+    ASSERT_EQ(r.stalled.size(), 21U);
+    for (std::size_t k = 0; k < r.stalled.size(); ++k) {
+      EXPECT_EQ(r.stalled[k].v, want.v) << "heading " << heading << ", decision " << k;
+      EXPECT_EQ(r.stalled[k].omega, want.omega) << "heading " << heading << ", decision " << k;
+    }
+    EXPECT_EQ(r.recoveries_after_progress, 0U) << "heading " << heading;
+    overrides += r.recoveries_when_stalled;
+  }
+  EXPECT_GT(overrides, 0U) << "the learner never chose otherwise: the test shows nothing";
+  for (const double heading : {0.0, -1.75, 1.75}) {
+    EXPECT_EQ(run(false, XcsMode::kExploit, heading).recoveries_when_stalled, 0U);
+    EXPECT_EQ(run(true, XcsMode::kExplore, heading).recoveries_when_stalled, 0U);
+  }
 }
 
 }  // namespace

@@ -100,6 +100,7 @@ learner:
   evade: false
   guidance: goal
   commit_motion: false
+  stall_recovery: false
   movers: true
   evaluation: true
   share_rules: false
@@ -188,6 +189,7 @@ realtime:
   EXPECT_FALSE(nav.evade);
   EXPECT_FALSE(nav.guidance.enabled);
   EXPECT_FALSE(nav.commit_motion);
+  EXPECT_FALSE(nav.stall_recovery);
   EXPECT_TRUE(nav.movers.enabled);
   EXPECT_TRUE(c.learner.evaluation);
   EXPECT_FALSE(c.learner.share_rules);
@@ -260,6 +262,7 @@ TEST(FirmwareConfig, AbsentKeysKeepTheDefaults) {
   EXPECT_DOUBLE_EQ(c.learner.navigator.max_turn_rate, d.safety.motor.max_omega_radps);
   EXPECT_TRUE(c.learner.navigator.guidance.enabled);  // learner.guidance: map
   EXPECT_TRUE(c.learner.navigator.commit_motion);
+  EXPECT_TRUE(c.learner.navigator.stall_recovery);
   EXPECT_FALSE(c.learner.evaluation);
   EXPECT_TRUE(c.learner.share_rules);
   EXPECT_EQ(c.learner.sharing.rules_per_publication, d.learner.sharing.rules_per_publication);

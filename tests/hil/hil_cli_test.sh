@@ -74,13 +74,15 @@ expect_hil_refused "--load-map with 3 maps for 2 robots" "3 maps for 2 robots" -
 
 # 2. Starting from a saved population: the firmware loads it.
 hil b --robots 2 --episodes 1 --step-limit 50 --load "$tmp/a/populations/seed4_robot0.swxcs" --eval \
-  --guidance goal --commit-motion off --movers on || fail "run b exited $?: $(tail -5 "$tmp/b.stderr")"
+  --guidance goal --commit-motion off --stall-recovery off --movers on || fail "run b exited $?: $(tail -5 "$tmp/b.stderr")"
 loaded=$(json "$tmp/b/hil/robot-1-stats.json" 'd["population_loaded"]')
 [ "${loaded:-0}" -gt 0 ] || fail "robot 1 loaded no classifiers from --load"
 [ "$(json "$tmp/b/summary.json" 'd["evaluation"]')" = True ] || fail "--eval not in the summary"
 grep -q "evaluation: true" "$tmp/b/hil/robot-1.yaml" || fail "--eval not in the generated config"
 grep -q "guidance: goal" "$tmp/b/hil/robot-1.yaml" || fail "--guidance not in the generated config"
 grep -q "commit_motion: false" "$tmp/b/hil/robot-1.yaml" || fail "--commit-motion not in the generated config"
+grep -q "stall_recovery: false" "$tmp/b/hil/robot-1.yaml" || fail "--stall-recovery not in the generated config"
+grep -q "stall_recovery: true" "$tmp/a/hil/robot-1.yaml" || fail "the default is not stall_recovery on"
 grep -q "movers: true" "$tmp/b/hil/robot-1.yaml" || fail "--movers on not in the generated config"
 grep -q "movers: false" "$tmp/a/hil/robot-1.yaml" || fail "the default is not movers off"
 [ "$(json "$tmp/b/summary.json" 'd["movers"]')" = on ] || fail "--movers on not in the summary"

@@ -157,6 +157,14 @@ tail -n 1 "$tmp/eval.out" | grep -q '"commit_motion":"on"' || fail "commit_motio
   fail "--commit-motion off exited $?: $(cat "$tmp/eval_free.err")"
 tail -n 1 "$tmp/eval_free.out" | grep -q '"commit_motion":"off"' || fail "--commit-motion off not in the summary"
 expect_bad_input "--commit-motion" run --scenario "$scenarios/static.yaml" --controller xcsgd --commit-motion maybe --out "$tmp/x"
+# --stall-recovery: evaluation moves a stalled robot towards its guidance point (on, the default).
+tail -n 1 "$tmp/eval.out" | grep -q '"stall_recovery":"on"' || fail "stall_recovery on not in the summary"
+"$sim" run --scenario "$scenarios/static.yaml" --controller xcsgd --episodes 1 --step-limit 60 \
+  --load "$tmp/learn/populations/seed1_robot0.swxcs" --eval --stall-recovery off \
+  --out "$tmp/eval_stall_off" --no-progress > "$tmp/eval_stall_off.out" 2> "$tmp/eval_stall_off.err" ||
+  fail "--stall-recovery off exited $?: $(cat "$tmp/eval_stall_off.err")"
+tail -n 1 "$tmp/eval_stall_off.out" | grep -q '"stall_recovery":"off"' || fail "--stall-recovery off not in the summary"
+expect_bad_input "--stall-recovery" run --scenario "$scenarios/static.yaml" --controller xcsgd --stall-recovery maybe --out "$tmp/x"
 
 expect_bad_input "has no population file format" run --scenario "$scenarios/static.yaml" --controller qlearn --load "$tmp/learn/populations/seed1_robot0.swxcs" --out "$tmp/x"
 

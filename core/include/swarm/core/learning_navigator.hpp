@@ -74,6 +74,21 @@ struct NavigatorSettings {
   // exploration breaks it). Off: the learner's choice as it is.
   bool commit_motion = true;
   std::uint32_t commit_decisions = 2;
+  // Exploit mode without learning, guided: a robot that has not come
+  // `stall_progress` m nearer its goal for `stall_time` s moves towards its
+  // guidance point instead of the learner's choice, with the fastest motion
+  // the shield allows: ahead (sector 0) forward or slow forward, in sector
+  // 1 or 7 the forward arc to that side or the turn on the spot, elsewhere
+  // the turn on the spot towards it; until it makes that progress. A
+  // population that learned to back off, or to drive away from the way, in
+  // a situation it meets in evaluation otherwise holds an exploit-only robot
+  // in a forward / back-off cycle for the rest of the episode (seen in a
+  // gap between two obstacles that the way leads through and only slow
+  // forward may drive; measured in the README, session 15). Off: the
+  // learner's choice.
+  bool stall_recovery = true;
+  double stall_time = 10.0;     // s
+  double stall_progress = 0.1;  // m
 };
 
 // The settings the navigator works with: the defaults tuned for navigation
@@ -174,6 +189,8 @@ class LearningNavigator {
     pending_ = false;
     acted_this_episode_ = false;
     commits_in_a_row_ = 0;
+    stall_best_ = std::hypot(first.goal_x - first.x, first.goal_y - first.y);
+    stall_since_ = first.time;
     learner_.set_explore_probability(explore_probability());
   }
 
@@ -198,6 +215,10 @@ class LearningNavigator {
     }
     EncodedSituation situation =
         encode_situation(now, escape_, settings_.encoding, way ? &*way : nullptr);
+    if (situation.distance_to_goal < stall_best_ - settings_.stall_progress) {
+      stall_best_ = situation.distance_to_goal;
+      stall_since_ = now.time;
+    }
     if (pending_) {
       last_outcome_ =
           decision_reward(previous_, previous_pose_, situation, now, previous_escaping_,
@@ -237,6 +258,14 @@ class LearningNavigator {
       ++commits_in_a_row_;
     } else {
       commits_in_a_row_ = 0;
+    }
+    if (way && mode == XcsMode::kExploit && !learns_in_exploit() && settings_.stall_recovery &&
+        now.time - stall_since_ >= settings_.stall_time) {
+      const int toward = toward_guidance(situation.goal_sector, *way, now, allowed);
+      if (toward >= 0 && toward != action) {
+        action = toward;
+        ++stall_recoveries_;
+      }
     }
     acted_this_episode_ = true;
     previous_ = situation;
@@ -284,6 +313,9 @@ class LearningNavigator {
   MotionPrimitive last_action() const noexcept { return last_action_; }
   // Decisions at which commit_motion kept a motion the learner would have reversed.
   std::uint64_t committed_motions() const noexcept { return committed_motions_; }
+  // Decisions at which stall_recovery moved the robot towards its guidance point instead of the
+  // learner's choice.
+  std::uint64_t stall_recoveries() const noexcept { return stall_recoveries_; }
   DecisionOutcome last_outcome() const noexcept { return last_outcome_; }
   // The situation of the last decision (its nearest reading is fit1's d).
   const EncodedSituation& last_situation() const noexcept { return previous_; }
@@ -307,6 +339,29 @@ class LearningNavigator {
                               settings_.decision_period, settings_.movers);
     mover_masked_ = evasive & ~clear;
     return clear;
+  }
+  // stall_recovery's motion: towards the guidance point (in `sector` of the
+  // robot), the fastest the shield allows; -1 when it allows none of them.
+  static int toward_guidance(std::size_t sector, const GuidancePoint& way,
+                             const NavigationObservation& now, std::uint64_t allowed) noexcept {
+    using enum MotionPrimitive;
+    const auto ok = [allowed](MotionPrimitive p) {
+      return ((allowed >> static_cast<unsigned>(p)) & 1U) != 0;
+    };
+    std::array<MotionPrimitive, 2> choices{kForward, kSlowForward};
+    if (sector == 1) {
+      choices = {kForwardLeft, kTurnLeft};
+    } else if (sector == kNavigationSectors - 1) {
+      choices = {kForwardRight, kTurnRight};
+    } else if (sector != 0) {
+      const double bearing = wrap_to_pi(std::atan2(way.y - now.y, way.x - now.x) - now.heading);
+      choices.fill(bearing >= 0.0 ? kTurnLeft : kTurnRight);
+    }
+    for (const MotionPrimitive p : choices) {
+      if (ok(p))
+        return static_cast<int>(p);
+    }
+    return -1;
   }
   static bool reverses(MotionPrimitive before, MotionPrimitive now) noexcept {
     using enum MotionPrimitive;
@@ -339,6 +394,9 @@ class LearningNavigator {
   bool acted_this_episode_ = false;
   std::uint32_t commits_in_a_row_ = 0;
   std::uint64_t committed_motions_ = 0;
+  double stall_best_ = 0.0;   // m: the nearest the robot came to its goal this episode
+  double stall_since_ = 0.0;  // s: when it last came stall_progress nearer
+  std::uint64_t stall_recoveries_ = 0;
   DecisionOutcome last_outcome_{};
   std::size_t episodes_ = 0;
 };

@@ -123,6 +123,9 @@ struct LearnerSection {
   // core/guidance_map.hpp; the default) or goal (the goal's bearing);
   // learner.commit_motion (evaluation: a motion is not reversed at the next
   // decision, NavigatorSettings::commit_motion; default true);
+  // learner.stall_recovery (evaluation, guidance map: a robot that came no
+  // nearer its goal for 10 s moves towards its guidance point,
+  // NavigatorSettings::stall_recovery; default true);
   // learner.movers (track moving obstacles and robots and mask the motions
   // that would meet one, NavigatorSettings::movers; default false).
   // decision_period_s is (0, 60] and at least one control period.

@@ -40,6 +40,9 @@ struct ControllerContext {
   // Evaluation: a motion is not reversed at the next decision (core
   // NavigatorSettings::commit_motion).
   bool commit_motion = true;
+  // Evaluation, guided: a robot that makes no progress for 10 s moves
+  // towards its guidance point (core NavigatorSettings::stall_recovery).
+  bool stall_recovery = true;
   // Learning kinds: track movers and mask the motions that would meet one
   // (core NavigatorSettings::movers).
   bool predict_movers = false;

@@ -32,6 +32,7 @@ struct LearningControllerOptions {
   bool share_rules = true;        // XCS learners: publish and take rules on the board
   bool map_guidance = true;       // steer by the robot's own map (core/guidance_map.hpp)
   bool commit_motion = true;      // exploit only: NavigatorSettings::commit_motion
+  bool stall_recovery = true;     // exploit only: NavigatorSettings::stall_recovery
   bool predict_movers = false;    // NavigatorSettings::movers.enabled
   std::span<const std::uint8_t> initial_population;  // XCS learners: a saved population
   const core::KeptMap<>* initial_map = nullptr;      // a saved map (read_saved_map); null: empty

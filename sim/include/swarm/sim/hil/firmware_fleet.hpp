@@ -60,6 +60,7 @@ struct FirmwareFleetSettings {
   bool evaluation = false;
   bool map_guidance = true;     // learner.guidance: map (false: goal)
   bool commit_motion = true;    // learner.commit_motion
+  bool stall_recovery = true;   // learner.stall_recovery
   bool predict_movers = false;  // learner.movers (swarm_sim run --movers)
   bool share_rules = true;
   bool dds = true;
