@@ -348,6 +348,8 @@ void ControlLoop::step(std::int64_t now_ns) noexcept {
       const std::uint64_t before = controller_->decisions();
       last_command_ = controller_->step(o).command;
       counters_.decisions += controller_->decisions() - before;
+      counters_.committed_motions = controller_->navigator().committed_motions();
+      counters_.stall_recoveries = controller_->navigator().stall_recoveries();
       status_ = LoopStatus::kDriving;
     }
     write_frame(motor_.command(last_command_.v, last_command_.omega, now_ns), true);

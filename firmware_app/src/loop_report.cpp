@@ -55,6 +55,8 @@ std::string loop_statistics_json(const ControlLoop& loop, const RunFacts& facts)
       {"wakeup_latency", histogram_json(loop.wakeup_latency())},
       {"step_time", histogram_json(loop.step_time())},
       {"decisions", c.decisions},
+      {"committed_motions", c.committed_motions},
+      {"stall_recoveries", c.stall_recoveries},
       {"status", status_name(loop.status())},
       {"fault_steps", faults},
       {"fault_entries", c.fault_entries},

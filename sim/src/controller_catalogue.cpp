@@ -150,6 +150,32 @@ std::optional<std::vector<std::uint8_t>> map_if(RobotController& controller) {
 }
 }  // namespace
 
+namespace {
+template <class Controller>
+std::optional<NavigatorCounts> counts_if(RobotController& controller) {
+  auto* learning = dynamic_cast<Controller*>(&controller);
+  if (learning == nullptr)
+    return std::nullopt;
+  NavigatorCounts counts;
+  counts.decisions = learning->decisions();
+  if (const auto* navigator = learning->navigator(); navigator != nullptr) {
+    counts.committed_motions = navigator->committed_motions();
+    counts.stall_recoveries = navigator->stall_recoveries();
+  }
+  return counts;
+}
+}  // namespace
+
+NavigatorCounts navigator_counts_of(RobotController& controller) {
+  if (auto counts = counts_if<XcsNavigationController>(controller))
+    return *counts;
+  if (auto counts = counts_if<StrengthLcsNavigationController>(controller))
+    return *counts;
+  if (auto counts = counts_if<QLearningNavigationController>(controller))
+    return *counts;
+  return {};
+}
+
 std::vector<std::uint8_t> map_of(RobotController& controller) {
   if (auto bytes = map_if<XcsNavigationController>(controller))
     return *bytes;

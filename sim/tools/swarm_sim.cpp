@@ -159,6 +159,7 @@ class ShortestPathCache {
 
 struct UnitOutput {
   std::vector<EpisodeRow> rows;
+  swarm::sim::NavigatorCounts counts;  // summed over the unit's robots
   std::string episodes_csv;
   std::string trajectories_csv;
   std::string error;
@@ -313,6 +314,12 @@ UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
       csv += '\n';
     }
     episodes_done.fetch_add(1, std::memory_order_relaxed);
+  }
+  for (const auto& controller : owned) {
+    const swarm::sim::NavigatorCounts c = swarm::sim::navigator_counts_of(*controller);
+    out.counts.decisions += c.decisions;
+    out.counts.committed_motions += c.committed_motions;
+    out.counts.stall_recoveries += c.stall_recoveries;
   }
   if (!context.populations_dir.empty()) {
     // Each robot's population (XCS kinds) and map (learning kinds, what a
@@ -778,6 +785,7 @@ int execute_run(const RunOptions& o, RunReport& report, const RemoteRunHooks* re
 
   swarm::tools::TerminalProgressBar progress(o.progress, o.episodes * o.seeds);
   std::vector<EpisodeRow> rows;
+  swarm::sim::NavigatorCounts counts;
   std::string error;
   for (std::size_t u = 0; u < units.size(); ++u) {
     UnitOutput output;
@@ -795,6 +803,9 @@ int execute_run(const RunOptions& o, RunReport& report, const RemoteRunHooks* re
     episodes_csv << output.episodes_csv;
     trajectories_csv << output.trajectories_csv;
     rows.insert(rows.end(), output.rows.begin(), output.rows.end());
+    counts.decisions += output.counts.decisions;
+    counts.committed_motions += output.counts.committed_motions;
+    counts.stall_recoveries += output.counts.stall_recoveries;
     progress.update(episodes_done.load(std::memory_order_relaxed));
   }
   for (auto& worker : workers)
@@ -824,6 +835,13 @@ int execute_run(const RunOptions& o, RunReport& report, const RemoteRunHooks* re
     ran.episodes = rows.size() / context.robots;
   nlohmann::ordered_json summary =
       summarise(ran, *scenario, context.robots, step_limit, rows, wall_s);
+  if (remote == nullptr) {
+    // The learning robots' decisions, and those evaluation's reflexes took
+    // over from the learner (0 while learning). HIL: the firmwares' stats.
+    summary["decisions"] = counts.decisions;
+    summary["committed_motions"] = counts.committed_motions;
+    summary["stall_recoveries"] = counts.stall_recoveries;
+  }
   if (remote != nullptr)
     summary["hil"] = std::move(remote_report);
   std::string write_error;

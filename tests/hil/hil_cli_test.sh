@@ -82,6 +82,8 @@ grep -q "evaluation: true" "$tmp/b/hil/robot-1.yaml" || fail "--eval not in the 
 grep -q "guidance: goal" "$tmp/b/hil/robot-1.yaml" || fail "--guidance not in the generated config"
 grep -q "commit_motion: false" "$tmp/b/hil/robot-1.yaml" || fail "--commit-motion not in the generated config"
 grep -q "stall_recovery: false" "$tmp/b/hil/robot-1.yaml" || fail "--stall-recovery not in the generated config"
+[ "$(json "$tmp/b/hil/robot-1-stats.json" 'd["stall_recoveries"]')" = 0 ] ||
+  fail "robot 1's stall recovery acted with --stall-recovery off (or its stats lack stall_recoveries)"
 grep -q "stall_recovery: true" "$tmp/a/hil/robot-1.yaml" || fail "the default is not stall_recovery on"
 grep -q "movers: true" "$tmp/b/hil/robot-1.yaml" || fail "--movers on not in the generated config"
 grep -q "movers: false" "$tmp/a/hil/robot-1.yaml" || fail "the default is not movers off"

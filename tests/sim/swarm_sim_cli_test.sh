@@ -164,6 +164,8 @@ tail -n 1 "$tmp/eval.out" | grep -q '"stall_recovery":"on"' || fail "stall_recov
   --out "$tmp/eval_stall_off" --no-progress > "$tmp/eval_stall_off.out" 2> "$tmp/eval_stall_off.err" ||
   fail "--stall-recovery off exited $?: $(cat "$tmp/eval_stall_off.err")"
 tail -n 1 "$tmp/eval_stall_off.out" | grep -q '"stall_recovery":"off"' || fail "--stall-recovery off not in the summary"
+tail -n 1 "$tmp/eval_stall_off.out" | grep -Eq '"stall_recoveries":0[,}]' || fail "stall recovery acted with --stall-recovery off"
+tail -n 1 "$tmp/eval_stall_off.out" | grep -Eq '"decisions":[1-9][0-9]*,' || fail "no decisions counted in the summary"
 expect_bad_input "--stall-recovery" run --scenario "$scenarios/static.yaml" --controller xcsgd --stall-recovery maybe --out "$tmp/x"
 
 expect_bad_input "has no population file format" run --scenario "$scenarios/static.yaml" --controller qlearn --load "$tmp/learn/populations/seed1_robot0.swxcs" --out "$tmp/x"

@@ -97,6 +97,10 @@ class StatePublisher {
 struct LoopCounters {
   std::uint64_t steps = 0;
   std::uint64_t decisions = 0;
+  // Evaluation: decisions at which commit_motion or stall_recovery chose
+  // instead of the learner (core NavigatorSettings).
+  std::uint64_t committed_motions = 0;
+  std::uint64_t stall_recoveries = 0;
   std::uint64_t frames_read = 0;
   std::uint64_t sync_frames = 0;
   std::uint64_t sync_missed = 0;            // ticks skipped by the plant's SYNC sequence

@@ -73,6 +73,15 @@ std::string saved_map_misfit(const core::KeptMap<>& kept, double radius, Vec2 st
 // The saved map of a learning controller (empty for the others, and for
 // one that never started an episode).
 std::vector<std::uint8_t> map_of(RobotController& controller);
+// A learning controller's decisions, and those at which evaluation's
+// commit_motion or stall_recovery chose instead of the learner (core
+// NavigatorSettings); all 0 for the other kinds.
+struct NavigatorCounts {
+  std::uint64_t decisions = 0;
+  std::uint64_t committed_motions = 0;
+  std::uint64_t stall_recoveries = 0;
+};
+NavigatorCounts navigator_counts_of(RobotController& controller);
 
 std::span<const ControllerKind> controller_kinds() noexcept;
 const ControllerKind* find_controller_kind(std::string_view name) noexcept;

@@ -72,6 +72,8 @@ class NavigationController final : public RobotController {
 
   // Null before the first episode.
   Navigator* navigator() noexcept { return core_ ? &core_->navigator() : nullptr; }
+  // Decisions the robot took (0 before the first episode).
+  std::uint64_t decisions() const noexcept { return core_ ? core_->decisions() : 0; }
   // fit3 (eq. 15) at the last decision.
   double feasibility() const noexcept { return core_ ? core_->feasibility() : 1.0; }
 
