@@ -139,51 +139,45 @@ std::string saved_map_misfit(const core::KeptMap<>& kept, double radius, Vec2 st
 }
 
 namespace {
-template <class Controller>
-std::optional<std::vector<std::uint8_t>> map_if(RobotController& controller) {
-  auto* learning = dynamic_cast<Controller*>(&controller);
-  if (learning == nullptr)
-    return std::nullopt;
-  if (learning->navigator() == nullptr || !learning->navigator()->guidance_map().laid())
-    return std::vector<std::uint8_t>{};
-  return core::save_map(learning->navigator()->guidance_map());
-}
-}  // namespace
-
-namespace {
-template <class Controller>
-std::optional<NavigatorCounts> counts_if(RobotController& controller) {
-  auto* learning = dynamic_cast<Controller*>(&controller);
-  if (learning == nullptr)
-    return std::nullopt;
-  NavigatorCounts counts;
-  counts.decisions = learning->decisions();
-  if (const auto* navigator = learning->navigator(); navigator != nullptr) {
-    counts.committed_motions = navigator->committed_motions();
-    counts.stall_recoveries = navigator->stall_recoveries();
-  }
-  return counts;
+// `visit(c)` when `controller` is one of the learning kinds (c: it as its
+// own type); `otherwise` for the other kinds.
+template <class Result, class Visit>
+Result visit_learning(RobotController& controller, Visit visit, Result otherwise) {
+  if (auto* c = dynamic_cast<XcsNavigationController*>(&controller))
+    return visit(*c);
+  if (auto* c = dynamic_cast<StrengthLcsNavigationController*>(&controller))
+    return visit(*c);
+  if (auto* c = dynamic_cast<QLearningNavigationController*>(&controller))
+    return visit(*c);
+  return otherwise;
 }
 }  // namespace
 
 NavigatorCounts navigator_counts_of(RobotController& controller) {
-  if (auto counts = counts_if<XcsNavigationController>(controller))
-    return *counts;
-  if (auto counts = counts_if<StrengthLcsNavigationController>(controller))
-    return *counts;
-  if (auto counts = counts_if<QLearningNavigationController>(controller))
-    return *counts;
-  return {};
+  return visit_learning(
+      controller,
+      [](auto& learning) {
+        NavigatorCounts counts;
+        counts.decisions = learning.decisions();
+        if (const auto* navigator = learning.navigator(); navigator != nullptr) {
+          counts.committed_motions = navigator->committed_motions();
+          counts.stall_recoveries = navigator->stall_recoveries();
+        }
+        return counts;
+      },
+      NavigatorCounts{});
 }
 
 std::vector<std::uint8_t> map_of(RobotController& controller) {
-  if (auto bytes = map_if<XcsNavigationController>(controller))
-    return *bytes;
-  if (auto bytes = map_if<StrengthLcsNavigationController>(controller))
-    return *bytes;
-  if (auto bytes = map_if<QLearningNavigationController>(controller))
-    return *bytes;
-  return {};
+  return visit_learning(
+      controller,
+      [](auto& learning) {
+        const auto* navigator = learning.navigator();
+        if (navigator == nullptr || !navigator->guidance_map().laid())
+          return std::vector<std::uint8_t>{};
+        return core::save_map(navigator->guidance_map());
+      },
+      std::vector<std::uint8_t>{});
 }
 
 std::vector<std::uint8_t> population_of(RobotController& controller) {

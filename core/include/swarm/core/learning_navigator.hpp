@@ -249,12 +249,13 @@ class LearningNavigator {
     }
     learner_.set_action_mask(allowed);
     int action = learner_.decide(situation.input, mode);
+    bool committed = false;
     if (mode == XcsMode::kExploit && !learns_in_exploit() && settings_.commit_motion &&
         acted_this_episode_ && commits_in_a_row_ < settings_.commit_decisions &&
         reverses(last_action_, static_cast<MotionPrimitive>(action)) &&
         ((allowed >> static_cast<unsigned>(last_action_)) & 1U) != 0) {
       action = static_cast<int>(last_action_);
-      ++committed_motions_;
+      committed = true;
       ++commits_in_a_row_;
     } else {
       commits_in_a_row_ = 0;
@@ -267,6 +268,9 @@ class LearningNavigator {
         ++stall_recoveries_;
       }
     }
+    // Counted as commit_motion's only when stall recovery left its motion.
+    if (committed && action == static_cast<int>(last_action_))
+      ++committed_motions_;
     acted_this_episode_ = true;
     previous_ = situation;
     previous_pose_ = now;
@@ -311,7 +315,8 @@ class LearningNavigator {
   // For loading a saved map (map_codec.hpp) before an episode starts.
   GuidanceMap<>& guidance_map() noexcept { return map_; }
   MotionPrimitive last_action() const noexcept { return last_action_; }
-  // Decisions at which commit_motion kept a motion the learner would have reversed.
+  // Decisions at which commit_motion kept a motion the learner would have
+  // reversed (and stall_recovery did not move the robot otherwise).
   std::uint64_t committed_motions() const noexcept { return committed_motions_; }
   // Decisions at which stall_recovery moved the robot towards its guidance point instead of the
   // learner's choice.
