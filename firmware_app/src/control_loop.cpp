@@ -527,12 +527,11 @@ void ControlLoop::take_requested_snapshot() noexcept {
   if (!snapshot_state_.compare_exchange_strong(expected, kSnapshotCapturing,
                                                std::memory_order_acquire))
     return;
-  snapshot_->capture(controller_->navigator().learner());
-  controller_->navigator().guidance_map().keep_into(*map_snapshot_);
-  ++counters_.snapshots;
-  snapshot_state_.store(kSnapshotReady, std::memory_order_release);
+  capture_snapshot_now();
 }
 
+// The population and the map, then kSnapshotReady (the supervisor may read
+// them from then on).
 void ControlLoop::capture_snapshot_now() noexcept {
   snapshot_->capture(controller_->navigator().learner());
   controller_->navigator().guidance_map().keep_into(*map_snapshot_);

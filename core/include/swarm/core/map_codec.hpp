@@ -96,19 +96,11 @@ MapLoadResult read_map(KeptMap<Side>& kept, std::span<const std::uint8_t> bytes,
     result.error = std::move(message);
     return result;
   };
-  if (bytes.size() < kMapHeaderBytes + 4) {
-    return fail("truncated: " + std::to_string(bytes.size()) + " bytes, a map needs at least " +
-                std::to_string(kMapHeaderBytes + 4));
-  }
-  if (std::memcmp(bytes.data(), kMapMagic, sizeof kMapMagic) != 0)
-    return fail("not a map file (bad magic)");
   detail::ByteReader in(bytes);
-  in.skip(sizeof kMapMagic);
-  const std::uint16_t version = in.u16();
-  if (version != kMapFormatVersion) {
-    return fail("unsupported format version " + std::to_string(version) + " (this build reads " +
-                std::to_string(kMapFormatVersion) + ")");
-  }
+  if (std::string why = detail::check_file_opening(bytes, kMapHeaderBytes + 4, kMapMagic,
+                                                   kMapFormatVersion, "map", in);
+      !why.empty())
+    return fail(std::move(why));
   const std::uint16_t side = in.u16();
   if (side != Side) {
     return fail("map size differs: the file has " + std::to_string(side) + " x " +

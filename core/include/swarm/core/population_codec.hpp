@@ -81,6 +81,28 @@ class ByteReader {
   std::size_t offset_ = 0;
 };
 
+// The opening the file formats here share: at least `minimum` bytes, an
+// 8-byte magic, then the format version (u16). Empty when the buffer opens
+// as a `what` file of `version` (`in` is then just after the version);
+// otherwise why not.
+inline std::string check_file_opening(std::span<const std::uint8_t> bytes, std::size_t minimum,
+                                      const char (&magic)[8], std::uint16_t version,
+                                      const char* what, ByteReader& in) {
+  if (bytes.size() < minimum) {
+    return "truncated: " + std::to_string(bytes.size()) + " bytes, a " + what + " needs at least " +
+           std::to_string(minimum);
+  }
+  if (std::memcmp(bytes.data(), magic, sizeof magic) != 0)
+    return std::string("not a ") + what + " file (bad magic)";
+  in.skip(sizeof magic);
+  const std::uint16_t found = in.u16();
+  if (found != version) {
+    return "unsupported format version " + std::to_string(found) + " (this build reads " +
+           std::to_string(version) + ")";
+  }
+  return {};
+}
+
 }  // namespace detail
 
 // Bytes of one record for a learner type.
@@ -153,21 +175,12 @@ PopulationLoadResult load_population(Learner& learner, std::span<const std::uint
     result.error = std::move(message);
     return result;
   };
-  if (bytes.size() < kPopulationHeaderBytes + 4) {
-    return fail("truncated: " + std::to_string(bytes.size()) +
-                " bytes, a population needs at least " +
-                std::to_string(kPopulationHeaderBytes + 4));
-  }
-  if (std::memcmp(bytes.data(), kPopulationMagic, sizeof kPopulationMagic) != 0) {
-    return fail("not a population file (bad magic)");
-  }
   detail::ByteReader in(bytes);
-  in.skip(sizeof kPopulationMagic);
-  const std::uint16_t version = in.u16();
-  if (version != kPopulationFormatVersion) {
-    return fail("unsupported format version " + std::to_string(version) + " (this build reads " +
-                std::to_string(kPopulationFormatVersion) + ")");
-  }
+  if (std::string why =
+          detail::check_file_opening(bytes, kPopulationHeaderBytes + 4, kPopulationMagic,
+                                     kPopulationFormatVersion, "population", in);
+      !why.empty())
+    return fail(std::move(why));
   const std::uint16_t file_words = in.u16();
   const std::uint16_t length = in.u16();
   const std::uint16_t actions = in.u16();
