@@ -39,8 +39,10 @@ void BM_WorldStep(benchmark::State& state) {
   }
   std::vector<RobotSetup> robots(robots_count);
   for (std::size_t i = 0; i < robots_count; ++i) {
-    robots[i].start = {0.5 + 0.6 * static_cast<double>(i % 6),
-                       0.5 + 0.6 * static_cast<double>(i / 6), 0.0, 0.0, 0.0};
+    const std::size_t column = i % 6;
+    const std::size_t row = i / 6;  // six robots to a row
+    robots[i].start = {0.5 + 0.6 * static_cast<double>(column),
+                       0.5 + 0.6 * static_cast<double>(row), 0.0, 0.0, 0.0};
     robots[i].goal = {18.0, 6.0};
     robots[i].radius = 0.15;
   }

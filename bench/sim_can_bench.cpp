@@ -275,7 +275,7 @@ Percentiles run_pipe_baseline(std::size_t readers, std::size_t frames, double ra
     ::close(data[0]);
     write_ends.push_back(data[1]);
   }
-  const std::int64_t period = static_cast<std::int64_t>(1e9 / rate_hz);
+  const auto period = static_cast<std::int64_t>(1e9 / rate_hz);
   const std::int64_t start = clock_ns(CLOCK_MONOTONIC);
   for (std::size_t i = 0; i < frames; ++i) {
     sleep_until(start + static_cast<std::int64_t>(i) * period);

@@ -7,6 +7,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <set>
 #include <string>
@@ -128,7 +129,8 @@ TEST(XcsParameters, ValidateNamesTheBadField) {
       {"mu", [](XcsParameters& p) { p.mu = -0.5; }},
       {"delta", [](XcsParameters& p) { p.delta = 1.5; }},
       {"p_hash", [](XcsParameters& p) { p.p_hash = 1.2; }},
-      {"p_initial", [](XcsParameters& p) { p.p_initial = INFINITY; }},
+      {"p_initial",
+       [](XcsParameters& p) { p.p_initial = std::numeric_limits<double>::infinity(); }},
       {"epsilon_initial", [](XcsParameters& p) { p.epsilon_initial = -1.0; }},
       {"fitness_initial", [](XcsParameters& p) { p.fitness_initial = 0.0; }},
       {"p_explr", [](XcsParameters& p) { p.p_explr = 1.1; }},

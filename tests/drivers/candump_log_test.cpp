@@ -2,13 +2,13 @@
 
 #include <gtest/gtest.h>
 #include <linux/can/error.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <array>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -337,7 +337,7 @@ TEST(CandumpReader, ReadsTheCanUtilsFixture) {
   std::vector<CandumpReader::Record> records;
   std::vector<std::string> interfaces;
   CandumpReader::Record record;
-  CandumpReadStatus status;
+  CandumpReadStatus status = CandumpReadStatus::kFrame;
   while ((status = reader.next(record)) == CandumpReadStatus::kFrame) {
     records.push_back(record);
     interfaces.emplace_back(record.interface);

@@ -272,7 +272,7 @@ TEST(MotorDriver, AllocatesNothingInSteadyState) {
   double speed_sum = 0.0;
   const long before = swarm::testing::heap_operations();
   for (int step = 0; step < 5000; ++step) {
-    const std::int64_t now_ns = step * 20 * kMs;
+    const std::int64_t now_ns = std::int64_t{step} * 20 * kMs;
     const double target = step % 200 < 100 ? 0.8 : -0.8;
     const can_frame frame = step % 1000 == 999 ? driver.safe_stop(now_ns)
                                                : driver.command(target, 0.5 * target, now_ns);

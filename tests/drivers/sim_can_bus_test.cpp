@@ -118,7 +118,7 @@ TEST_F(SimCanBusTest, AllNodesSeeOneGlobalOrder) {
   other.join();
   std::vector<std::vector<ReceivedFrame>> seen;
   for (auto* port : {a.get(), b.get(), c.get()})
-    seen.push_back(read_frames(*port, 2 * kFrames));
+    seen.push_back(read_frames(*port, std::size_t{2} * kFrames));
   for (const auto& frames : seen) {
     ASSERT_EQ(frames.size(), 2U * kFrames);
     // Each writer's frames arrive in the order written.

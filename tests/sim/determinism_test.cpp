@@ -4,8 +4,9 @@
 // exactly what testing every robot and obstacle sees.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
-#include <cstring>
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -52,9 +53,9 @@ bool same_bytes(const std::vector<TracePoint>& a, const std::vector<TracePoint>&
     return false;
   for (std::size_t i = 0; i < a.size(); ++i) {
     if (a[i].step != b[i].step || a[i].robot != b[i].robot ||
-        std::memcmp(&a[i].x, &b[i].x, sizeof(double)) != 0 ||
-        std::memcmp(&a[i].y, &b[i].y, sizeof(double)) != 0 ||
-        std::memcmp(&a[i].theta, &b[i].theta, sizeof(double)) != 0)
+        std::bit_cast<std::uint64_t>(a[i].x) != std::bit_cast<std::uint64_t>(b[i].x) ||
+        std::bit_cast<std::uint64_t>(a[i].y) != std::bit_cast<std::uint64_t>(b[i].y) ||
+        std::bit_cast<std::uint64_t>(a[i].theta) != std::bit_cast<std::uint64_t>(b[i].theta))
       return false;
   }
   return true;

@@ -12,7 +12,6 @@
 #include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <poll.h>
-#include <signal.h>
 #include <spawn.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
@@ -21,6 +20,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -145,6 +145,7 @@ class ChildProcess {
       return;
     }
     std::vector<char*> args;
+    args.reserve(argv.size() + 1);
     for (const std::string& arg : argv) {
       args.push_back(const_cast<char*>(arg.c_str()));
     }
@@ -272,7 +273,7 @@ class ScopedNamespace {
 };
 
 // A receiver running in a namespace, started and listening.
-std::unique_ptr<ChildProcess> listen(std::vector<std::string> command_in_namespace) {
+std::unique_ptr<ChildProcess> listen(const std::vector<std::string>& command_in_namespace) {
   auto receiver = std::make_unique<ChildProcess>(command_in_namespace);
   const auto first = receiver->read_line(10s);
   EXPECT_EQ(first.value_or("(no output)"), kListening);
@@ -281,7 +282,7 @@ std::unique_ptr<ChildProcess> listen(std::vector<std::string> command_in_namespa
 
 // What the receiver printed after the sender ran: "received from ..." or "nothing".
 std::string outcome_of(ChildProcess& receiver) {
-  const std::string line = receiver.read_line(10s).value_or("(no output)");
+  std::string line = receiver.read_line(10s).value_or("(no output)");
   receiver.wait(5s);
   return line;
 }

@@ -660,7 +660,8 @@ TEST(Scenario, BoundsTheWorkOfIndexingTheObstacles) {
   for (int k = 0; k < 500; ++k) {
     const std::string x = std::to_string(10 + (k % 25) * 15);
     const std::string y = std::to_string(10 + (k / 25) * 15);
-    small += "  - rectangle: {min: [" + x + ", " + y + "], max: [" + x + ".5, " + y + ".5]}\n";
+    small.append("  - rectangle: {min: [").append(x).append(", ").append(y);
+    small.append("], max: [").append(x).append(".5, ").append(y).append(".5]}\n");
   }
   const auto many = parse_scenario(small + robots, "small.yaml");
   ASSERT_TRUE(many.scenario.has_value()) << many.error;

@@ -3,13 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <numbers>
 #include <vector>
 
 namespace swarm::sim {
 namespace {
-
-constexpr double kPi = std::numbers::pi;
 
 RobotSetup robot_at(double x, double y, double theta, Vec2 goal) {
   RobotSetup r;

@@ -6,11 +6,11 @@
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <poll.h>
-#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
 #include <map>
 #include <optional>
 #include <regex>
@@ -44,6 +44,7 @@ class Process {
       ::close(out[0]);
       ::close(out[1]);
       std::vector<char*> argv;
+      argv.reserve(arguments.size() + 1);
       for (auto& argument : arguments)
         argv.push_back(argument.data());
       argv.push_back(nullptr);
@@ -149,7 +150,7 @@ TEST(SwarmProcesses, FourRobotsExchangeRulesAndALateJoinerGetsThem) {
   // The late joiner starts once the others published their five rules.
   std::this_thread::sleep_for(3s);
   Process late(robot_arguments(5, kFourRobotsDomain, {"--run-s", "4"}));
-  const auto late_summary = late.wait_for("\"event\":\"summary\"", 20s);
+  const auto late_summary = late.wait_for(R"("event":"summary")", 20s);
   ASSERT_TRUE(late_summary);
   const auto late_counts = rules_by_origin(*late_summary);
   for (int origin = 1; origin <= 4; ++origin)
@@ -157,7 +158,7 @@ TEST(SwarmProcesses, FourRobotsExchangeRulesAndALateJoinerGetsThem) {
         << "late joiner, origin " << origin;
   for (int robot = 1; robot <= 4; ++robot) {
     const auto summary =
-        robots[static_cast<std::size_t>(robot - 1)]->wait_for("\"event\":\"summary\"", 20s);
+        robots[static_cast<std::size_t>(robot - 1)]->wait_for(R"("event":"summary")", 20s);
     ASSERT_TRUE(summary) << "robot " << robot << " did not finish";
     const auto counts = rules_by_origin(*summary);
     for (int origin = 1; origin <= 4; ++origin) {
@@ -178,13 +179,13 @@ TEST(SwarmProcesses, KilledRobotLeavesTheMembershipWithinTheLease) {
   Process two(robot_arguments(2, kKillDomain, {"--run-s", "15"}));
   Process victim(robot_arguments(3, kKillDomain, {"--run-s", "15"}));
   for (Process* robot : {&one, &two})
-    ASSERT_TRUE(robot->wait_for("\"member\":3", 20s)) << "robot 3 never joined";
+    ASSERT_TRUE(robot->wait_for(R"("member":3)", 20s)) << "robot 3 never joined";
   const double killed_at = monotonic_seconds();
   victim.kill_hard();
   for (Process* robot : {&one, &two}) {
-    const auto left = robot->wait_for("\"event\":\"left\",\"robot\"", 10s);
+    const auto left = robot->wait_for(R"("event":"left","robot")", 10s);
     ASSERT_TRUE(left) << "robot 3 never left";
-    EXPECT_NE(left->find("\"member\":3"), std::string::npos) << *left;
+    EXPECT_NE(left->find(R"("member":3)"), std::string::npos) << *left;
     const double after = field(*left, "t") - killed_at;
     // Participant lease 3 s (profiles file), state liveliness 2 s.
     EXPECT_LT(after, 3.5) << "left " << after << " s after SIGKILL";
@@ -214,7 +215,7 @@ TEST(SwarmProcesses, RobotsFindEachOtherThroughADiscoveryServer) {
   Process one(robot_arguments(1, kDiscoveryServerDomain, client));
   Process two(robot_arguments(2, kDiscoveryServerDomain, client));
   for (auto [robot, other] : {std::pair{&one, 2}, std::pair{&two, 1}}) {
-    const auto summary = robot->wait_for("\"event\":\"summary\"", 20s);
+    const auto summary = robot->wait_for(R"("event":"summary")", 20s);
     ASSERT_TRUE(summary);
     const auto counts = rules_by_origin(*summary);
     EXPECT_EQ(counts.count(other) ? counts.at(other) : 0, 3) << *summary;

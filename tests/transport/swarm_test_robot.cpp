@@ -284,7 +284,7 @@ int main(int argc, char** argv) {
     std::fclose(latency_file);
   }
   const auto counters = node.counters();
-  std::printf("{\"event\":\"summary\",\"robot\":%u,\"published\":%ld,\"rules_by_origin\":{", robot,
+  std::printf(R"({"event":"summary","robot":%u,"published":%ld,"rules_by_origin":{)", robot,
               published);
   bool first = true;
   for (const auto& [origin, count] : rules_by_origin) {
@@ -301,7 +301,7 @@ int main(int argc, char** argv) {
                                                       counters.estimates_rejected);
   print_rejections<swarm::transport::SampleRejection>("states_rejected_by_kind",
                                                       counters.states_rejected);
-  std::printf(",\"estimates_received\":%llu,\"states_received\":%llu",
+  std::printf(R"(,"estimates_received":%llu,"states_received":%llu)",
               static_cast<unsigned long long>(counters.estimates_received),
               static_cast<unsigned long long>(counters.states_received));
   std::printf(
