@@ -15,6 +15,18 @@
 #   make-swarm-security.sh monitor --out DIR [--name NAME] [--days DAYS]
 #       A listen-only identity: it may subscribe to the swarm's topics and
 #       publish nothing (swarm_dds echo/members, the HIL plant's monitor).
+#   make-swarm-security.sh revoke --out DIR --name ID [--days DAYS]
+#       Revokes identity ID (robot-K or a monitor's name: a robot lost,
+#       stolen or retired) and issues the authority's revocation list anew.
+#   make-swarm-security.sh crl --out DIR [--days DAYS]
+#       Issues the revocation list anew (the same revocations, a new expiry).
+#   Both write DIR/ca/crl.pem, valid for DAYS (default 365), and copy it
+#   into every identity folder as identity_crl.pem. A participant with that
+#   file refuses every peer whose certificate the list revokes, and its own
+#   start if its own is revoked. Copy the new file to every robot (an
+#   identity folder, or dds.security.identity_crl). Issue it again with
+#   'crl' before it expires: past its expiry the plugins refuse every
+#   identity, and firmware_app and swarm_dds refuse to start.
 #
 # The swarm is the DDS partition NAME on domain D (default 0), the same
 # names as the robots' dds.partition and dds.domain; D1-D2 covers a range
@@ -50,7 +62,7 @@ die() {
   exit 2
 }
 usage() {
-  sed -n '2,40p' "$0"
+  sed -n '2,52p' "$0"
   exit "${1:-0}"
 }
 
@@ -60,12 +72,12 @@ command -v openssl > /dev/null || die "openssl is not installed (scripts/setup-d
 action=$1
 shift
 case "$action" in
-  init | robot | monitor) ;;
+  init | robot | monitor | revoke | crl) ;;
   -h | --help) usage 0 ;;
-  *) die "unknown command '$action' (init, robot or monitor)" ;;
+  *) die "unknown command '$action' (init, robot, monitor, revoke or crl)" ;;
 esac
 
-out="" swarm="" robots=4 domain="" days=365 robot="" not_before="" not_after="" name=monitor
+name_given=0 out="" swarm="" robots=4 domain="" days=365 robot="" not_before="" not_after="" name=monitor
 while [ $# -gt 0 ]; do
   [ $# -ge 2 ] || die "$1: needs a value"
   case "$1" in
@@ -77,7 +89,7 @@ while [ $# -gt 0 ]; do
     --robot) robot=$2 ;;
     --not-before) not_before=$2 ;;
     --not-after) not_after=$2 ;;
-    --name) name=$2 ;;
+    --name) name=$2 name_given=1 ;;
     *) die "unknown option '$1'" ;;
   esac
   shift 2
@@ -116,6 +128,7 @@ default_ca = swarm_ca
 dir = $(cd "$ca_dir" && pwd)
 database = \$dir/index.txt
 serial = \$dir/serial
+crlnumber = \$dir/crlnumber
 new_certs_dir = \$dir/issued
 certificate = \$dir/ca.pem
 private_key = \$dir/ca.key
@@ -273,6 +286,7 @@ EOF
   cp "$ca_dir/ca.pem" "$dir/identity_ca.pem"
   cp "$ca_dir/ca.pem" "$dir/permissions_ca.pem"
   cp "$out/governance.p7s" "$dir/governance.p7s"
+  [ ! -f "$ca_dir/crl.pem" ] || cp "$ca_dir/crl.pem" "$dir/identity_crl.pem"
   cat > "$dir/security.yaml" << EOF
 # firmware_app config lines for $id (under dds:, with partition: $partition
 # and domain: $domain). Paths are relative to the config file: copy this
@@ -304,6 +318,34 @@ load_swarm_record() {
   [ -z "$domain" ] || [ "$domain" = "$recorded_domain" ] ||
     die "--domain: $out's governance is for domain $recorded_domain"
   domain=$recorded_domain
+}
+
+# Before the first revocation list of an authority made before revocation
+# lists were (its openssl.cnf has no crlnumber).
+prepare_crl() {
+  [ -f "$ca_dir/ca.key" ] || die "$out has no authority (ca/ca.key)"
+  [ -f "$ca_dir/crlnumber" ] || echo 1000 > "$ca_dir/crlnumber"
+  write_ca_config
+}
+
+# The authority's revocation list, valid for --days, into every identity folder.
+issue_crl() {
+  openssl ca -config "$ca_config" -gencrl -crldays "$days" -out "$ca_dir/crl.pem" \
+    > /dev/null 2> "$out/.openssl.err" || {
+    cat "$out/.openssl.err" >&2
+    die "the authority could not issue its revocation list"
+  }
+  local folder copies=0
+  for folder in "$out"/*/; do
+    [ -f "$folder/cert.pem" ] || continue
+    cp "$ca_dir/crl.pem" "$folder/identity_crl.pem"
+    copies=$((copies + 1))
+  done
+  local revoked
+  revoked=$(grep -c '^R' "$ca_dir/index.txt" || true)
+  echo "revocation list: $(cd "$ca_dir" && pwd)/crl.pem, $revoked revoked, valid until" \
+    "$(openssl crl -in "$ca_dir/crl.pem" -noout -nextupdate | sed 's/^nextUpdate=//'), copied" \
+    "into $copies identity folders as identity_crl.pem"
 }
 
 case "$action" in
@@ -356,6 +398,25 @@ case "$action" in
     [[ ! "$name" =~ ^robot- ]] || die "--name: '$name' is a robot's name"
     read -r start end < <(validity)
     make_identity "$name" "$swarm" no "$start" "$end"
+    ;;
+  revoke)
+    load_swarm_record
+    [ "$name_given" = 1 ] || die "--name ID is required (robot-K or a monitor's name)"
+    [[ "$name" =~ ^[A-Za-z0-9._-]{1,64}$ ]] || die "--name: '$name' must be letters, digits, . _ -"
+    [ -f "$out/$name/cert.pem" ] || die "--name: $out/$name/cert.pem not found (no such identity)"
+    prepare_crl
+    openssl ca -config "$ca_config" -revoke "$out/$name/cert.pem" -crl_reason keyCompromise \
+      > /dev/null 2> "$out/.openssl.err" || {
+      cat "$out/.openssl.err" >&2
+      die "$name: the authority could not revoke its certificate"
+    }
+    issue_crl
+    echo "$name: revoked ($(openssl x509 -in "$out/$name/cert.pem" -noout -serial))"
+    ;;
+  crl)
+    load_swarm_record
+    prepare_crl
+    issue_crl
     ;;
 esac
 rm -f "$out/.openssl.err"

@@ -548,7 +548,7 @@ void read_dds_security(const Section& dds_section, DdsSecuritySection& security,
     return;
   const Section s(entry->value, entry->name, entry->line,
                   {"enabled", "directory", "identity_ca", "certificate", "private_key",
-                   "permissions_ca", "governance", "permissions"});
+                   "permissions_ca", "governance", "permissions", "identity_crl"});
   security.enabled = true;
   if (const Entry* e = s.find("enabled"))
     security.enabled = boolean(*e);
@@ -588,6 +588,19 @@ void read_dds_security(const Section& dds_section, DdsSecuritySection& security,
     std::error_code error;
     if (!std::filesystem::is_regular_file(path, error))
       fail(line, std::string(name).append(": no such file: ").append(path));
+  }
+  // The revocation list: optional; from the folder when it holds one.
+  if (const Entry* e = s.find("identity_crl")) {
+    security.identity_crl = resolve_path(non_empty_text(*e), config_path);
+    std::error_code error;
+    if (security.enabled && check_files &&
+        !std::filesystem::is_regular_file(security.identity_crl, error))
+      fail(e->line, s.dotted("identity_crl") + ": no such file: " + security.identity_crl);
+  } else if (directory != nullptr) {
+    const auto in_folder = std::filesystem::path(folder) / "identity_crl.pem";
+    std::error_code error;
+    if (std::filesystem::is_regular_file(in_folder, error))
+      security.identity_crl = in_folder.string();
   }
 }
 

@@ -571,6 +571,26 @@ TEST(FirmwareConfig, DdsSecurityFromAnIdentityFolder) {
   EXPECT_EQ(overridden.config.dds.security.private_key, folder.file("key.pem"));
 }
 
+// The authority's revocation list is optional: from the folder when it
+// holds one (make-swarm-security.sh revoke|crl), or named.
+TEST(FirmwareConfig, DdsSecurityRevocationList) {
+  const IdentityFolder folder;
+  const std::string with_folder = kBase + "  security:\n    directory: " + folder.path() + "\n";
+  const ConfigResult without = parse(with_folder);
+  ASSERT_TRUE(without) << without.error;
+  EXPECT_EQ(without.config.dds.security.identity_crl, "");
+  std::ofstream(folder.file("identity_crl.pem")) << "x\n";
+  const ConfigResult in_folder = parse(with_folder);
+  ASSERT_TRUE(in_folder) << in_folder.error;
+  EXPECT_EQ(in_folder.config.dds.security.identity_crl, folder.file("identity_crl.pem"));
+  const ConfigResult named =
+      parse(with_folder + "    identity_crl: " + folder.file("other-cert.pem") + "\n");
+  ASSERT_TRUE(named) << named.error;
+  EXPECT_EQ(named.config.dds.security.identity_crl, folder.file("other-cert.pem"));
+  EXPECT_TRUE(rejected_at(with_folder + "    identity_crl: " + folder.file("nope.pem") + "\n", 8,
+                          {"dds.security.identity_crl: no such file: " + folder.file("nope.pem")}));
+}
+
 TEST(FirmwareConfig, DdsSecurityIsOffUnlessConfigured) {
   EXPECT_FALSE(parse(kBase).config.dds.security.enabled);
   // enabled: false needs no files; nor does a robot without DDS.

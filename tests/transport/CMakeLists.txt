@@ -14,7 +14,10 @@ target_compile_definitions(swarm_node_test PRIVATE
   SWARM_PROFILES_FILE="${PROJECT_SOURCE_DIR}/transport/profiles/swarm_profiles.xml")
 
 # DDS Security in one process: security files, OpenSSL's verdicts on
-# identities from scripts/make-swarm-security.sh, two secure robots, refusals.
+# identities from scripts/make-swarm-security.sh, two secure robots, refusals,
+# a revoked robot shut out. Its participants refuse handshakes (a revoked
+# certificate): security_test.cpp suppresses Fast DDS's leak there itself
+# (the sanitizer hooks; tests/support/lsan_fastdds_security.supp says what).
 swarm_add_test(transport_security_test
   SOURCES security_test.cpp
   LINKS swarm::transport swarm::test_allocation_counter

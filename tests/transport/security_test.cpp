@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -20,6 +21,20 @@
 #include "allocation_counter.hpp"
 #include "swarm/transport/participant_qos.hpp"
 #include "swarm/transport/swarm_node.hpp"
+
+// Under AddressSanitizer: the revoked robot's refused handshakes leak in
+// Fast DDS 2.9.1's authentication plugin (PKIDH), as refused handshakes of
+// another authority's participants do in swarm_security
+// (tests/support/lsan_fastdds_security.supp, the same suppression). The
+// full unwinder is needed to see the plugin's frames under libcrypto's.
+// gtest_discover_tests carries one ENVIRONMENT entry only, so the test
+// binary says it itself. Without a sanitizer nothing calls these.
+extern "C" const char* __asan_default_options() {  // NOLINT(bugprone-reserved-identifier)
+  return "fast_unwind_on_malloc=0";
+}
+extern "C" const char* __lsan_default_suppressions() {  // NOLINT(bugprone-reserved-identifier)
+  return "leak:eprosima::fastrtps::rtps::security::PKIDH::\n";
+}
 
 namespace swarm::transport {
 namespace {
@@ -55,7 +70,15 @@ class SecurityMaterial : public ::testing::Test {
                         .c_str()) == 0 &&
         std::system((script + " init --out " + foreign + " --swarm " + kSwarm + " --robots 1 " +
                      "--domain " + std::to_string(kSecureDomain) + quiet)
-                        .c_str()) == 0;
+                        .c_str()) == 0 &&
+        // A third swarm whose authority revoked robot-3 (its list is in
+        // every folder of that swarm as identity_crl.pem).
+        std::system((script + " init --out " + (root_ / "revoking").string() + " --swarm " +
+                     kSwarm + " --robots 3 --domain " + std::to_string(kSecureDomain) + quiet)
+                        .c_str()) == 0 &&
+        std::system(
+            (script + " revoke --out " + (root_ / "revoking").string() + " --name robot-3" + quiet)
+                .c_str()) == 0;
   }
   static void TearDownTestSuite() {
     std::error_code error;
@@ -250,6 +273,119 @@ TEST_F(SecurityMaterial, RefusedIdentitiesSayWhy) {
   const auto writing_monitor = SwarmNode::create(monitor);
   ASSERT_FALSE(writing_monitor);
   EXPECT_NE(writing_monitor.error.find("cannot create the writers"), std::string::npos);
+}
+
+TEST_F(SecurityMaterial, ARevocationListIsCheckedAndNamesWhatIsWrong) {
+  const auto verdict = [](const SecurityFiles& files) { return check_security_files(files); };
+  const SecurityFiles kept = security_files_in(identity("revoking", "robot-1"));
+  EXPECT_EQ(kept.identity_crl, identity("revoking", "robot-1") + "/identity_crl.pem");
+  EXPECT_EQ(security_files_in(identity("swarm", "robot-1")).identity_crl, "")
+      << "a folder without a list names none";
+  EXPECT_EQ(verdict(kept), "");
+  const SecurityFiles revoked = security_files_in(identity("revoking", "robot-3"));
+  EXPECT_NE(verdict(revoked).find("security.certificate: " + revoked.certificate +
+                                  " is revoked by " + revoked.identity_crl + " (since "),
+            std::string::npos)
+      << verdict(revoked);
+  // Another authority's list, something that is not a list, a missing one.
+  SecurityFiles foreign_list = security_files_in(identity("swarm", "robot-1"));
+  foreign_list.identity_crl = kept.identity_crl;
+  EXPECT_NE(verdict(foreign_list).find("is not signed by security.identity_ca's authority"),
+            std::string::npos)
+      << verdict(foreign_list);
+  SecurityFiles not_a_list = kept;
+  not_a_list.identity_crl = kept.permissions_ca;
+  EXPECT_NE(verdict(not_a_list).find("is not a PEM revocation list"), std::string::npos)
+      << verdict(not_a_list);
+  SecurityFiles missing = kept;
+  missing.identity_crl = "/no/such/crl.pem";
+  EXPECT_EQ(validate(missing), "security.identity_crl: no such file: /no/such/crl.pem");
+  // An expired list refuses every identity: said at start.
+  const std::string expired_list = (root_ / "expired_crl.pem").string();
+  ASSERT_EQ(
+      std::system(("openssl ca -config " + identity("revoking", "ca") +
+                   "/openssl.cnf -gencrl -crlsec 1 -out " + expired_list + " > /dev/null 2>&1")
+                      .c_str()),
+      0);
+  std::this_thread::sleep_for(2100ms);
+  SecurityFiles expired = kept;
+  expired.identity_crl = expired_list;
+  EXPECT_NE(verdict(expired).find("has expired (next update "), std::string::npos)
+      << verdict(expired);
+  SwarmNodeConfig with_expired_list = node_config(1, identity("revoking", "robot-1"));
+  with_expired_list.security.identity_crl = expired_list;
+  const auto refused = SwarmNode::create(with_expired_list);
+  ASSERT_FALSE(refused) << "an expired list must stop the robot at start";
+  EXPECT_NE(refused.error.find("has expired"), std::string::npos) << refused.error;
+  // The plugin property, only with a list.
+  const auto crl_property = [](const SecurityFiles& files) -> std::string {
+    eprosima::fastdds::dds::DomainParticipantQos qos;
+    enable_security(qos, files);
+    for (const auto& property : qos.properties().properties()) {
+      if (property.name() == "dds.sec.auth.builtin.PKI-DH.identity_crl")
+        return property.value();
+    }
+    return "<absent>";
+  };
+  EXPECT_EQ(crl_property(kept), "file://" + kept.identity_crl);
+  EXPECT_EQ(crl_property(security_files_in(identity("swarm", "robot-1"))), "<absent>");
+}
+
+// Robot 3 of the revoking swarm, its certificate revoked, keeps its own
+// files without the list (as a stolen robot would): it starts, but the
+// robots with the list never authenticate it, so it never joins, hears or
+// is heard; with the list it cannot start at all.
+TEST_F(SecurityMaterial, ARevokedRobotIsShutOutOfTheSwarm) {
+  const auto with_list = SwarmNode::create(node_config(3, identity("revoking", "robot-3")));
+  ASSERT_FALSE(with_list);
+  EXPECT_NE(with_list.error.find("is revoked by"), std::string::npos) << with_list.error;
+  const fs::path stolen = root_ / "stolen-robot-3";
+  fs::remove_all(stolen);
+  fs::copy(identity("revoking", "robot-3"), stolen);
+  fs::remove(stolen / "identity_crl.pem");
+  auto thief = SwarmNode::create(node_config(3, stolen.string()));
+  ASSERT_TRUE(thief) << thief.error;
+  auto first = SwarmNode::create(node_config(1, identity("revoking", "robot-1")));
+  ASSERT_TRUE(first) << first.error;
+  auto second = SwarmNode::create(node_config(2, identity("revoking", "robot-2")));
+  ASSERT_TRUE(second) << second.error;
+  const auto started = std::chrono::steady_clock::now();
+  while (!first.node->members().contains(2) || !second.node->members().contains(1)) {
+    ASSERT_LT(std::chrono::steady_clock::now(), started + 30s) << "the valid robots never met";
+    std::this_thread::sleep_for(10ms);
+  }
+  const auto met_after = std::chrono::steady_clock::now() - started;
+  core::SharedRule rule;
+  rule.condition_length = 22;
+  rule.condition_care[0] = 0x3U;
+  rule.condition_value[0] = 0x1U;
+  rule.action = 2;
+  rule.prediction = 123.0;
+  rule.fitness = 0.5;
+  rule.numerosity = 1;
+  rule.experience = 40;
+  // As long again as the valid robots took to meet, and at least 3 s.
+  const auto listen_until = std::chrono::steady_clock::now() +
+                            std::max<std::chrono::steady_clock::duration>(3s, met_after);
+  core::SharedRule received;
+  int taken_from_thief = 0;
+  int taken_by_thief = 0;
+  while (std::chrono::steady_clock::now() < listen_until) {
+    (void)thief.node->publish_rule(rule);
+    (void)first.node->publish_rule(rule);
+    while (first.node->take_rule(received))
+      taken_from_thief += received.origin_robot == 3 ? 1 : 0;
+    while (second.node->take_rule(received))
+      taken_from_thief += received.origin_robot == 3 ? 1 : 0;
+    while (thief.node->take_rule(received))
+      ++taken_by_thief;
+    std::this_thread::sleep_for(50ms);
+  }
+  EXPECT_EQ(taken_from_thief, 0);
+  EXPECT_EQ(taken_by_thief, 0);
+  EXPECT_FALSE(first.node->members().contains(3));
+  EXPECT_FALSE(second.node->members().contains(3));
+  EXPECT_EQ(thief.node->members().count, 0U);
 }
 
 }  // namespace

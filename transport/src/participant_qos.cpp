@@ -104,6 +104,9 @@ SecurityFiles security_files_in(const std::string& directory) {
   files.permissions_ca = (folder / "permissions_ca.pem").string();
   files.governance = (folder / "governance.p7s").string();
   files.permissions = (folder / "permissions.p7s").string();
+  std::error_code error;
+  if (const auto crl = folder / "identity_crl.pem"; std::filesystem::exists(crl, error))
+    files.identity_crl = crl.string();
   return files;
 }
 
@@ -148,6 +151,13 @@ std::string validate(const SecurityFiles& files) {
     if (!std::ifstream(path))
       return where.append(": cannot read ").append(path);
   }
+  if (!files.identity_crl.empty()) {
+    std::error_code error;
+    if (!std::filesystem::is_regular_file(files.identity_crl, error))
+      return "security.identity_crl: no such file: " + files.identity_crl;
+    if (!std::ifstream(files.identity_crl))
+      return "security.identity_crl: cannot read " + files.identity_crl;
+  }
   return {};
 }
 
@@ -168,6 +178,8 @@ void enable_security(dds::DomainParticipantQos& qos, const SecurityFiles& files)
   set(auth + "identity_ca", file_uri(files.identity_ca));
   set(auth + "identity_certificate", file_uri(files.certificate));
   set(auth + "private_key", file_uri(files.private_key));
+  if (!files.identity_crl.empty())
+    set(auth + "identity_crl", file_uri(files.identity_crl));
   set("dds.sec.access.plugin", "builtin.Access-Permissions");
   set(access + "permissions_ca", file_uri(files.permissions_ca));
   set(access + "governance", file_uri(files.governance));

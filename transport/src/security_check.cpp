@@ -38,6 +38,9 @@ struct KeyFree {
 struct Pkcs7Free {
   void operator()(PKCS7* document) const noexcept { PKCS7_free(document); }
 };
+struct CrlFree {
+  void operator()(X509_CRL* list) const noexcept { X509_CRL_free(list); }
+};
 using Bio = std::unique_ptr<BIO, BioFree>;
 using Certificate = std::unique_ptr<X509, X509Free>;
 using Store = std::unique_ptr<X509_STORE, StoreFree>;
@@ -103,6 +106,34 @@ std::string check_signed_document(X509_STORE* store, const std::string& field,
   return {};
 }
 
+std::string check_revocation_list(const SecurityFiles& files, X509* certificate) {
+  const std::string where = "security.identity_crl: " + files.identity_crl;
+  const std::unique_ptr<X509_CRL, CrlFree> list([&files] {
+    const Bio in(BIO_new_file(files.identity_crl.c_str(), "r"));
+    return in ? PEM_read_bio_X509_CRL(in.get(), nullptr, nullptr, nullptr) : nullptr;
+  }());
+  if (!list)
+    return where + " is not a PEM revocation list (" + openssl_reason() + ")";
+  const Certificate ca = read_certificate(files.identity_ca);
+  EVP_PKEY* ca_key = ca ? X509_get0_pubkey(ca.get()) : nullptr;
+  if (ca_key == nullptr || X509_CRL_verify(list.get(), ca_key) != 1) {
+    ERR_clear_error();
+    return where + " is not signed by security.identity_ca's authority";
+  }
+  const ASN1_TIME* next_update = X509_CRL_get0_nextUpdate(list.get());
+  if (next_update != nullptr && X509_cmp_current_time(next_update) <= 0) {
+    return where + " has expired (next update " + asn1_time_text(next_update) +
+           "): every identity is refused until the authority issues it again "
+           "(make-swarm-security.sh crl)";
+  }
+  X509_REVOKED* entry = nullptr;
+  if (X509_CRL_get0_by_cert(list.get(), &entry, certificate) == 1) {
+    return "security.certificate: " + files.certificate + " is revoked by " + files.identity_crl +
+           " (since " + asn1_time_text(X509_REVOKED_get0_revocationDate(entry)) + ")";
+  }
+  return {};
+}
+
 }  // namespace
 
 std::string check_security_files(const SecurityFiles& files) {
@@ -139,6 +170,13 @@ std::string check_security_files(const SecurityFiles& files) {
       reason += " (it is not issued by security.identity_ca's authority)";
     ERR_clear_error();
     return reason;
+  }
+
+  // The revocation list: identity_ca's, not expired, not revoking us (the
+  // plugins would refuse this identity, or every identity, otherwise).
+  if (!files.identity_crl.empty()) {
+    if (std::string bad = check_revocation_list(files, certificate.get()); !bad.empty())
+      return bad;
   }
 
   // The private key: readable and the certificate's.

@@ -1381,7 +1381,8 @@ void add_network_options(CLI::App* command, NetworkOptions& o) {
       ->add_option("--security", o.security,
                    "DDS Security with the identity folder DIR (scripts/make-swarm-security.sh: "
                    "identity_ca.pem, cert.pem, key.pem, permissions_ca.pem, governance.p7s, "
-                   "permissions.p7s); a monitor identity for echo/members")
+                   "permissions.p7s, and identity_crl.pem if the folder has one); a monitor "
+                   "identity for echo/members")
       ->check(CLI::ExistingDirectory);
 }
 

@@ -76,8 +76,10 @@ struct SensorSection {
 // scripts/make-swarm-security.sh makes the files). Paths are relative to the
 // config file's folder. `directory` names an identity folder holding the
 // six files under their standard names (identity_ca.pem, cert.pem, key.pem,
-// permissions_ca.pem, governance.p7s, permissions.p7s); a file key given
-// too overrides its file. While enabled every file must exist.
+// permissions_ca.pem, governance.p7s, permissions.p7s, and identity_crl.pem
+// when the folder has one); a file key given too overrides its file. While
+// enabled every file must exist; identity_crl (the authority's revocation
+// list, make-swarm-security.sh revoke|crl) is optional.
 struct DdsSecuritySection {
   bool enabled = false;        // dds.security.enabled (default true when the section is given)
   std::string identity_ca;     // dds.security.identity_ca
@@ -86,6 +88,7 @@ struct DdsSecuritySection {
   std::string permissions_ca;  // dds.security.permissions_ca
   std::string governance;      // dds.security.governance
   std::string permissions;     // dds.security.permissions
+  std::string identity_crl;    // dds.security.identity_crl (optional)
 };
 
 struct DdsSection {

@@ -47,6 +47,10 @@ struct SecurityFiles {
   std::string permissions_ca;  // PEM certificate of the authority that signs the documents
   std::string governance;      // the swarm's signed (S/MIME) governance document
   std::string permissions;     // this participant's signed permissions document
+  // Optional: identity_ca's PEM certificate revocation list. With it the
+  // plugins refuse every identity it revokes (a peer's, and this
+  // participant's own), and every identity at all once it has expired.
+  std::string identity_crl;
 
   [[nodiscard]] bool enabled() const noexcept {
     return !identity_ca.empty() || !certificate.empty() || !private_key.empty() ||
@@ -55,18 +59,22 @@ struct SecurityFiles {
 };
 
 // The standard file names in one identity folder: identity_ca.pem,
-// cert.pem, key.pem, permissions_ca.pem, governance.p7s, permissions.p7s.
+// cert.pem, key.pem, permissions_ca.pem, governance.p7s, permissions.p7s,
+// and identity_crl.pem if the folder has one
+// (make-swarm-security.sh revoke|crl).
 SecurityFiles security_files_in(const std::string& directory);
 
 // Empty if `files` is off (all empty) or every file is named and is a
-// readable regular file; else what is wrong, naming the field and path.
+// readable regular file (identity_crl: if named); else what is wrong,
+// naming the field and path.
 std::string validate(const SecurityFiles& files);
 
 // Empty if OpenSSL finds nothing wrong with `files` (or they are off); else
 // why the security plugins refuse them, naming the field: the certificate
 // is expired, not yet valid or not issued by identity_ca's authority, the
-// key is not the certificate's, or a document is not signed by
-// permissions_ca's. (What is inside the documents is Fast DDS's to judge:
+// key is not the certificate's, a document is not signed by
+// permissions_ca's, or the revocation list is not identity_ca's, has
+// expired or revokes the certificate. (What is inside the documents is Fast DDS's to judge:
 // its refusal reasons are in its log, see DdsLogCapture.)
 std::string check_security_files(const SecurityFiles& files);
 
