@@ -111,6 +111,21 @@ class SecurityMaterial : public ::testing::Test {
     return config;
   }
 
+  // A valid rule for the navigation encoding (22 bits, 7 actions).
+  static core::SharedRule a_rule(std::uint16_t action, double prediction) {
+    core::SharedRule rule;
+    rule.condition_length = 22;
+    rule.condition_care[0] = 0x3U;
+    rule.condition_value[0] = 0x1U;
+    rule.action = action;
+    rule.prediction = prediction;
+    rule.prediction_error = 2.0;
+    rule.fitness = 0.75;
+    rule.numerosity = 1;
+    rule.experience = 40;
+    return rule;
+  }
+
   static inline fs::path root_;
   static inline bool made_ = false;
 };
@@ -219,16 +234,7 @@ TEST_F(SecurityMaterial, TwoRobotsExchangeARuleOverDdsSecurity) {
     ASSERT_LT(std::chrono::steady_clock::now(), deadline) << "the robots never met";
     std::this_thread::sleep_for(10ms);
   }
-  core::SharedRule rule;
-  rule.condition_length = 22;
-  rule.condition_care[0] = 0x3U;
-  rule.condition_value[0] = 0x1U;
-  rule.action = 4;
-  rule.prediction = 321.0;
-  rule.prediction_error = 2.0;
-  rule.fitness = 0.75;
-  rule.numerosity = 1;
-  rule.experience = 40;
+  const core::SharedRule rule = a_rule(4, 321.0);
   core::SharedRule received;
   bool taken = false;
   {
@@ -355,15 +361,7 @@ TEST_F(SecurityMaterial, ARevokedRobotIsShutOutOfTheSwarm) {
     std::this_thread::sleep_for(10ms);
   }
   const auto met_after = std::chrono::steady_clock::now() - started;
-  core::SharedRule rule;
-  rule.condition_length = 22;
-  rule.condition_care[0] = 0x3U;
-  rule.condition_value[0] = 0x1U;
-  rule.action = 2;
-  rule.prediction = 123.0;
-  rule.fitness = 0.5;
-  rule.numerosity = 1;
-  rule.experience = 40;
+  const core::SharedRule rule = a_rule(2, 123.0);
   // As long again as the valid robots took to meet, and at least 3 s.
   const auto listen_until = std::chrono::steady_clock::now() +
                             std::max<std::chrono::steady_clock::duration>(3s, met_after);

@@ -87,6 +87,13 @@ script_rc=0
   script_rc=$?
 [ "$script_rc" -eq 2 ] && grep -q -- "--swarm" "$tmp/script.err" ||
   fail "init --swarm 'bad name': exit $script_rc, $(cat "$tmp/script.err")"
+for bad in "revoke|--name ID is required" "revoke --name robot-9|no such identity"; do
+  script_rc=0
+  # shellcheck disable=SC2086 # the words of the command line
+  "$make_security" ${bad%%|*} --out "$tmp/swarm" > /dev/null 2> "$tmp/script.err" || script_rc=$?
+  [ "$script_rc" -eq 2 ] && grep -q -- "${bad#*|}" "$tmp/script.err" && [ ! -e "$tmp/swarm/ca/crl.pem" ] ||
+    fail "${bad%%|*}: exit $script_rc, $(cat "$tmp/script.err") (wanted exit 2, '${bad#*|}', no list)"
+done
 [ "$failures" -eq 0 ] && echo "ok: the authority, robot-1..3, monitor, an expired robot-4, robot-5 of another swarm, a foreign authority"
 
 # --- 1. refusals at start ----------------------------------------------------------
@@ -241,19 +248,24 @@ echo_plain_rc=0 echo_foreign_rc=0 rogue_rc=0
 timeout 60 "$dds" echo swarm/rules "${net[@]}" --timeout 10 > "$tmp/echo_plain.out" \
   2> "$tmp/echo_plain.err" &
 echo_plain=$!
-timeout 60 "$dds" echo swarm/state "${net[@]}" --security "$tmp/foreign/monitor" --timeout 10 \
-  > "$tmp/echo_foreign.out" 2> "$tmp/echo_foreign.err" &
+# Until it has heard 3 states (its fellow robot 3's), 60 s at most: the
+# handshake with robot 3 of its own authority may take a while under load.
+timeout 90 "$dds" echo swarm/state "${net[@]}" --security "$tmp/foreign/monitor" --count 3 \
+  --timeout 60 > "$tmp/echo_foreign.out" 2> "$tmp/echo_foreign.err" &
 echo_foreign=$!
 timeout 60 "$dds" rogue "${net[@]}" --duration 6 --rate 50 > "$tmp/rogue.out" 2> "$tmp/rogue.err" ||
   rogue_rc=$?
 # An insider: robot-3's valid identity in the rogue, whose writers carry the
 # swarm's partition only, forging every robot id (its own among them).
 insider_rc=0
-timeout 60 "$dds" rogue "${net[@]}" --security "$tmp/swarm/robot-3" --duration 6 --rate 50 \
-  > "$tmp/insider.out" 2> "$tmp/insider.err" || insider_rc=$?
+# Both insiders first wait (10 s at most) until robots 1 and 2 have matched
+# their writers: authenticated and discovered, however loaded the machine.
+timeout 60 "$dds" rogue "${net[@]}" --security "$tmp/swarm/robot-3" --wait-readers 2 --duration 6 \
+  --rate 50 > "$tmp/insider.out" 2> "$tmp/insider.err" || insider_rc=$?
 # The insider again, now writing valid samples that claim robot 2.
-timeout 60 "$dds" rogue "${net[@]}" --security "$tmp/swarm/robot-3" --impersonate 2 --duration 4 \
-  --rate 50 --flood 0 > "$tmp/impersonator.out" 2> "$tmp/impersonator.err" || insider_rc=$?
+timeout 60 "$dds" rogue "${net[@]}" --security "$tmp/swarm/robot-3" --impersonate 2 --wait-readers 2 \
+  --duration 4 --rate 50 --flood 0 > "$tmp/impersonator.out" 2> "$tmp/impersonator.err" ||
+  insider_rc=$?
 # robot-3's identity cannot start a robot that claims to be robot 2.
 expect_refused impersonation "robot-2 partition not found in rule" --robot 2 "${net[@]}" \
   --security "$tmp/swarm/robot-3"
