@@ -142,6 +142,21 @@ TEST(SecurityFiles, StandardNamesOfAnIdentityFolder) {
   EXPECT_FALSE(SecurityFiles{}.enabled());
 }
 
+// identity_crl.pem is picked up only as a file (as firmware_app's
+// dds.security.directory does): a directory of that name is not a list.
+TEST(SecurityFiles, TheRevocationListIsTakenOnlyWhenItIsAFile) {
+  const fs::path folder =
+      fs::temp_directory_path() / ("swarm-crl-pickup-" + std::to_string(::getpid()));
+  fs::remove_all(folder);
+  fs::create_directories(folder / "identity_crl.pem");
+  EXPECT_EQ(security_files_in(folder.string()).identity_crl, "");
+  fs::remove(folder / "identity_crl.pem");
+  std::ofstream(folder / "identity_crl.pem") << "x";
+  EXPECT_EQ(security_files_in(folder.string()).identity_crl,
+            (folder / "identity_crl.pem").string());
+  fs::remove_all(folder);
+}
+
 TEST(SecurityFiles, ValidationNamesTheFieldAndPath) {
   EXPECT_EQ(validate(SecurityFiles{}), "");  // off
   SecurityFiles partial;

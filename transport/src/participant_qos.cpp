@@ -105,7 +105,7 @@ SecurityFiles security_files_in(const std::string& directory) {
   files.governance = (folder / "governance.p7s").string();
   files.permissions = (folder / "permissions.p7s").string();
   std::error_code error;
-  if (const auto crl = folder / "identity_crl.pem"; std::filesystem::exists(crl, error))
+  if (const auto crl = folder / "identity_crl.pem"; std::filesystem::is_regular_file(crl, error))
     files.identity_crl = crl.string();
   return files;
 }

@@ -106,7 +106,9 @@ std::string check_signed_document(X509_STORE* store, const std::string& field,
   return {};
 }
 
-std::string check_revocation_list(const SecurityFiles& files, X509* certificate) {
+// `issuer`: the identity authority's certificate, from the chain that
+// verified `certificate` (identity_ca is not read a second time).
+std::string check_revocation_list(const SecurityFiles& files, X509* certificate, X509* issuer) {
   const std::string where = "security.identity_crl: " + files.identity_crl;
   const std::unique_ptr<X509_CRL, CrlFree> list([&files] {
     const Bio in(BIO_new_file(files.identity_crl.c_str(), "r"));
@@ -114,8 +116,7 @@ std::string check_revocation_list(const SecurityFiles& files, X509* certificate)
   }());
   if (!list)
     return where + " is not a PEM revocation list (" + openssl_reason() + ")";
-  const Certificate ca = read_certificate(files.identity_ca);
-  EVP_PKEY* ca_key = ca ? X509_get0_pubkey(ca.get()) : nullptr;
+  EVP_PKEY* ca_key = issuer != nullptr ? X509_get0_pubkey(issuer) : nullptr;
   if (ca_key == nullptr || X509_CRL_verify(list.get(), ca_key) != 1) {
     ERR_clear_error();
     return where + " is not signed by security.identity_ca's authority";
@@ -175,7 +176,10 @@ std::string check_security_files(const SecurityFiles& files) {
   // The revocation list: identity_ca's, not expired, not revoking us (the
   // plugins would refuse this identity, or every identity, otherwise).
   if (!files.identity_crl.empty()) {
-    if (std::string bad = check_revocation_list(files, certificate.get()); !bad.empty())
+    // The chain is the certificate, then its issuer (identity_ca).
+    STACK_OF(X509)* chain = X509_STORE_CTX_get0_chain(context.get());
+    X509* issuer = chain != nullptr && sk_X509_num(chain) >= 2 ? sk_X509_value(chain, 1) : nullptr;
+    if (std::string bad = check_revocation_list(files, certificate.get(), issuer); !bad.empty())
       return bad;
   }
 
