@@ -6,8 +6,8 @@ robots each publishing rules one at a time at a fixed rate:
   - latency of a rule from the publisher's stamp (taken just before
     publish_rule in its control loop) to take_rule in each other robot's
     control loop (p50/p90/p99/max over every receipt); it includes the
-    publisher's communication thread picking the rule up (it polls its queue
-    at least every 1 ms, SwarmNodeConfig::poll_period), the DDS write and
+    publisher's communication thread picking the rule up (publish_rule wakes
+    it; before session 17 it polled its queue every 1 ms), the DDS write and
     delivery (shared memory, loopback profile), the receiver's
     communication thread (WaitSet wake-up, take, validation, conversion,
     queue push) and up to one control-loop period of the receiver

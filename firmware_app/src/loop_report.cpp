@@ -98,6 +98,8 @@ std::string loop_statistics_json(const ControlLoop& loop, const RunFacts& facts)
         {"rule_write_retries", facts.dds_rule_write_retries},
         {"estimates_received", facts.dds_estimates_received},
         {"states_published", facts.dds_states_published},
+        {"revocation_list_reloads", facts.dds_revocation_list_reloads},
+        {"revocation_list_refusals", facts.dds_revocation_list_refusals},
         {"members", facts.dds_members}}},
       {"realtime",
        {{"memory_locked", facts.realtime.memory_locked},

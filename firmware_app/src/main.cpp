@@ -370,6 +370,10 @@ int run(const CommandLine& command_line) {
   int stopped_by = 0;
   int exit_code = 0;
   std::int64_t port_failed_since = 0;
+#if SWARM_FIRMWARE_WITH_DDS
+  std::uint64_t list_reloads_told = 0;
+  std::uint64_t list_refusals_told = 0;
+#endif
   for (;;) {
     timespec wait{0, 20'000'000};  // 20 ms
     const int signal = sigtimedwait(&stop_signals, nullptr, &wait);
@@ -391,6 +395,22 @@ int run(const CommandLine& command_line) {
     }
     if (stop_at_ns != 0 && now >= stop_at_ns)
       break;
+#if SWARM_FIRMWARE_WITH_DDS
+    // The node takes a new revocation list into use by itself; say so.
+    if (node) {
+      const swarm::transport::SwarmNodeCounters c = node->counters();
+      if (c.revocation_list_reloads != list_reloads_told) {
+        list_reloads_told = c.revocation_list_reloads;
+        say("dds: a new revocation list is in use (" + config.dds.security.identity_crl +
+            "): the participant was made again with it");
+      }
+      if (c.revocation_list_refusals != list_refusals_told) {
+        list_refusals_told = c.revocation_list_refusals;
+        say("dds: the new revocation list is refused, the one in use stays: " +
+            node->revocation_list_problem());
+      }
+    }
+#endif
     // A port that keeps failing (an adapter unplugged) does not come back by
     // itself: exit non-zero so that the service manager restarts us.
     if ((loop->faults_so_far() & kFaultPortFailed) != 0) {
@@ -449,6 +469,8 @@ int run(const CommandLine& command_line) {
     facts.dds_rule_write_retries = c.rule_write_retries;
     facts.dds_estimates_received = c.estimates_received;
     facts.dds_states_published = c.states_published;
+    facts.dds_revocation_list_reloads = c.revocation_list_reloads;
+    facts.dds_revocation_list_refusals = c.revocation_list_refusals;
     facts.dds_members = node->members().count;
   }
 #endif

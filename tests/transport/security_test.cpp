@@ -15,10 +15,12 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <string>
 #include <thread>
 
 #include "allocation_counter.hpp"
+#include "navigation_rule.hpp"
 #include "swarm/transport/participant_qos.hpp"
 #include "swarm/transport/swarm_node.hpp"
 
@@ -52,33 +54,22 @@ class SecurityMaterial : public ::testing::Test {
     root_ = fs::temp_directory_path() / ("transport-security-" + std::to_string(::getpid()));
     fs::remove_all(root_);
     fs::create_directories(root_);
-    const std::string script = SWARM_MAKE_SWARM_SECURITY;
-    const std::string quiet = " > " + (root_ / "script.log").string() + " 2>&1";
     const std::string swarm = (root_ / "swarm").string();
-    const std::string foreign = (root_ / "foreign").string();
-    made_ =
-        std::system((script + " init --out " + swarm + " --swarm " + kSwarm + " --robots 2 " +
-                     "--domain " + std::to_string(kSecureDomain) + quiet)
-                        .c_str()) == 0 &&
-        std::system((script + " robot --out " + swarm +
-                     " --robot 3 --not-before 2020-01-01 --not-after 2020-01-02" + quiet)
-                        .c_str()) == 0 &&
-        std::system((script + " robot --out " + swarm +
-                     " --robot 4 --not-before '2100-01-01' --not-after '2100-01-02'" + quiet)
-                        .c_str()) == 0 &&
-        std::system((script + " robot --out " + swarm + " --robot 5 --swarm other-swarm" + quiet)
-                        .c_str()) == 0 &&
-        std::system((script + " init --out " + foreign + " --swarm " + kSwarm + " --robots 1 " +
-                     "--domain " + std::to_string(kSecureDomain) + quiet)
-                        .c_str()) == 0 &&
-        // A third swarm whose authority revoked robot-3 (its list is in
-        // every folder of that swarm as identity_crl.pem).
-        std::system((script + " init --out " + (root_ / "revoking").string() + " --swarm " +
-                     kSwarm + " --robots 3 --domain " + std::to_string(kSecureDomain) + quiet)
-                        .c_str()) == 0 &&
-        std::system(
-            (script + " revoke --out " + (root_ / "revoking").string() + " --name robot-3" + quiet)
-                .c_str()) == 0;
+    const std::string init = " --swarm " + kSwarm + " --domain " + std::to_string(kSecureDomain);
+    made_ = run_script("init --out " + swarm + init + " --robots 2") &&
+            run_script("robot --out " + swarm +
+                       " --robot 3 --not-before 2020-01-01 --not-after 2020-01-02") &&
+            run_script("robot --out " + swarm +
+                       " --robot 4 --not-before '2100-01-01' --not-after '2100-01-02'") &&
+            run_script("robot --out " + swarm + " --robot 5 --swarm other-swarm") &&
+            run_script("init --out " + (root_ / "foreign").string() + init + " --robots 1") &&
+            // A third swarm whose authority revoked robot-3 (its list is in
+            // every folder of that swarm as identity_crl.pem).
+            run_script("init --out " + (root_ / "revoking").string() + init + " --robots 3") &&
+            run_script("revoke --out " + (root_ / "revoking").string() + " --name robot-3") &&
+            // A fourth whose authority has issued a list that revokes nobody yet.
+            run_script("init --out " + (root_ / "live").string() + init + " --robots 3") &&
+            run_script("crl --out " + (root_ / "live").string());
   }
   static void TearDownTestSuite() {
     std::error_code error;
@@ -111,19 +102,11 @@ class SecurityMaterial : public ::testing::Test {
     return config;
   }
 
-  // A valid rule for the navigation encoding (22 bits, 7 actions).
-  static core::SharedRule a_rule(std::uint16_t action, double prediction) {
-    core::SharedRule rule;
-    rule.condition_length = 22;
-    rule.condition_care[0] = 0x3U;
-    rule.condition_value[0] = 0x1U;
-    rule.action = action;
-    rule.prediction = prediction;
-    rule.prediction_error = 2.0;
-    rule.fitness = 0.75;
-    rule.numerosity = 1;
-    rule.experience = 40;
-    return rule;
+  // Runs the project's script with `arguments` (its output in the log).
+  static bool run_script(const std::string& arguments) {
+    return std::system((std::string(SWARM_MAKE_SWARM_SECURITY) + " " + arguments + " >> " +
+                        (root_ / "script.log").string() + " 2>&1")
+                           .c_str()) == 0;
   }
 
   static inline fs::path root_;
@@ -249,7 +232,7 @@ TEST_F(SecurityMaterial, TwoRobotsExchangeARuleOverDdsSecurity) {
     ASSERT_LT(std::chrono::steady_clock::now(), deadline) << "the robots never met";
     std::this_thread::sleep_for(10ms);
   }
-  const core::SharedRule rule = a_rule(4, 321.0);
+  const core::SharedRule rule = testing::navigation_rule(4, 321.0);
   core::SharedRule received;
   bool taken = false;
   {
@@ -376,7 +359,7 @@ TEST_F(SecurityMaterial, ARevokedRobotIsShutOutOfTheSwarm) {
     std::this_thread::sleep_for(10ms);
   }
   const auto met_after = std::chrono::steady_clock::now() - started;
-  const core::SharedRule rule = a_rule(2, 123.0);
+  const core::SharedRule rule = testing::navigation_rule(2, 123.0);
   // As long again as the valid robots took to meet, and at least 3 s.
   const auto listen_until = std::chrono::steady_clock::now() +
                             std::max<std::chrono::steady_clock::duration>(3s, met_after);
@@ -399,6 +382,88 @@ TEST_F(SecurityMaterial, ARevokedRobotIsShutOutOfTheSwarm) {
   EXPECT_FALSE(first.node->members().contains(3));
   EXPECT_FALSE(second.node->members().contains(3));
   EXPECT_EQ(thief.node->members().count, 0U);
+}
+
+// The authority revokes a robot while the swarm runs: the robots that get
+// the new list (make-swarm-security.sh copies it into their folders) make
+// their participants again with it within seconds and shut the robot out,
+// while it keeps running with its own copy of the old files. A broken list
+// that arrives later is refused and changes nothing.
+TEST_F(SecurityMaterial, ARobotRevokedWhileTheSwarmRunsIsShutOutWithinSeconds) {
+  const fs::path stolen = root_ / "stolen-live-robot-3";
+  fs::remove_all(stolen);
+  fs::copy(identity("live", "robot-3"), stolen);
+  auto thief = SwarmNode::create(node_config(3, stolen.string()));
+  ASSERT_TRUE(thief) << thief.error;
+  SwarmNodeConfig config = node_config(1, identity("live", "robot-1"));
+  config.revocation_list_check_period_s = 0.2;
+  auto first = SwarmNode::create(config);
+  ASSERT_TRUE(first) << first.error;
+  config = node_config(2, identity("live", "robot-2"));
+  config.revocation_list_check_period_s = 0.2;
+  auto second = SwarmNode::create(config);
+  ASSERT_TRUE(second) << second.error;
+  // Publishes a rule from robots 2 and 3 every 50 ms and counts, for `span`
+  // (or until `done`), the rules robot 1 takes from each.
+  int from_second = 0;
+  int from_thief = 0;
+  const auto exchange = [&](std::chrono::steady_clock::duration span, auto done) {
+    const auto until = std::chrono::steady_clock::now() + span;
+    core::SharedRule received;
+    while (std::chrono::steady_clock::now() < until && !done()) {
+      (void)thief.node->publish_rule(testing::navigation_rule(3, 7.0));
+      (void)second.node->publish_rule(testing::navigation_rule(2, 5.0));
+      while (first.node->take_rule(received)) {
+        from_second += received.origin_robot == 2 ? 1 : 0;
+        from_thief += received.origin_robot == 3 ? 1 : 0;
+      }
+      while (second.node->take_rule(received)) {
+      }
+      std::this_thread::sleep_for(50ms);
+    }
+  };
+  exchange(30s, [&] { return from_thief > 0 && from_second > 0; });
+  ASSERT_GT(from_thief, 0) << "robot 1 never took a rule of robot 3 before the revocation";
+  EXPECT_TRUE(first.node->members().contains(3));
+  EXPECT_EQ(first.node->counters().revocation_list_reloads, 0U);
+
+  ASSERT_TRUE(run_script("revoke --out " + (root_ / "live").string() + " --name robot-3"));
+  const auto revoked = std::chrono::steady_clock::now();
+  const auto reloaded = [&] {
+    return first.node->counters().revocation_list_reloads == 1 &&
+           second.node->counters().revocation_list_reloads == 1;
+  };
+  exchange(10s, reloaded);
+  ASSERT_TRUE(reloaded()) << "the robots did not take the new list into use within 10 s: "
+                          << first.node->revocation_list_problem();
+  const auto reload_took = std::chrono::steady_clock::now() - revoked;
+  EXPECT_LT(reload_took, 5s);
+  // Robots 1 and 2 meet again through their new participants.
+  from_second = 0;
+  exchange(30s, [&] { return from_second > 0 && first.node->members().contains(2); });
+  EXPECT_GT(from_second, 0) << "robot 1 heard nothing of robot 2 after the reload";
+  std::cout << "[ measured ] new list in use on robots 1 and 2 "
+            << std::chrono::duration<double>(reload_took).count()
+            << " s after the script returned; robot 1 took a rule of robot 2 again "
+            << std::chrono::duration<double>(std::chrono::steady_clock::now() - revoked).count()
+            << " s after it\n";
+  from_thief = 0;
+  exchange(3s, [] { return false; });
+  EXPECT_EQ(from_thief, 0) << "rules of the revoked robot taken after the reload";
+  EXPECT_FALSE(first.node->members().contains(3));
+  EXPECT_FALSE(second.node->members().contains(3));
+
+  // A broken list is refused, named, and robot 1 keeps its participant.
+  std::ofstream(identity("live", "robot-1") + "/identity_crl.pem") << "not a list\n";
+  exchange(10s, [&] { return first.node->counters().revocation_list_refusals > 0; });
+  EXPECT_EQ(first.node->counters().revocation_list_refusals, 1U);
+  EXPECT_EQ(first.node->counters().revocation_list_reloads, 1U);
+  EXPECT_NE(first.node->revocation_list_problem().find("is not a PEM revocation list"),
+            std::string::npos)
+      << first.node->revocation_list_problem();
+  from_second = 0;
+  exchange(5s, [&] { return from_second > 0; });
+  EXPECT_GT(from_second, 0) << "robot 1 lost robot 2 over a refused list";
 }
 
 }  // namespace

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "allocation_counter.hpp"
+#include "navigation_rule.hpp"
 #include "swarm/idl/swarm_messagesPubSubTypes.h"
 #include "swarm/transport/topics.hpp"
 
@@ -36,6 +37,7 @@ constexpr std::uint32_t kMembershipDomain = 54;
 constexpr std::uint32_t kDeadlineDomain = 55;
 constexpr std::uint32_t kHostileDomain = 56;
 constexpr std::uint32_t kRealtimeDomain = 57;
+constexpr std::uint32_t kWakeDomain = 59;
 
 template <typename Predicate>
 bool wait_until(Predicate done, std::chrono::milliseconds limit = 10s) {
@@ -66,21 +68,7 @@ std::unique_ptr<SwarmNode> make_node(const SwarmNodeConfig& config) {
   return std::move(created.node);
 }
 
-core::SharedRule rule_with(std::uint16_t action, double prediction) {
-  core::SharedRule rule;
-  rule.condition_length = 22;
-  rule.condition_care[0] = 0b1011;
-  rule.condition_value[0] = 0b1001;
-  rule.action = action;
-  rule.prediction = prediction;
-  rule.prediction_error = 1.5;
-  rule.fitness = 0.5;
-  rule.numerosity = 3;
-  rule.experience = 40;
-  rule.policy_parameter_count = 2;
-  rule.policy_parameters = {0.25, -0.5};
-  return rule;
-}
+using testing::navigation_rule;
 
 std::vector<core::SharedRule> take_all_rules(SwarmNode& node, std::size_t count,
                                              std::chrono::milliseconds limit = 10s) {
@@ -123,10 +111,10 @@ TEST(SwarmNode, RulesEstimatesAndStatesReachTheOtherRobots) {
   ASSERT_TRUE(one && two);
   ASSERT_TRUE(wait_until([&] { return one->members().contains(2) && two->members().contains(1); }))
       << "the robots never saw each other's state";
-  ASSERT_TRUE(one->publish_rule(rule_with(3, 42.0)));
+  ASSERT_TRUE(one->publish_rule(navigation_rule(3, 42.0)));
   const auto got = take_all_rules(*two, 1);
   ASSERT_EQ(got.size(), 1U);
-  core::SharedRule expected = rule_with(3, 42.0);
+  core::SharedRule expected = navigation_rule(3, 42.0);
   expected.origin_robot = 1;  // set by the node
   expected.sequence_number = 0;
   EXPECT_EQ(got[0], expected);
@@ -157,7 +145,7 @@ TEST(SwarmNode, LateJoinerGetsThePublicRuleSet) {
   auto early = make_node(config_for(1, kLateJoinerDomain));
   ASSERT_TRUE(early);
   for (std::uint16_t k = 0; k < 5; ++k)
-    ASSERT_TRUE(early->publish_rule(rule_with(k, 10.0 + k)));
+    ASSERT_TRUE(early->publish_rule(navigation_rule(k, 10.0 + k)));
   ASSERT_TRUE(wait_until([&] { return early->counters().rules_published == 5; }));
   auto late = make_node(config_for(2, kLateJoinerDomain));
   ASSERT_TRUE(late);
@@ -174,7 +162,7 @@ TEST(SwarmNode, PartitionsKeepSwarmsApart) {
   auto mate = make_node(config_for(2, kPartitionDomain, "alpha"));
   auto other = make_node(config_for(3, kPartitionDomain, "beta"));
   ASSERT_TRUE(ours && mate && other);
-  ASSERT_TRUE(ours->publish_rule(rule_with(1, 5.0)));
+  ASSERT_TRUE(ours->publish_rule(navigation_rule(1, 5.0)));
   EXPECT_EQ(take_all_rules(*mate, 1).size(), 1U);
   EXPECT_TRUE(take_all_rules(*other, 1, 1500ms).empty()) << "another swarm's node heard our rule";
   EXPECT_FALSE(other->members().contains(1));
@@ -368,13 +356,13 @@ TEST(SwarmNode, ControlLoopSideAllocatesNothingAndFullQueuesDrop) {
   ASSERT_TRUE(wait_until([&] { return robot->members().contains(2); }));
   // At most 32: the public rule set keeps each robot's last 32 rules.
   for (std::uint16_t k = 0; k < 30; ++k)
-    ASSERT_TRUE(peer->publish_rule(rule_with(k % 7, k)));
+    ASSERT_TRUE(peer->publish_rule(navigation_rule(k % 7, k)));
   ASSERT_TRUE(wait_until([&] { return robot->counters().rules_received >= 30; }));
   // 10,000 control steps on this thread: publish, take, look at the swarm.
   const long before = swarm::testing::heap_operations_on_this_thread();
   std::size_t taken = 0;
   std::size_t published = 0;
-  core::SharedRule rule = rule_with(1, 1.0);
+  core::SharedRule rule = navigation_rule(1, 1.0);
   core::SwarmEstimate estimate;
   RobotStateRecord state;
   std::size_t seen = 0;
@@ -394,13 +382,41 @@ TEST(SwarmNode, ControlLoopSideAllocatesNothingAndFullQueuesDrop) {
   EXPECT_EQ(robot->counters().rules_lost_in_transit, 0U);
   EXPECT_GT(seen, 0U);
   // 10,000 rules into a queue of 64 that the communication thread drains
-  // every millisecond: most are dropped, and every drop is counted.
+  // when it is woken: most are dropped, and every drop is counted.
   ASSERT_TRUE(wait_until([&] {
     const auto c = robot->counters();
     return c.rules_published + c.rules_dropped_outgoing == 10'000;
   }));
   EXPECT_EQ(published, 10'000 - robot->counters().rules_dropped_outgoing);
   EXPECT_GT(robot->counters().rules_dropped_outgoing, 0U);
+}
+
+// The communication thread sleeps until there is something to do: with a
+// housekeeping period of 1 s, an idle node passes a few times a second
+// (liveliness, the other's state), not a thousand times; and a rule
+// published is on the other robot well before the period would have
+// passed (each of 5 within 0.4 s: by chance 1 % without the wake-up).
+TEST(SwarmNode, TheCommunicationThreadSleepsUntilThereIsSomethingToDo) {
+  SwarmNodeConfig config = config_for(1, kWakeDomain);
+  config.poll_period = 1s;
+  auto one = make_node(config);
+  config.robot_id = 2;
+  auto two = make_node(config);
+  ASSERT_TRUE(one && two);
+  ASSERT_TRUE(wait_until([&] { return one->members().contains(2) && two->members().contains(1); }));
+  const std::uint64_t passes_before = one->counters().communication_passes;
+  std::this_thread::sleep_for(2s);
+  const std::uint64_t idle_passes = one->counters().communication_passes - passes_before;
+  EXPECT_LT(idle_passes, 40U) << "passes of an idle node's communication thread in 2 s";
+  for (std::uint16_t k = 0; k < 5; ++k) {
+    const auto published = std::chrono::steady_clock::now();
+    ASSERT_TRUE(one->publish_rule(navigation_rule(k, 10.0 + k)));
+    const auto got = take_all_rules(*two, 1, 400ms);
+    ASSERT_EQ(got.size(), 1U) << "rule " << k << " not received within 0.4 s";
+    EXPECT_EQ(got[0].sequence_number, k);
+    EXPECT_LT(std::chrono::steady_clock::now() - published, 400ms);
+    std::this_thread::sleep_for(150ms);
+  }
 }
 
 }  // namespace

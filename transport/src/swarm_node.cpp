@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <fastdds/dds/core/condition/GuardCondition.hpp>
 #include <fastdds/dds/core/condition/WaitSet.hpp>
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -17,6 +18,7 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
+#include <filesystem>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -44,8 +46,10 @@ double monotonic_seconds() noexcept {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-// Passes of the communication thread a refused rule write is tried.
+// Passes of the communication thread a refused rule write is tried, and
+// the longest wait between them.
 constexpr int kRuleWriteAttempts = 50;
+constexpr std::int64_t kRuleRetryWaitUs = 1000;
 
 // A writer's handle, or nil for a listener's writers that do not exist (no
 // received sample has the nil handle).
@@ -87,6 +91,10 @@ std::string validate(const SwarmNodeConfig& config) {
     return "member_timeout_s: must be in (0, 3600]";
   if (config.poll_period.count() < 100 || config.poll_period.count() > 1'000'000)
     return "poll_period: must be 100 us .. 1 s";
+  if (!(config.revocation_list_check_period_s == 0.0 ||
+        (config.revocation_list_check_period_s >= 0.1 &&
+         config.revocation_list_check_period_s <= 3600.0)))
+    return "revocation_list_check_period_s: must be 0 (never) or 0.1 .. 3600";
   if (config.rule_limits.condition_length == 0 || config.rule_limits.actions == 0)
     return "rule_limits: condition_length and actions must be positive";
   return validate(config.security);
@@ -171,18 +179,48 @@ struct SwarmNode::Implementation {
   }
   ~Implementation() {
     running.store(false);
+    // The waker first (it may trigger the guard once more), then the
+    // communication thread, woken from its wait by the guard.
+    outgoing_pending.store(1, std::memory_order_release);
+    outgoing_pending.notify_one();
+    if (waker.joinable())
+      waker.join();
+    (void)outgoing_guard.set_trigger_value(true);
     if (thread.joinable())
       thread.join();
-    if (participant != nullptr) {
-      participant->delete_contained_entities();
-      dds::DomainParticipantFactory::get_instance()->delete_participant(participant);
-    }
+    delete_entities();
   }
   Implementation(const Implementation&) = delete;
   Implementation& operator=(const Implementation&) = delete;
 
   std::string build();
+  std::string create_entities();
+  void delete_entities();
   void run();
+  void run_waker();
+  void attach(dds::WaitSet& wait_set);
+  void detach(dds::WaitSet& wait_set);
+  // The revocation list's file: when it changed, and its size.
+  struct ListStamp {
+    bool present = false;
+    std::filesystem::file_time_type time{};
+    std::uintmax_t size = 0;
+    bool operator==(const ListStamp&) const = default;
+  };
+  [[nodiscard]] ListStamp revocation_list_stamp() const;
+  void note_revocation_list(double now);
+  void reload_if_revocation_list_changed(double now, dds::WaitSet& wait_set);
+  void set_reload_problem(std::string problem) {
+    const std::lock_guard<std::mutex> lock(reload_problem_mutex);
+    reload_problem = std::move(problem);
+  }
+  // Control side (publish_*): wakes the communication thread for what was
+  // just queued. Lock-free: an atomic exchange, and a futex wake when the
+  // flag was clear (at most once per pass of the communication thread).
+  void wake_for_outgoing() noexcept {
+    if (outgoing_pending.exchange(1, std::memory_order_acq_rel) == 0)
+      outgoing_pending.notify_one();
+  }
   void take_rules(double now);
   void take_estimates();
   void take_states(double now);
@@ -238,6 +276,7 @@ struct SwarmNode::Implementation {
     std::atomic<std::uint64_t> rule_write_retries{0};
     std::atomic<std::uint64_t> members_joined{0}, members_left{0};
     std::atomic<std::uint64_t> rules_lost_in_transit{0};
+    std::atomic<std::uint64_t> revocation_list_reloads{0}, revocation_list_refusals{0};
   } counts;
 
   struct OriginSequence {
@@ -265,8 +304,28 @@ struct SwarmNode::Implementation {
   core::SharedRule rule_to_retry{};
   int rule_retry_attempts = 0;
 
+  // The control loop's wake-up of the communication thread. publish_*
+  // sets outgoing_pending; the waker thread turns that into outgoing_guard's
+  // trigger, which ends the communication thread's WaitSet wait. The
+  // control loop never calls into Fast DDS itself: a GuardCondition's
+  // trigger takes the WaitSet's mutex, which the communication thread holds
+  // while it evaluates the conditions, and the control loop must not wait
+  // for another thread.
+  std::atomic<std::uint32_t> outgoing_pending{0};
+  dds::GuardCondition outgoing_guard;
+  std::atomic<std::uint64_t> communication_passes{0};
+
+  // The revocation list in use (reload_if_revocation_list_changed).
+  bool watch_revocation_list = false;
+  ListStamp list_in_use{};
+  ListStamp list_refused{};  // the last version refused
+  double next_list_check = 0.0;
+  mutable std::mutex reload_problem_mutex;
+  std::string reload_problem;  // why the last version was refused; "" after a reload
+
   std::atomic<bool> running{true};
   std::thread thread;
+  std::thread waker;
 };
 
 std::string SwarmNode::Implementation::build() {
@@ -288,6 +347,16 @@ std::string SwarmNode::Implementation::build() {
     library.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
     eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(library);
   }
+  note_revocation_list(monotonic_seconds());
+  if (std::string problem = create_entities(); !problem.empty())
+    return problem;
+  thread = std::thread([this] { run(); });
+  waker = std::thread([this] { run_waker(); });
+  return {};
+}
+
+std::string SwarmNode::Implementation::create_entities() {
+  auto* factory = dds::DomainParticipantFactory::get_instance();
   dds::DomainParticipantQos participant_qos;
   if (factory->get_participant_qos_from_profile(config.participant_profile, participant_qos) !=
       ReturnCode_t::RETCODE_OK) {
@@ -402,12 +471,100 @@ std::string SwarmNode::Implementation::build() {
         "(partition '" +
         config.partition + "')");
   }
-  thread = std::thread([this] { run(); });
   return {};
 }
 
-void SwarmNode::Implementation::run() {
-  dds::WaitSet wait_set;
+void SwarmNode::Implementation::delete_entities() {
+  if (participant != nullptr) {
+    participant->delete_contained_entities();
+    dds::DomainParticipantFactory::get_instance()->delete_participant(participant);
+  }
+  participant = nullptr;
+  publisher = nullptr;
+  subscriber = nullptr;
+  rules_writer = leader_writer = state_writer = nullptr;
+  rules_reader = leader_reader = state_reader = nullptr;
+  identities.reset();  // after the participant: it was its listener
+}
+
+// The revocation list's file as it is now (its absence included).
+SwarmNode::Implementation::ListStamp SwarmNode::Implementation::revocation_list_stamp() const {
+  ListStamp stamp;
+  std::error_code error;
+  stamp.time = std::filesystem::last_write_time(config.security.identity_crl, error);
+  stamp.present = !error;
+  stamp.size = stamp.present ? std::filesystem::file_size(config.security.identity_crl, error) : 0;
+  return stamp;
+}
+
+void SwarmNode::Implementation::note_revocation_list(double now) {
+  watch_revocation_list =
+      !config.security.identity_crl.empty() && config.revocation_list_check_period_s > 0.0;
+  if (watch_revocation_list)
+    list_in_use = revocation_list_stamp();
+  next_list_check = now + config.revocation_list_check_period_s;
+}
+
+// A revocation list that changed since the participant was made (or last
+// refused) takes effect now: Fast DDS reads it only when a participant is
+// made, so the participant and its endpoints are made again, with every
+// check of a start. A list that fails them (not the authority's, expired,
+// revoking this robot, unreadable) is refused, named in reload_problem, and
+// the participant in use stays. The control loop's queues stay: what it
+// publishes meanwhile waits there (or drops, counted, if they fill).
+void SwarmNode::Implementation::reload_if_revocation_list_changed(double now,
+                                                                  dds::WaitSet& wait_set) {
+  if (!watch_revocation_list || now < next_list_check)
+    return;
+  next_list_check = now + config.revocation_list_check_period_s;
+  const ListStamp stamp = revocation_list_stamp();
+  if (participant != nullptr && (stamp == list_in_use || stamp == list_refused))
+    return;  // unchanged, or refused already (waiting for the next version)
+  std::string problem =
+      stamp.present ? check_security_files(config.security)
+                    : "security.identity_crl: no such file: " + config.security.identity_crl;
+  if (problem.empty()) {
+    detach(wait_set);
+    delete_entities();
+    // The robots heard through the old participant are heard again
+    // through the new one (discovery), or not, if the list revokes them.
+    while (member_count > 0)
+      leave_member(members[member_count - 1].robot);
+    deadline_missed_seen = 0;
+    last_state_written = -1e300;  // announce this robot at once
+    problem = create_entities();
+    if (problem.empty()) {
+      attach(wait_set);
+      list_in_use = stamp;
+      list_refused = {};
+      add(counts.revocation_list_reloads);
+      set_reload_problem({});
+      return;
+    }
+    delete_entities();  // half made: tried again at the next check
+    attach(wait_set);   // the guard
+  }
+  list_refused = stamp;
+  add(counts.revocation_list_refusals);
+  set_reload_problem(problem);
+}
+
+void SwarmNode::Implementation::run_waker() {
+  for (;;) {
+    outgoing_pending.wait(0, std::memory_order_acquire);
+    if (!running.load(std::memory_order_acquire))
+      return;
+    outgoing_pending.store(0, std::memory_order_release);
+    (void)outgoing_guard.set_trigger_value(true);
+  }
+}
+
+// The readers' statuses (while the node has its endpoints) and the
+// control loop's guard.
+void SwarmNode::Implementation::attach(dds::WaitSet& wait_set) {
+  wait_set.attach_condition(outgoing_guard);
+  if (participant == nullptr)
+    return;
   rules_reader->get_statuscondition().set_enabled_statuses(dds::StatusMask::data_available());
   leader_reader->get_statuscondition().set_enabled_statuses(
       dds::StatusMask::data_available() << dds::StatusMask::requested_deadline_missed());
@@ -417,25 +574,51 @@ void SwarmNode::Implementation::run() {
   wait_set.attach_condition(rules_reader->get_statuscondition());
   wait_set.attach_condition(leader_reader->get_statuscondition());
   wait_set.attach_condition(state_reader->get_statuscondition());
-  const auto period_us = config.poll_period.count();
-  const eprosima::fastrtps::Duration_t timeout(
-      static_cast<std::int32_t>(period_us / 1'000'000),
-      static_cast<std::uint32_t>(period_us % 1'000'000) * 1000U);
-  dds::ConditionSeq active;
-  while (running.load(std::memory_order_relaxed)) {
-    wait_set.wait(active, timeout);
-    const double now = monotonic_seconds();
-    take_rules(now);
-    take_estimates();
-    take_states(now);
-    follow_statuses();
-    expire_members(now);
-    write_outgoing(now);
-    publish_membership();
-  }
+}
+
+void SwarmNode::Implementation::detach(dds::WaitSet& wait_set) {
+  wait_set.detach_condition(outgoing_guard);
+  if (participant == nullptr)
+    return;
   wait_set.detach_condition(rules_reader->get_statuscondition());
   wait_set.detach_condition(leader_reader->get_statuscondition());
   wait_set.detach_condition(state_reader->get_statuscondition());
+}
+
+void SwarmNode::Implementation::run() {
+  dds::WaitSet wait_set;
+  attach(wait_set);
+  const auto duration = [](std::int64_t us) {
+    return eprosima::fastrtps::Duration_t(static_cast<std::int32_t>(us / 1'000'000),
+                                          static_cast<std::uint32_t>(us % 1'000'000) * 1000U);
+  };
+  const std::int64_t period_us = config.poll_period.count();
+  const eprosima::fastrtps::Duration_t idle_wait = duration(period_us);
+  const eprosima::fastrtps::Duration_t retry_wait =
+      duration(std::min<std::int64_t>(period_us, kRuleRetryWaitUs));
+  dds::ConditionSeq active;
+  while (running.load(std::memory_order_relaxed)) {
+    // Woken by data, a status, the control loop's outgoing records, or
+    // the housekeeping period (member expiry, state repeats).
+    wait_set.wait(active, rule_retry_attempts > 0 ? retry_wait : idle_wait);
+    // Reset before the queues are drained: a record queued after the drain
+    // triggers it again.
+    (void)outgoing_guard.set_trigger_value(false);
+    add(communication_passes);
+    const double now = monotonic_seconds();
+    if (participant != nullptr) {
+      take_rules(now);
+      take_estimates();
+      take_states(now);
+      follow_statuses();
+    }
+    expire_members(now);
+    if (participant != nullptr)
+      write_outgoing(now);
+    reload_if_revocation_list_changed(now, wait_set);
+    publish_membership();
+  }
+  detach(wait_set);
 }
 
 void SwarmNode::Implementation::take_rules(double /*now*/) {
@@ -577,7 +760,8 @@ void SwarmNode::Implementation::write_outgoing(double now) {
     return;  // no writers; publish_* refused everything
   // A refused rule is written again on the next passes, before any newer
   // one (origins number their rules, receivers count gaps), and given up
-  // only after kRuleWriteAttempts passes (at least that many poll periods).
+  // only after kRuleWriteAttempts passes (while one is pending the thread
+  // waits at most kRuleRetryWaitUs between passes).
   // Measured: with DDS Security about one write in 3,000 is refused once.
   core::SharedRule rule;
   msg::SharedRule rule_sample;
@@ -733,6 +917,7 @@ bool SwarmNode::publish_rule(const core::SharedRule& rule) noexcept {
   if (!impl_->out_rules.try_push(stamped))
     return false;
   ++impl_->next_rule_sequence;
+  impl_->wake_for_outgoing();
   return true;
 }
 
@@ -745,6 +930,7 @@ bool SwarmNode::publish_estimate(const core::SwarmEstimate& estimate) noexcept {
   if (!impl_->out_estimates.try_push(stamped))
     return false;
   ++impl_->next_estimate_sequence;
+  impl_->wake_for_outgoing();
   return true;
 }
 
@@ -757,6 +943,7 @@ bool SwarmNode::publish_state(const RobotStateRecord& state) noexcept {
   if (!impl_->out_states.try_push(stamped))
     return false;
   ++impl_->next_state_sequence;
+  impl_->wake_for_outgoing();
   return true;
 }
 
@@ -811,7 +998,15 @@ SwarmNodeCounters SwarmNode::counters() const noexcept {
   out.members_joined = c.members_joined.load();
   out.members_left = c.members_left.load();
   out.rules_lost_in_transit = c.rules_lost_in_transit.load();
+  out.communication_passes = impl_->communication_passes.load();
+  out.revocation_list_reloads = c.revocation_list_reloads.load();
+  out.revocation_list_refusals = c.revocation_list_refusals.load();
   return out;
+}
+
+std::string SwarmNode::revocation_list_problem() const {
+  const std::lock_guard<std::mutex> lock(impl_->reload_problem_mutex);
+  return impl_->reload_problem;
 }
 
 std::uint16_t SwarmNode::robot_id() const noexcept {

@@ -31,6 +31,9 @@ struct RunFacts {
   std::uint64_t dds_rule_write_retries = 0;  // refused rule writes tried again
   std::uint64_t dds_estimates_received = 0;
   std::uint64_t dds_states_published = 0;
+  // New versions of the revocation list taken into use / refused while running.
+  std::uint64_t dds_revocation_list_reloads = 0;
+  std::uint64_t dds_revocation_list_refusals = 0;
   std::size_t dds_members = 0;  // other robots in the swarm at exit
 };
 

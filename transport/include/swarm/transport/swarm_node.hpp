@@ -5,13 +5,14 @@
 // single-consumer queues: every control-side call below is noexcept, never
 // allocates and never blocks; a full queue drops and counts.
 //
-// The communication thread waits on a WaitSet for data, liveliness changes
-// and missed deadlines, takes every sample, rejects (and counts) the ones
-// that fail validation, converts the rest to core types and queues them for
-// the control loop; it takes the control loop's outgoing records, converts
-// them and writes them; and it keeps the membership: the robots whose
-// swarm/state writers are alive (liveliness, lease from the profiles file)
-// and that were heard within the member timeout.
+// The communication thread waits on a WaitSet for data, liveliness changes,
+// missed deadlines and the control loop's outgoing records (a publish_*
+// wakes it through a lock-free flag and a waker thread that triggers a
+// GuardCondition; at most poll_period passes otherwise), takes every sample, rejects (and counts)
+// the ones that fail validation, converts the rest to core types and queues them for the control
+// loop; it takes the control loop's outgoing records, converts them and writes them; and it keeps
+// the membership: the robots whose swarm/state writers are alive (liveliness, lease from the
+// profiles file) and that were heard within the member timeout.
 #pragma once
 
 #include <array>
@@ -42,10 +43,13 @@ struct SwarmNodeConfig {
   // (fast-discovery-server -i 0 -l ADDRESS -p PORT), for networks without
   // multicast.
   std::string discovery_server;
-  RuleLimits rule_limits;                       // own_robot is set from robot_id
-  std::size_t queue_depth = 256;                // each of the five queues
-  double member_timeout_s = 3.0;                // a robot unheard on swarm/state this long leaves
-  std::chrono::microseconds poll_period{1000};  // the communication thread's longest wait
+  RuleLimits rule_limits;         // own_robot is set from robot_id
+  std::size_t queue_depth = 256;  // each of the five queues
+  double member_timeout_s = 3.0;  // a robot unheard on swarm/state this long leaves
+  // The communication thread's longest wait when nothing arrives and
+  // nothing is published: the period of its housekeeping (member expiry,
+  // the state repeated every 0.5 s). Data and publish_* wake it at once.
+  std::chrono::microseconds poll_period{50'000};
   // A listener (a tool such as swarm_dds): reads the swarm, has no writers,
   // and so is no member; its publish_* calls return false.
   bool listen_only = false;
@@ -53,6 +57,13 @@ struct SwarmNodeConfig {
   // participant's identity; all empty: off. The domain and partition must
   // be the ones its permissions grant.
   SecurityFiles security;
+  // With security.identity_crl: how often (s) the communication thread
+  // looks at that file. A new version (another time or size) takes effect
+  // at once: the participant and its endpoints are made again with it,
+  // after the checks of a start (check_security_files); a version that
+  // fails them is refused (counted, revocation_list_problem) and the
+  // participant in use stays. 0: the list is read at start only.
+  double revocation_list_check_period_s = 1.0;
 };
 
 // Empty if usable, else what is wrong (naming the field).
@@ -107,6 +118,12 @@ struct SwarmNodeCounters {
   std::uint64_t rule_write_retries = 0;  // refused rule writes tried again
   std::uint64_t members_joined = 0;
   std::uint64_t members_left = 0;
+  // Passes of the communication thread (each wake-up: data, a status, an
+  // outgoing record, or poll_period passed).
+  std::uint64_t communication_passes = 0;
+  // New versions of security.identity_crl taken into use / refused.
+  std::uint64_t revocation_list_reloads = 0;
+  std::uint64_t revocation_list_refusals = 0;
 
   [[nodiscard]] std::uint64_t rules_rejected_total() const noexcept;
 };
@@ -143,6 +160,11 @@ class SwarmNode {
   [[nodiscard]] SwarmNodeCounters counters() const noexcept;
 
   [[nodiscard]] std::uint16_t robot_id() const noexcept;
+
+  // ---- Other threads (not the control loop: takes a lock, allocates) ----
+  // Why the last new version of the revocation list was refused ("" when
+  // none was, or a later one was taken into use).
+  [[nodiscard]] std::string revocation_list_problem() const;
 
   struct Implementation;
 
