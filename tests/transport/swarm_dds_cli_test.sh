@@ -72,7 +72,7 @@ for rule in lines:
     assert rule["condition_length"] == 22 and len(rule["condition"]) == 22, rule
     assert len(rule["condition_value"]) == 4 and len(rule["condition_care"]) == 4, rule
     assert len(rule["policy_parameters"]) == 8 and rule["policy_parameter_count"] == 1, rule
-    assert 0 <= rule["action"] < 7 and rule["numerosity"] == 1 and rule["fitness"] == 0.5, rule
+    assert 0 <= rule["action"] < 7 and rule["numerosity"] == 3 and rule["fitness"] == 0.5, rule
 '
 [ "$failures" -eq 0 ] && echo "ok: echo swarm/rules --count 3 printed 3 valid rules"
 

@@ -42,6 +42,7 @@
 #include <thread>
 #include <vector>
 
+#include "navigation_rule.hpp"
 #include "swarm/transport/swarm_node.hpp"
 
 namespace {
@@ -199,16 +200,11 @@ int main(int argc, char** argv) {
                   node.members().count, now);
     }
     while (rules_scheduled && attempted < rules_to_publish && now >= next_rule) {
-      swarm::core::SharedRule rule;
-      rule.condition_length = 22;
+      // Another condition each time; the publisher's stamp in the policy.
+      swarm::core::SharedRule rule = swarm::testing::navigation_rule(
+          static_cast<std::uint16_t>(published % 7), rule_prediction);
       rule.condition_care[0] = static_cast<std::uint64_t>(published) & 0x3fffffU;
       rule.condition_value[0] = rule.condition_care[0] & 0x155555U;
-      rule.action = static_cast<std::uint16_t>(published % 7);
-      rule.prediction = rule_prediction;
-      rule.prediction_error = 1.0;
-      rule.fitness = 0.5;
-      rule.numerosity = 1;
-      rule.experience = 50;
       rule.policy_parameter_count = 1;
       rule.policy_parameters[0] = monotonic_seconds();
       if (node.publish_rule(rule))
