@@ -38,6 +38,7 @@ constexpr std::uint32_t kDeadlineDomain = 55;
 constexpr std::uint32_t kHostileDomain = 56;
 constexpr std::uint32_t kRealtimeDomain = 57;
 constexpr std::uint32_t kWakeDomain = 59;
+constexpr std::uint32_t kShutdownDomain = 60;
 
 template <typename Predicate>
 bool wait_until(Predicate done, std::chrono::milliseconds limit = 10s) {
@@ -416,6 +417,19 @@ TEST(SwarmNode, TheCommunicationThreadSleepsUntilThereIsSomethingToDo) {
     EXPECT_EQ(got[0].sequence_number, k);
     EXPECT_LT(std::chrono::steady_clock::now() - published, 400ms);
     std::this_thread::sleep_for(150ms);
+  }
+}
+
+// A node destroyed right after a publish_* stops (its waker thread cannot
+// miss the stop while it clears a publish's wake-up): 30 times in a row,
+// each a fresh participant.
+TEST(SwarmNode, ANodeStopsRightAfterAPublish) {
+  for (int k = 0; k < 30; ++k) {
+    auto node = make_node(config_for(1, kShutdownDomain));
+    ASSERT_TRUE(node);
+    ASSERT_TRUE(node->publish_rule(navigation_rule(1, 1.0)));
+    RobotStateRecord state;
+    ASSERT_TRUE(node->publish_state(state));
   }
 }
 

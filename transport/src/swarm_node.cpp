@@ -181,7 +181,7 @@ struct SwarmNode::Implementation {
     running.store(false);
     // The waker first (it may trigger the guard once more), then the
     // communication thread, woken from its wait by the guard.
-    outgoing_pending.store(1, std::memory_order_release);
+    outgoing_pending.store(1);  // after running (run_waker)
     outgoing_pending.notify_one();
     if (waker.joinable())
       waker.join();
@@ -549,12 +549,16 @@ void SwarmNode::Implementation::reload_if_revocation_list_changed(double now,
   set_reload_problem(problem);
 }
 
+// Sequentially consistent, with the destructor's running = false then
+// outgoing_pending = 1: whichever store of 1 this thread clears, it sees
+// running false after it if the destructor has begun, so it cannot clear
+// the destructor's wake-up and then wait again.
 void SwarmNode::Implementation::run_waker() {
   for (;;) {
-    outgoing_pending.wait(0, std::memory_order_acquire);
-    if (!running.load(std::memory_order_acquire))
+    outgoing_pending.wait(0);
+    outgoing_pending.store(0);
+    if (!running.load())
       return;
-    outgoing_pending.store(0, std::memory_order_release);
     (void)outgoing_guard.set_trigger_value(true);
   }
 }
@@ -600,7 +604,8 @@ void SwarmNode::Implementation::run() {
   while (running.load(std::memory_order_relaxed)) {
     // Woken by data, a status, the control loop's outgoing records, or
     // the housekeeping period (member expiry, state repeats).
-    wait_set.wait(active, rule_retry_attempts > 0 ? retry_wait : idle_wait);
+    wait_set.wait(active,
+                  rule_retry_attempts > 0 && participant != nullptr ? retry_wait : idle_wait);
     // Reset before the queues are drained: a record queued after the drain
     // triggers it again.
     (void)outgoing_guard.set_trigger_value(false);
