@@ -546,9 +546,10 @@ void read_dds_security(const Section& dds_section, DdsSecuritySection& security,
   const Entry* entry = dds_section.find("security");
   if (entry == nullptr)
     return;
-  const Section s(entry->value, entry->name, entry->line,
-                  {"enabled", "directory", "identity_ca", "certificate", "private_key",
-                   "permissions_ca", "governance", "permissions", "identity_crl"});
+  const Section s(
+      entry->value, entry->name, entry->line,
+      {"enabled", "directory", "identity_ca", "certificate", "private_key", "permissions_ca",
+       "governance", "permissions", "identity_crl", "revocation_list_check_s"});
   security.enabled = true;
   if (const Entry* e = s.find("enabled"))
     security.enabled = boolean(*e);
@@ -588,6 +589,13 @@ void read_dds_security(const Section& dds_section, DdsSecuritySection& security,
     std::error_code error;
     if (!std::filesystem::is_regular_file(path, error))
       fail(line, std::string(name).append(": no such file: ").append(path));
+  }
+  if (const Entry* e = s.find("revocation_list_check_s")) {
+    security.revocation_list_check_s = number_in(*e, {0.0, 3600.0, false, "s"});
+    if (security.revocation_list_check_s > 0.0 && security.revocation_list_check_s < 0.1)
+      fail(e->line, s.dotted("revocation_list_check_s") +
+                        ": must be 0 (the list is read at start only) or at least 0.1 s, got " +
+                        as_written(e->value.Scalar()));
   }
   // The revocation list: optional; from the folder when it holds one.
   if (const Entry* e = s.find("identity_crl")) {

@@ -260,6 +260,7 @@ int run(const CommandLine& command_line) {
       node_config.security.governance = security.governance;
       node_config.security.permissions = security.permissions;
       node_config.security.identity_crl = security.identity_crl;
+      node_config.revocation_list_check_period_s = security.revocation_list_check_s;
     }
     node_config.rule_limits.condition_length =
         static_cast<std::uint16_t>(swarm::core::kNavigationConditionBits);

@@ -589,6 +589,17 @@ TEST(FirmwareConfig, DdsSecurityRevocationList) {
   EXPECT_EQ(named.config.dds.security.identity_crl, folder.file("other-cert.pem"));
   EXPECT_TRUE(rejected_at(with_folder + "    identity_crl: " + folder.file("nope.pem") + "\n", 8,
                           {"dds.security.identity_crl: no such file: " + folder.file("nope.pem")}));
+  // How often a new version is looked for (1 s unless given; 0: never).
+  EXPECT_EQ(in_folder.config.dds.security.revocation_list_check_s, 1.0);
+  const ConfigResult slower = parse(with_folder + "    revocation_list_check_s: 30\n");
+  ASSERT_TRUE(slower) << slower.error;
+  EXPECT_EQ(slower.config.dds.security.revocation_list_check_s, 30.0);
+  EXPECT_TRUE(parse(with_folder + "    revocation_list_check_s: 0\n"));
+  EXPECT_TRUE(rejected_at(with_folder + "    revocation_list_check_s: 0.05\n", 8,
+                          {"dds.security.revocation_list_check_s: must be 0 (the list is read at "
+                           "start only) or at least 0.1 s, got 0.05"}));
+  EXPECT_TRUE(rejected_at(with_folder + "    revocation_list_check_s: -1\n", 8,
+                          {"dds.security.revocation_list_check_s: must be in"}));
 }
 
 TEST(FirmwareConfig, DdsSecurityIsOffUnlessConfigured) {

@@ -89,6 +89,10 @@ struct DdsSecuritySection {
   std::string governance;      // dds.security.governance
   std::string permissions;     // dds.security.permissions
   std::string identity_crl;    // dds.security.identity_crl (optional)
+  // dds.security.revocation_list_check_s: how often the node looks for a
+  // new version of identity_crl and takes it into use (0: at start only;
+  // else 0.1 .. 3600 s; SwarmNodeConfig::revocation_list_check_period_s).
+  double revocation_list_check_s = 1.0;
 };
 
 struct DdsSection {
