@@ -537,16 +537,16 @@ void SwarmNode::Implementation::reload_if_revocation_list_changed(double now,
       attach(wait_set);
       list_in_use = stamp;
       list_refused = {};
+      set_reload_problem({});  // before the count: a reader of the count sees it
       add(counts.revocation_list_reloads);
-      set_reload_problem({});
       return;
     }
     delete_entities();  // half made: tried again at the next check
     attach(wait_set);   // the guard
   }
   list_refused = stamp;
+  set_reload_problem(problem);  // before the count: a reader of the count sees it
   add(counts.revocation_list_refusals);
-  set_reload_problem(problem);
 }
 
 // Sequentially consistent, with the destructor's running = false then

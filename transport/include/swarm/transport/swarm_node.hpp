@@ -5,14 +5,17 @@
 // single-consumer queues: every control-side call below is noexcept, never
 // allocates and never blocks; a full queue drops and counts.
 //
-// The communication thread waits on a WaitSet for data, liveliness changes,
-// missed deadlines and the control loop's outgoing records (a publish_*
-// wakes it through a lock-free flag and a waker thread that triggers a
-// GuardCondition; at most poll_period passes otherwise), takes every sample, rejects (and counts)
-// the ones that fail validation, converts the rest to core types and queues them for the control
-// loop; it takes the control loop's outgoing records, converts them and writes them; and it keeps
-// the membership: the robots whose swarm/state writers are alive (liveliness, lease from the
-// profiles file) and that were heard within the member timeout.
+// The communication thread waits on a WaitSet for data, liveliness
+// changes, missed deadlines and the control loop's outgoing records (a
+// publish_* wakes it through a lock-free flag and a waker thread that
+// triggers a GuardCondition; otherwise it passes every poll_period). It
+// takes every sample, rejects (and counts) the ones that fail validation,
+// converts the rest to core types and queues them for the control loop; it
+// takes the control loop's outgoing records, converts them and writes them;
+// and it keeps the membership: the robots whose swarm/state writers are
+// alive (liveliness, lease from the profiles file) and that were heard
+// within the member timeout. With a revocation list it takes a new version
+// of the list into use (revocation_list_check_period_s).
 #pragma once
 
 #include <array>
