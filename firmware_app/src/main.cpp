@@ -276,6 +276,14 @@ int run(const CommandLine& command_line) {
         (node_config.security.enabled() ? "on (PKI-DH, Access-Permissions, AES-GCM-GMAC; " +
                                               node_config.security.certificate + ")"
                                         : std::string("off")));
+    // What stops this robot's identity working within 30 days.
+    const std::string expiring =
+        swarm::transport::security_expiry_warnings(node_config.security, 30);
+    for (std::size_t at = 0; at < expiring.size();) {
+      const std::size_t end = std::min(expiring.find('\n', at), expiring.size());
+      say("warning: " + expiring.substr(at, end - at));
+      at = end + 1;
+    }
     node_link = std::make_unique<swarm::transport::SwarmNodeLink<swarm::core::SharedRuleRecord>>(
         *node, static_cast<std::uint16_t>(swarm::core::kNavigationConditionBits),
         swarm::transport::EstimateClock::kReceiver);

@@ -11,8 +11,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -464,6 +466,45 @@ TEST_F(SecurityMaterial, ARobotRevokedWhileTheSwarmRunsIsShutOutWithinSeconds) {
   from_second = 0;
   exchange(5s, [&] { return from_second > 0; });
   EXPECT_GT(from_second, 0) << "robot 1 lost robot 2 over a refused list";
+}
+
+// What stops an identity working soon is named ahead: a certificate that
+// ends within the days asked, a revocation list due to be issued again.
+TEST_F(SecurityMaterial, ExpiryWithinDaysIsNamedAhead) {
+  EXPECT_EQ(security_expiry_warnings(security_files_in(identity("swarm", "robot-1")), 30), "");
+  EXPECT_EQ(security_expiry_warnings(SecurityFiles{}, 30), "");
+  // A robot whose certificate ends in 10 days, and a list due in 5.
+  const std::time_t in_ten_days = std::time(nullptr) + std::time_t{10} * 86'400;
+  std::array<char, 16> date{};
+  std::tm parts{};
+  gmtime_r(&in_ten_days, &parts);
+  std::strftime(date.data(), date.size(), "%Y-%m-%d", &parts);
+  const std::string soon = (root_ / "soon").string();
+  ASSERT_TRUE(run_script("init --out " + soon + " --swarm " + kSwarm + " --robots 1 --domain " +
+                         std::to_string(kSecureDomain)));
+  ASSERT_TRUE(run_script("robot --out " + soon + " --robot 2 --not-after " + date.data()));
+  ASSERT_TRUE(run_script("crl --out " + soon + " --days 5"));
+  const SecurityFiles files = security_files_in(identity("soon", "robot-2"));
+  EXPECT_EQ(check_security_files(files), "") << "valid today";
+  const std::string warnings = security_expiry_warnings(files, 30);
+  EXPECT_NE(warnings.find("security.certificate: " + files.certificate + " expires on "),
+            std::string::npos)
+      << warnings;
+  EXPECT_NE(warnings.find("days): make this robot a new identity"), std::string::npos) << warnings;
+  EXPECT_NE(warnings.find("security.identity_crl: " + files.identity_crl +
+                          " must be issued again before "),
+            std::string::npos)
+      << warnings;
+  // 5 days, or 4 and some hours once a second has passed.
+  EXPECT_TRUE(warnings.find("(in 5 days;") != std::string::npos ||
+              warnings.find("(in 4 days;") != std::string::npos)
+      << warnings;
+  // Within 3 days neither is due; robot 1 has only the list.
+  EXPECT_EQ(security_expiry_warnings(files, 3), "");
+  const std::string first =
+      security_expiry_warnings(security_files_in(identity("soon", "robot-1")), 30);
+  EXPECT_EQ(first.find("security.certificate"), std::string::npos) << first;
+  EXPECT_NE(first.find("security.identity_crl"), std::string::npos) << first;
 }
 
 }  // namespace

@@ -137,6 +137,47 @@ std::string check_revocation_list(const SecurityFiles& files, X509* certificate,
 
 }  // namespace
 
+std::string security_expiry_warnings(const SecurityFiles& files, int days) {
+  if (!files.enabled())
+    return {};
+  // Not const: X509_cmp_time takes a pointer to non-const.
+  std::time_t horizon = std::time(nullptr) + static_cast<std::time_t>(days) * 86'400;
+  // Whole days from now to `when` (0 on the day itself).
+  const auto days_left = [](const ASN1_TIME* when) {
+    int day = 0;
+    int second = 0;
+    return ASN1_TIME_diff(&day, &second, nullptr, when) == 1 ? day : 0;
+  };
+  std::string warnings;
+  const auto warn = [&warnings](const std::string& line) {
+    if (!warnings.empty())
+      warnings.append("\n");
+    warnings.append(line);
+  };
+  if (const Certificate certificate = read_certificate(files.certificate)) {
+    const ASN1_TIME* not_after = X509_get0_notAfter(certificate.get());
+    if (X509_cmp_current_time(not_after) > 0 && X509_cmp_time(not_after, &horizon) < 0) {
+      warn("security.certificate: " + files.certificate + " expires on " +
+           asn1_time_text(not_after) + " (in " + std::to_string(days_left(not_after)) +
+           " days): make this robot a new identity before then (make-swarm-security.sh robot)");
+    }
+  }
+  if (!files.identity_crl.empty()) {
+    const Bio in(BIO_new_file(files.identity_crl.c_str(), "r"));
+    const std::unique_ptr<X509_CRL, CrlFree> list(
+        in ? PEM_read_bio_X509_CRL(in.get(), nullptr, nullptr, nullptr) : nullptr);
+    const ASN1_TIME* next_update = list ? X509_CRL_get0_nextUpdate(list.get()) : nullptr;
+    if (next_update != nullptr && X509_cmp_current_time(next_update) > 0 &&
+        X509_cmp_time(next_update, &horizon) < 0) {
+      warn("security.identity_crl: " + files.identity_crl + " must be issued again before " +
+           asn1_time_text(next_update) + " (in " + std::to_string(days_left(next_update)) +
+           " days; make-swarm-security.sh crl): past then every identity is refused");
+    }
+  }
+  ERR_clear_error();
+  return warnings;
+}
+
 std::string check_security_files(const SecurityFiles& files) {
   if (!files.enabled())
     return {};

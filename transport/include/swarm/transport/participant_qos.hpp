@@ -78,6 +78,13 @@ std::string validate(const SecurityFiles& files);
 // its refusal reasons are in its log, see DdsLogCapture.)
 std::string check_security_files(const SecurityFiles& files);
 
+// Empty unless something of `files` that is valid now stops being valid
+// within `days`: the certificate's end of validity, or the revocation
+// list's next update (past it the plugins refuse every identity). Else one
+// line per file, naming the field, the date and what to do. Files that
+// cannot be read are check_security_files' to name.
+std::string security_expiry_warnings(const SecurityFiles& files, int days);
+
 // Sets the participant properties that enable the three plugins with
 // `files` (absolute file:// URIs). `files` must be valid and enabled.
 void enable_security(eprosima::fastdds::dds::DomainParticipantQos& qos, const SecurityFiles& files);
