@@ -62,6 +62,13 @@ Certificate read_certificate(const std::string& path) {
   return Certificate(PEM_read_bio_X509(in.get(), nullptr, nullptr, nullptr));
 }
 
+// The PEM revocation list at `path`, or null.
+std::unique_ptr<X509_CRL, CrlFree> read_revocation_list(const std::string& path) {
+  const Bio in(BIO_new_file(path.c_str(), "r"));
+  return std::unique_ptr<X509_CRL, CrlFree>(
+      in ? PEM_read_bio_X509_CRL(in.get(), nullptr, nullptr, nullptr) : nullptr);
+}
+
 std::string asn1_time_text(const ASN1_TIME* time) {
   std::tm parts{};
   if (time == nullptr || ASN1_TIME_to_tm(time, &parts) != 1)
@@ -110,10 +117,7 @@ std::string check_signed_document(X509_STORE* store, const std::string& field,
 // verified `certificate` (identity_ca is not read a second time).
 std::string check_revocation_list(const SecurityFiles& files, X509* certificate, X509* issuer) {
   const std::string where = "security.identity_crl: " + files.identity_crl;
-  const std::unique_ptr<X509_CRL, CrlFree> list([&files] {
-    const Bio in(BIO_new_file(files.identity_crl.c_str(), "r"));
-    return in ? PEM_read_bio_X509_CRL(in.get(), nullptr, nullptr, nullptr) : nullptr;
-  }());
+  const auto list = read_revocation_list(files.identity_crl);
   if (!list)
     return where + " is not a PEM revocation list (" + openssl_reason() + ")";
   EVP_PKEY* ca_key = issuer != nullptr ? X509_get0_pubkey(issuer) : nullptr;
@@ -163,9 +167,7 @@ std::string security_expiry_warnings(const SecurityFiles& files, int days) {
     }
   }
   if (!files.identity_crl.empty()) {
-    const Bio in(BIO_new_file(files.identity_crl.c_str(), "r"));
-    const std::unique_ptr<X509_CRL, CrlFree> list(
-        in ? PEM_read_bio_X509_CRL(in.get(), nullptr, nullptr, nullptr) : nullptr);
+    const auto list = read_revocation_list(files.identity_crl);
     const ASN1_TIME* next_update = list ? X509_CRL_get0_nextUpdate(list.get()) : nullptr;
     if (next_update != nullptr && X509_cmp_current_time(next_update) > 0 &&
         X509_cmp_time(next_update, &horizon) < 0) {
