@@ -32,11 +32,14 @@ rejected = [robot["loop"]["dds"]["rules_rejected"] for robot in hil["robots"]]
 assert rejected == [0, 0, 0], ("rules rejected", rejected, delivery)
 for robot in hil["robots"]:
     assert robot["loop"]["dds"]["members"] == 2, (robot["id"], robot["loop"]["dds"])
-# Lock-step HIL delivers about 99 % of the receptions with or without
-# security (rules in flight when a process stops; README, "Hardware in
-# the loop"): at least 95 % here, sanitizer builds included.
+# Lock-step HIL delivers 97-100 % of the receptions with or without
+# security, sanitizer builds included; what is missing is rules in flight
+# when the processes stop (README, "Rule sharing over DDS", session 18):
+# at least 95 % here. The gaps inside each origin's sequence, rules DDS
+# lost on the way, are named when it fails.
+gaps = [robot["loop"]["dds"]["rules_lost_in_transit"] for robot in hil["robots"]]
 assert delivery["written"] > 0, delivery
-assert delivery["received"] >= 0.95 * delivery["expected_receptions"], delivery
+assert delivery["received"] >= 0.95 * delivery["expected_receptions"], (delivery, "gaps", gaps)
 # The plant's monitor (its own identity) hears every robot's estimates and
 # the rules the robots wrote (a robot whose sharing gate stayed shut writes
 # none). The membership at the end is one liveliness sample (lease 2 s): a
@@ -50,8 +53,8 @@ for robot, r in by_robot.items():
 assert sum(r["rules"] for r in by_robot.values()) > 0, heard
 assert heard["members_at_end"] and set(heard["members_at_end"]) <= {1, 2, 3}, heard
 assert heard["rules_rejected"] == 0, heard
-print("ok: secure HIL: %d rules written, %d of %d receptions" %
-      (delivery["written"], delivery["received"], delivery["expected_receptions"]))
+print("ok: secure HIL: %d rules written, %d of %d receptions, gaps %s" %
+      (delivery["written"], delivery["received"], delivery["expected_receptions"], gaps))
 PY
 grep -q "directory: \"$tmp/keys/robot-2\"" "$tmp/a/hil/robot-2.yaml" ||
   fail "robot-2.yaml has no dds.security.directory: $(grep -A3 security "$tmp/a/hil/robot-2.yaml")"

@@ -15,17 +15,27 @@
        swarm.participant.udp       UDPv4 only, no shared memory (robots in
                                    separate network namespaces on one host)
      Participants announce themselves every second and are dropped 3 s after
-     they fall silent, so a killed robot leaves the membership within 3 s. -->
+     they fall silent, so a killed robot leaves the membership within 3 s.
+     Every profile names its transports, so that their buffers are set here:
+     a shared-memory segment of 4 MiB with room for 4096 messages in each
+     port, and UDP receive buffers of 4 MiB (the kernel caps them at
+     net.core.rmem_max: README, "Rule sharing over DDS"). With Fast DDS's
+     defaults (512 KiB, 512 messages, the kernel's 208 KiB) a process that
+     falls behind for a moment drops messages, and the rules among them
+     must wait for the writer's next heartbeat to be sent again. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
     <transport_descriptors>
       <transport_descriptor>
         <transport_id>swarm.shm</transport_id>
         <type>SHM</type>
+        <segment_size>4194304</segment_size>
+        <port_queue_capacity>4096</port_queue_capacity>
       </transport_descriptor>
       <transport_descriptor>
         <transport_id>swarm.udp.loopback</transport_id>
         <type>UDPv4</type>
+        <receiveBufferSize>4194304</receiveBufferSize>
         <interfaceWhiteList>
           <address>127.0.0.1</address>
         </interfaceWhiteList>
@@ -35,6 +45,7 @@
       <transport_descriptor>
         <transport_id>swarm.udp</transport_id>
         <type>UDPv4</type>
+        <receiveBufferSize>4194304</receiveBufferSize>
       </transport_descriptor>
     </transport_descriptors>
 
@@ -46,6 +57,11 @@
             <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
           </discovery_config>
         </builtin>
+        <userTransports>
+          <transport_id>swarm.shm</transport_id>
+          <transport_id>swarm.udp</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
       </rtps>
     </participant>
 
@@ -107,7 +123,11 @@
 
     <!-- swarm/rules: the public rule set. Reliable and transient-local, so a
          late joiner gets the rules already published; each origin robot is
-         one instance keeping its last 32 rules; bounded in every dimension. -->
+         one instance keeping its last 32 rules; bounded in every dimension.
+         The writer announces what it holds every 200 ms (Fast DDS's default
+         is 3 s), so a rule lost on the way is sent again while it is still
+         among the 32: lock-step HIL runs 20-120 times real time, and its 32
+         rules span well under 3 s of wall time. -->
     <data_writer profile_name="swarm/rules">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>32</depth></historyQos>
@@ -121,6 +141,9 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>200000000</nanosec></heartbeatPeriod>
+      </times>
     </data_writer>
     <data_reader profile_name="swarm/rules">
       <topic>
