@@ -276,6 +276,8 @@ int run(const CommandLine& command_line) {
         (node_config.security.enabled() ? "on (PKI-DH, Access-Permissions, AES-GCM-GMAC; " +
                                               node_config.security.certificate + ")"
                                         : std::string("off")));
+    if (!node->receive_buffer_warning().empty())
+      say("warning: dds: " + node->receive_buffer_warning());
     // What stops this robot's identity working within 30 days.
     const std::string expiring =
         swarm::transport::security_expiry_warnings(node_config.security, 30);

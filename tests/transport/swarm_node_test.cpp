@@ -6,15 +6,19 @@
 #include "swarm/transport/swarm_node.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
+#include <fstream>
 #include <limits>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -27,6 +31,7 @@ namespace swarm::transport {
 namespace {
 
 namespace dds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
 using namespace std::chrono_literals;
 
 // Each test its own domain (ctest runs DDS tests in parallel).
@@ -39,6 +44,7 @@ constexpr std::uint32_t kHostileDomain = 56;
 constexpr std::uint32_t kRealtimeDomain = 57;
 constexpr std::uint32_t kWakeDomain = 59;
 constexpr std::uint32_t kShutdownDomain = 60;
+constexpr std::uint32_t kBufferDomain = 66;
 
 template <typename Predicate>
 bool wait_until(Predicate done, std::chrono::milliseconds limit = 10s) {
@@ -104,6 +110,52 @@ TEST(SwarmNode, ConfigErrorsNameTheField) {
   config = config_for(1, 0);
   config.profiles_file = "/no/such/profiles.xml";
   EXPECT_NE(SwarmNode::create(config).error.find("/no/such/profiles.xml"), std::string::npos);
+}
+
+// Every participant profile sets its UDP receive buffers (README, "Rule
+// sharing over DDS", session 18); Fast DDS's own default sets none.
+TEST(ParticipantProfiles, EveryProfileAsksForUdpReceiveBuffersOf4MiB) {
+  auto* factory = dds::DomainParticipantFactory::get_instance();
+  ASSERT_EQ(factory->load_XML_profiles_file(SWARM_PROFILES_FILE), ReturnCode_t::RETCODE_OK);
+  for (const char* name : {"swarm.participant", "swarm.participant.loopback",
+                           "swarm.participant.loopback.udp", "swarm.participant.udp"}) {
+    dds::DomainParticipantQos qos;
+    ASSERT_EQ(factory->get_participant_qos_from_profile(name, qos), ReturnCode_t::RETCODE_OK)
+        << name;
+    EXPECT_EQ(requested_udp_receive_buffer(qos), 4194304U) << name;
+    EXPECT_FALSE(qos.transport().use_builtin_transports) << name;
+  }
+  EXPECT_EQ(requested_udp_receive_buffer(dds::PARTICIPANT_QOS_DEFAULT), 0U);
+  dds::DomainParticipantQos builtin = dds::PARTICIPANT_QOS_DEFAULT;
+  builtin.transport().listen_socket_buffer_size = 1 << 20;
+  EXPECT_EQ(requested_udp_receive_buffer(builtin), 1U << 20);
+}
+
+TEST(ParticipantProfiles, ABufferAboveTheKernelsCapIsNamedWithTheSysctlThatRaisesIt) {
+  const std::string warning = receive_buffer_warning(4194304, 212992);
+  EXPECT_NE(warning.find("4194304 bytes"), std::string::npos) << warning;
+  EXPECT_NE(warning.find("caps them at 212992"), std::string::npos) << warning;
+  EXPECT_NE(warning.find("sysctl -w net.core.rmem_max=4194304"), std::string::npos) << warning;
+  EXPECT_EQ(receive_buffer_warning(4194304, 4194304), "");
+  EXPECT_EQ(receive_buffer_warning(0, 212992), "");  // nothing asked for
+
+  const std::string folder = ::testing::TempDir();
+  const std::string file = folder + "/rmem_max_" + std::to_string(::getpid());
+  std::ofstream(file) << "212992\n";
+  EXPECT_EQ(kernel_receive_buffer_limit(file), std::optional<std::uint64_t>(212992));
+  std::ofstream(file) << "not a number\n";
+  EXPECT_EQ(kernel_receive_buffer_limit(file), std::nullopt);
+  std::remove(file.c_str());
+  EXPECT_EQ(kernel_receive_buffer_limit(file), std::nullopt);
+}
+
+// The node names this host's cap at start when its profile asks for more.
+TEST(SwarmNode, SaysWhenTheKernelCapsItsReceiveBuffers) {
+  const auto limit = kernel_receive_buffer_limit();
+  ASSERT_TRUE(limit.has_value()) << "/proc/sys/net/core/rmem_max";
+  auto node = make_node(config_for(1, kBufferDomain));
+  ASSERT_NE(node, nullptr);
+  EXPECT_EQ(node->receive_buffer_warning(), receive_buffer_warning(4194304, *limit));
 }
 
 TEST(SwarmNode, RulesEstimatesAndStatesReachTheOtherRobots) {

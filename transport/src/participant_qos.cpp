@@ -1,6 +1,7 @@
 #include "swarm/transport/participant_qos.hpp"
 
 #include <fastdds/rtps/attributes/ServerAttributes.h>
+#include <fastdds/rtps/transport/UDPTransportDescriptor.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
@@ -77,6 +78,34 @@ std::optional<eprosima::fastrtps::rtps::Locator_t> parse_server(const std::strin
 
 bool is_discovery_server_address(const std::string& address) {
   return parse_server(address).has_value();
+}
+
+std::uint32_t requested_udp_receive_buffer(const dds::DomainParticipantQos& qos) {
+  const auto& transports = qos.transport();
+  std::uint32_t largest =
+      transports.use_builtin_transports ? transports.listen_socket_buffer_size : 0;
+  for (const auto& descriptor : transports.user_transports) {
+    if (const auto* udp = dynamic_cast<const rtps::UDPTransportDescriptor*>(descriptor.get()))
+      largest = std::max(largest, udp->receiveBufferSize);
+  }
+  return largest;
+}
+
+std::optional<std::uint64_t> kernel_receive_buffer_limit(const std::string& proc_file) {
+  std::ifstream in(proc_file);
+  std::uint64_t limit = 0;
+  if (!(in >> limit))
+    return std::nullopt;
+  return limit;
+}
+
+std::string receive_buffer_warning(std::uint32_t requested, std::uint64_t limit) {
+  if (requested == 0 || requested <= limit)
+    return {};
+  return "the DDS profile asks for UDP receive buffers of " + std::to_string(requested) +
+         " bytes, but net.core.rmem_max caps them at " + std::to_string(limit) +
+         ": datagrams may be dropped under load (raise it: sysctl -w net.core.rmem_max=" +
+         std::to_string(requested) + ")";
 }
 
 bool use_discovery_server(dds::DomainParticipantQos& qos, const std::string& address) {

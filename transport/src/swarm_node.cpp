@@ -323,6 +323,8 @@ struct SwarmNode::Implementation {
   mutable std::mutex reload_problem_mutex;
   std::string reload_problem;  // why the last version was refused; "" after a reload
 
+  std::string buffer_warning;  // set by build(), before the threads start
+
   std::atomic<bool> running{true};
   std::thread thread;
   std::thread waker;
@@ -346,6 +348,14 @@ std::string SwarmNode::Implementation::build() {
     eprosima::fastrtps::LibrarySettingsAttributes library;
     library.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
     eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(library);
+  }
+  {
+    dds::DomainParticipantQos profile;
+    const std::optional<std::uint64_t> limit = kernel_receive_buffer_limit();
+    if (limit && factory->get_participant_qos_from_profile(config.participant_profile, profile) ==
+                     ReturnCode_t::RETCODE_OK)
+      buffer_warning =
+          transport::receive_buffer_warning(requested_udp_receive_buffer(profile), *limit);
   }
   note_revocation_list(monotonic_seconds());
   if (std::string problem = create_entities(); !problem.empty())
@@ -1012,6 +1022,10 @@ SwarmNodeCounters SwarmNode::counters() const noexcept {
 std::string SwarmNode::revocation_list_problem() const {
   const std::lock_guard<std::mutex> lock(impl_->reload_problem_mutex);
   return impl_->reload_problem;
+}
+
+const std::string& SwarmNode::receive_buffer_warning() const noexcept {
+  return impl_->buffer_warning;
 }
 
 std::uint16_t SwarmNode::robot_id() const noexcept {

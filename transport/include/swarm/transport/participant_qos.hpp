@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <optional>
 #include <string>
 
 namespace swarm::transport {
@@ -34,6 +35,25 @@ bool is_discovery_server_address(const std::string& address);
 // other discovery peers; false (and `qos` unchanged) if it is malformed.
 bool use_discovery_server(eprosima::fastdds::dds::DomainParticipantQos& qos,
                           const std::string& address);
+
+// ---- Socket buffers --------------------------------------------------------
+// The largest UDP receive buffer (bytes) that `qos` asks for: its UDP
+// transports' receiveBufferSize, or listen_socket_buffer_size where it uses
+// Fast DDS's builtin transports. 0 when it leaves them to the kernel.
+std::uint32_t requested_udp_receive_buffer(const eprosima::fastdds::dds::DomainParticipantQos& qos);
+
+// The kernel's cap on what a socket may ask for its receive buffer
+// (net.core.rmem_max, bytes), from `proc_file`; nullopt where it cannot be
+// read.
+std::optional<std::uint64_t> kernel_receive_buffer_limit(
+    const std::string& proc_file = "/proc/sys/net/core/rmem_max");
+
+// Empty when `requested` bytes fit under `limit` (or nothing is requested);
+// otherwise a warning naming both and the sysctl that raises the limit: the
+// kernel gives the smaller size without an error, and a process that falls
+// behind for a moment then drops datagrams (README, "Rule sharing over
+// DDS").
+std::string receive_buffer_warning(std::uint32_t requested, std::uint64_t limit);
 
 // ---- DDS Security (issue #10) ---------------------------------------------
 // The files of one participant's identity for the Fast DDS security plugins:

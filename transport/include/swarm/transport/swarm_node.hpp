@@ -168,6 +168,10 @@ class SwarmNode {
   // Why the last new version of the revocation list was refused ("" when
   // none was, or a later one was taken into use).
   [[nodiscard]] std::string revocation_list_problem() const;
+  // Set once at create: receive_buffer_warning for the participant
+  // profile's UDP buffers and this host's net.core.rmem_max ("" when they
+  // fit or the limit cannot be read).
+  [[nodiscard]] const std::string& receive_buffer_warning() const noexcept;
 
   struct Implementation;
 
