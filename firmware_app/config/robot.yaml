@@ -69,6 +69,8 @@ learner:
   guidance: map            # default map: steer by the way through the robot's own map; goal: the goal's bearing
   commit_motion: true      # evaluation: keep a motion the learner would reverse at the next decision (breaks limit cycles)
   stall_recovery: true     # evaluation, guidance map: no progress for 10 s, move towards the guidance point (breaks forward / back-off cycles)
+  movers: false            # default false: track moving obstacles and robots, mask the motions that would meet one
+  crossing_gate: false     # default false; needs movers and guidance map: learn the lanes of movers going to and fro, time crossing them
   evaluation: false        # default false: exploit only, no learning
   share_rules: true        # default true: publish good rules and take in the others'
   sharing:

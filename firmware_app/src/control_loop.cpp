@@ -350,6 +350,7 @@ void ControlLoop::step(std::int64_t now_ns) noexcept {
       counters_.decisions += controller_->decisions() - before;
       counters_.committed_motions = controller_->navigator().committed_motions();
       counters_.stall_recoveries = controller_->navigator().stall_recoveries();
+      counters_.gated_decisions = controller_->navigator().gated_decisions();
       status_ = LoopStatus::kDriving;
     }
     write_frame(motor_.command(last_command_.v, last_command_.omega, now_ns), true);

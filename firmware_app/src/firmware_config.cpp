@@ -768,6 +768,7 @@ void read_learner(const Section& root, LearnerSection& learner, const ControlSec
                           "commit_motion",
                           "stall_recovery",
                           "movers",
+                          "crossing_gate",
                           "evaluation",
                           "share_rules",
                           "sharing"});
@@ -820,6 +821,13 @@ void read_learner(const Section& root, LearnerSection& learner, const ControlSec
       nav.stall_recovery = boolean(*e);
     if (const Entry* e = s->find("movers"))
       nav.movers.enabled = boolean(*e);
+    if (const Entry* e = s->find("crossing_gate"); e != nullptr && boolean(*e)) {
+      if (!nav.movers.enabled || !nav.guidance.enabled)
+        fail(e->line, e->name +
+                          ": needs learner.movers: true and learner.guidance: map (the gate "
+                          "acts on the tracked movers' lanes across the map's way)");
+      core::enable_crossing_gate(nav);
+    }
     if (const Entry* e = s->find("evaluation"))
       learner.evaluation = boolean(*e);
     if (const Entry* e = s->find("share_rules"))

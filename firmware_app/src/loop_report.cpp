@@ -57,6 +57,7 @@ std::string loop_statistics_json(const ControlLoop& loop, const RunFacts& facts)
       {"decisions", c.decisions},
       {"committed_motions", c.committed_motions},
       {"stall_recoveries", c.stall_recoveries},
+      {"gated_decisions", c.gated_decisions},
       {"status", status_name(loop.status())},
       {"fault_steps", faults},
       {"fault_entries", c.fault_entries},

@@ -75,6 +75,7 @@ std::unique_ptr<RobotController> make_controller(std::string_view name, std::uin
   options.commit_motion = context.commit_motion;
   options.stall_recovery = context.stall_recovery;
   options.predict_movers = context.predict_movers;
+  options.crossing_gate = context.crossing_gate;
   options.initial_map = context.initial_map;
   if (name == "xcsgd" || name == "xcs") {
     options.gradient_descent = name == "xcsgd";
@@ -162,6 +163,7 @@ NavigatorCounts navigator_counts_of(RobotController& controller) {
         if (const auto* navigator = learning.navigator(); navigator != nullptr) {
           counts.committed_motions = navigator->committed_motions();
           counts.stall_recoveries = navigator->stall_recoveries();
+          counts.gated_decisions = navigator->gated_decisions();
         }
         return counts;
       },

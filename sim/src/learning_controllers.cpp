@@ -65,6 +65,8 @@ void NavigationController<N>::start_episode(const Observation& first) {
     settings.commit_motion = options_.commit_motion;
     settings.stall_recovery = options_.stall_recovery;
     settings.movers.enabled = options_.predict_movers;
+    if (options_.crossing_gate)
+      core::enable_crossing_gate(settings);
     core::learner_parameters<typename N::LearnerParameters>(settings).seed = options_.seed;
     core::RobotControllerOptions core_options;
     core_options.robot = options_.robot;

@@ -214,6 +214,7 @@ UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
   controller_context.commit_motion = context.commit_motion;
   controller_context.stall_recovery = context.stall_recovery;
   controller_context.predict_movers = context.predict_movers;
+  controller_context.crossing_gate = context.crossing_gate;
   controller_context.evaluation = context.evaluation;
   controller_context.initial_population = context.initial_population;
   std::vector<std::unique_ptr<RobotController>> owned;
@@ -320,6 +321,7 @@ UnitOutput run_unit(const RunContext& context, const WorkUnit& unit,
     out.counts.decisions += c.decisions;
     out.counts.committed_motions += c.committed_motions;
     out.counts.stall_recoveries += c.stall_recoveries;
+    out.counts.gated_decisions += c.gated_decisions;
   }
   if (!context.populations_dir.empty()) {
     // Each robot's population (XCS kinds) and map (learning kinds, what a
@@ -455,6 +457,7 @@ nlohmann::ordered_json summarise(const RunOptions& o, const Scenario& s, std::si
       {"commit_motion", o.commit_motion},
       {"stall_recovery", o.stall_recovery},
       {"movers", o.movers},
+      {"crossing_gate", o.crossing_gate},
       {"transport", o.transport},
       {"evaluation", o.evaluation},
       {"loaded_population", o.load},
@@ -627,6 +630,7 @@ int execute_run(const RunOptions& o, RunReport& report, const RemoteRunHooks* re
   context.commit_motion = o.commit_motion == "on";
   context.stall_recovery = o.stall_recovery == "on";
   context.predict_movers = o.movers == "on";
+  context.crossing_gate = o.crossing_gate == "on";
   context.evaluation = o.evaluation;
   context.dds = o.transport == "dds";
   context.dds_domain = o.dds_domain;
@@ -651,6 +655,14 @@ int execute_run(const RunOptions& o, RunReport& report, const RemoteRunHooks* re
       std::fprintf(stderr, "swarm_sim: --load %s: %s\n", o.load.c_str(), problem.c_str());
       return kExitBadInput;
     }
+  }
+  if (context.crossing_gate &&
+      (!kind->learns || !context.predict_movers || !context.map_guidance)) {
+    std::fprintf(stderr, "swarm_sim: --crossing-gate on: %s\n",
+                 kind->learns ? "needs --movers on and --guidance map (it acts on the tracked "
+                                "movers' lanes across the map's way)"
+                              : ("controller '" + o.controller + "' does not learn").c_str());
+    return kExitBadInput;
   }
   if (!o.load_map.empty()) {
     if (!kind->learns || !context.map_guidance) {
@@ -806,6 +818,7 @@ int execute_run(const RunOptions& o, RunReport& report, const RemoteRunHooks* re
     counts.decisions += output.counts.decisions;
     counts.committed_motions += output.counts.committed_motions;
     counts.stall_recoveries += output.counts.stall_recoveries;
+    counts.gated_decisions += output.counts.gated_decisions;
     progress.update(episodes_done.load(std::memory_order_relaxed));
   }
   for (auto& worker : workers)
@@ -841,6 +854,7 @@ int execute_run(const RunOptions& o, RunReport& report, const RemoteRunHooks* re
     summary["decisions"] = counts.decisions;
     summary["committed_motions"] = counts.committed_motions;
     summary["stall_recoveries"] = counts.stall_recoveries;
+    summary["gated_decisions"] = counts.gated_decisions;
   }
   if (remote != nullptr)
     summary["hil"] = std::move(remote_report);
@@ -892,6 +906,7 @@ struct ExperimentOptions {
   std::string commit_motion = "on";
   std::string stall_recovery = "on";
   std::string movers = "off";
+  std::string crossing_gate = "off";
   std::string transport = "inprocess";
   std::uint32_t dds_domain = 0;
   std::string dds_profiles = kDefaultDdsProfiles;
@@ -1154,6 +1169,7 @@ int experiment_command(const ExperimentOptions& o, const std::string& command_li
     run.commit_motion = o.commit_motion;
     run.stall_recovery = o.stall_recovery;
     run.movers = o.movers;
+    run.crossing_gate = o.crossing_gate;
     run.transport = o.transport;
     run.dds_domain = o.dds_domain;
     run.dds_profiles = o.dds_profiles;
@@ -1337,6 +1353,14 @@ void add_episode_options(CLI::App* command, Options& o) {
       ->add_option("--movers", o.movers,
                    "learning controllers: track moving obstacles and robots in the scan and mask "
                    "the motions that would meet one within 2 s (NavigatorSettings::movers)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  command
+      ->add_option("--crossing-gate", o.crossing_gate,
+                   "learning controllers with --movers on, steering by the map: learn the lanes "
+                   "of movers that go to and fro, and time the crossing of such a lane (wait "
+                   "before it, drive through when it is clear) instead of the learner "
+                   "(NavigatorSettings::crossing_gate)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   command

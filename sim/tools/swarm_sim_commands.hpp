@@ -60,6 +60,7 @@ struct RunOptions {
   std::string commit_motion = "on";     // on | off (evaluation: NavigatorSettings::commit_motion)
   std::string stall_recovery = "on";    // on | off (evaluation: NavigatorSettings::stall_recovery)
   std::string movers = "off";           // on | off (NavigatorSettings::movers.enabled)
+  std::string crossing_gate = "off";    // on | off (core::enable_crossing_gate; needs movers on)
   std::string transport = "inprocess";  // inprocess | dds (rules and estimates over Fast DDS)
   std::uint32_t dds_domain = 0;
   std::string dds_profiles = kDefaultDdsProfiles;
@@ -82,6 +83,7 @@ struct RunContext {
   bool commit_motion = true;    // --commit-motion on
   bool stall_recovery = true;   // --stall-recovery on
   bool predict_movers = false;  // --movers on
+  bool crossing_gate = false;   // --crossing-gate on
   bool evaluation = false;
   bool dds = false;  // --transport dds
   std::uint32_t dds_domain = 0;

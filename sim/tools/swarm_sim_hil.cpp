@@ -411,6 +411,7 @@ int hil_command(HilOptions h) {
     fleet_settings.commit_motion = o.commit_motion == "on";
     fleet_settings.stall_recovery = o.stall_recovery == "on";
     fleet_settings.predict_movers = o.movers == "on";
+    fleet_settings.crossing_gate = o.crossing_gate == "on";
     fleet_settings.share_rules = o.share == "on";
     fleet_settings.dds_domain = o.dds_domain;
     fleet_settings.dds_partition = dds_partition;
@@ -783,6 +784,12 @@ CLI::App* add_hil_command(CLI::App& app, HilOptions& hil) {
       ->add_option("--movers", hil.run.movers,
                    "the firmware's learner tracks moving obstacles and robots and masks the "
                    "motions that would meet one within 2 s (learner.movers; as swarm_sim run)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  hil_cmd
+      ->add_option("--crossing-gate", hil.run.crossing_gate,
+                   "with --movers on: the firmware's learner times the crossing of the lanes of "
+                   "movers that go to and fro (learner.crossing_gate; as swarm_sim run)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   hil_cmd->add_flag("--save-populations", hil.run.save_populations,

@@ -53,3 +53,7 @@ swarm_add_test(core_mover_tracker_test
   SOURCES mover_tracker_test.cpp
   LINKS swarm::core
   LABELS core)
+swarm_add_test(core_crossing_gate_test
+  SOURCES crossing_gate_test.cpp
+  LINKS swarm::core swarm::test_allocation_counter
+  LABELS core)

@@ -718,6 +718,28 @@ TEST(FirmwareConfigRejects, LearnerParametersFromTheNavigator) {
                            "safety.max_command_interval_s (0.1 s)"}));
   EXPECT_TRUE(rejected_at(kBase + "learner:\n  sharing:\n    fitness_scale: 0\n", 8,
                           {"learner.sharing.fitness_scale: must be in (0, 1], got 0"}));
+  // The crossing gate acts on the tracked movers' lanes across the map's way.
+  EXPECT_TRUE(rejected_at(kBase + "learner:\n  crossing_gate: true\n", 7,
+                          {"learner.crossing_gate: needs learner.movers: true and "
+                           "learner.guidance: map"}));
+  EXPECT_TRUE(rejected_at(kBase + "learner:\n  movers: true\n  guidance: goal\n"
+                                  "  crossing_gate: true\n",
+                          9, {"learner.crossing_gate: needs"}));
+}
+
+TEST(FirmwareConfig, TheCrossingGateTurnsOnWhatItBuildsOn) {
+  const ConfigResult off = parse(kBase + "learner:\n  movers: true\n  crossing_gate: false\n");
+  ASSERT_TRUE(off) << off.error;
+  EXPECT_FALSE(off.config.learner.navigator.crossing_gate.enabled);
+  EXPECT_FALSE(off.config.learner.navigator.movers.patrol);
+  const ConfigResult on = parse(kBase + "learner:\n  movers: true\n  crossing_gate: true\n");
+  ASSERT_TRUE(on) << on.error;
+  const auto& nav = on.config.learner.navigator;
+  EXPECT_TRUE(nav.crossing_gate.enabled);
+  EXPECT_TRUE(nav.movers.enabled);
+  EXPECT_TRUE(nav.movers.patrol);
+  EXPECT_TRUE(nav.movers.map_out);
+  EXPECT_TRUE(nav.movers.wall_filter);
 }
 
 TEST(FirmwareConfigRejects, PersistenceAndRealtime) {

@@ -167,6 +167,17 @@ tail -n 1 "$tmp/eval_stall_off.out" | grep -q '"stall_recovery":"off"' || fail "
 tail -n 1 "$tmp/eval_stall_off.out" | grep -Eq '"stall_recoveries":0[,}]' || fail "stall recovery acted with --stall-recovery off"
 tail -n 1 "$tmp/eval_stall_off.out" | grep -Eq '"decisions":[1-9][0-9]*,' || fail "no decisions counted in the summary"
 expect_bad_input "--stall-recovery" run --scenario "$scenarios/static.yaml" --controller xcsgd --stall-recovery maybe --out "$tmp/x"
+# --crossing-gate: with --movers on the gate times the crossing of the lanes
+# of movers that go to and fro; the summary says so and counts its decisions.
+"$sim" run --scenario "$scenarios/narrow_channel.yaml" --controller xcsgd --robots 1 --episodes 2 \
+  --movers on --crossing-gate on --out "$tmp/gate" --no-progress > "$tmp/gate.out" 2> "$tmp/gate.err" ||
+  fail "--crossing-gate on exited $?: $(cat "$tmp/gate.err")"
+tail -n 1 "$tmp/gate.out" | grep -q '"crossing_gate":"on"' || fail "crossing_gate on not in the summary"
+tail -n 1 "$tmp/gate.out" | grep -Eq '"gated_decisions":[1-9][0-9]*[,}]' || fail "the gate chose at no decision in narrow_channel"
+tail -n 1 "$tmp/eval.out" | grep -Eq '"gated_decisions":0[,}]' || fail "the gate chose with --crossing-gate off"
+expect_bad_input "--crossing-gate on: needs --movers on" run --scenario "$scenarios/static.yaml" --controller xcsgd --crossing-gate on --out "$tmp/x"
+expect_bad_input "--crossing-gate on: controller 'bug2' does not learn" run --scenario "$scenarios/static.yaml" --controller bug2 --movers on --crossing-gate on --out "$tmp/x"
+expect_bad_input "--crossing-gate" run --scenario "$scenarios/static.yaml" --controller xcsgd --crossing-gate maybe --out "$tmp/x"
 
 expect_bad_input "has no population file format" run --scenario "$scenarios/static.yaml" --controller qlearn --load "$tmp/learn/populations/seed1_robot0.swxcs" --out "$tmp/x"
 

@@ -172,6 +172,7 @@ std::string FirmwareFleet::config_text(std::size_t i) const {
   y += std::string("  commit_motion: ") + (s.commit_motion ? "true" : "false") + "\n";
   y += std::string("  stall_recovery: ") + (s.stall_recovery ? "true" : "false") + "\n";
   y += std::string("  movers: ") + (s.predict_movers ? "true" : "false") + "\n";
+  y += std::string("  crossing_gate: ") + (s.crossing_gate ? "true" : "false") + "\n";
   y += std::string("  share_rules: ") + (s.share_rules && s.dds ? "true" : "false") + "\n";
   y += "persistence:\n";
   y += "  population_file: " + quoted(population_path(i)) + "\n";

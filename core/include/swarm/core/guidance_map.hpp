@@ -212,8 +212,10 @@ class GuidanceMap {
     for (std::size_t cell = 0; cell < kCells; ++cell) {
       if (evidence_[cell] > 0 && hits_[cell] < s.lasting_hits)
         set_evidence(static_cast<int>(cell), 0);
-      if (evidence_[cell] == 0)
+      if (evidence_[cell] == 0) {
         settled_[cell] = 0;  // what moved, or what was not seen long enough
+        mover_[cell] = 0;    // a tracked mover's mark on a free cell (integrate's mover_rays)
+      }
     }
   }
 
@@ -318,7 +320,12 @@ class GuidanceMap {
   // Traces the scan of `o` (ranges from the robot's rim) into the map.
   // `moving_sectors` (bit s: sector s of navigation_encoding.hpp): the
   // sectors where something comes at the robot; their hits are of movers.
-  void integrate(const NavigationObservation& o, std::uint32_t moving_sectors = 0) noexcept {
+  // `mover_rays` (bit k: ray k): hits of moving things that the caller
+  // tracks (mover_tracker.hpp); their rays clear the cells they pass, their
+  // hits are not obstacles (only traffic: a passage once a ray finds the
+  // cell free again).
+  void integrate(const NavigationObservation& o, std::uint32_t moving_sectors = 0,
+                 std::uint32_t mover_rays = 0) noexcept {
     if (!std::isfinite(o.x) || !std::isfinite(o.y) || !std::isfinite(o.heading) ||
         !std::isfinite(o.robot_radius) || !std::isfinite(o.max_range) || !(o.max_range > 0.0))
       return;
@@ -359,9 +366,20 @@ class GuidanceMap {
         if (cell < 0 || cell == last || cell == hit_cell[k])
           continue;
         last = cell;
-        if (evidence_[static_cast<std::size_t>(cell)] > 0)
-          set_evidence(cell,
-                       static_cast<std::uint8_t>(evidence_[static_cast<std::size_t>(cell)] - 1));
+        const auto at = static_cast<std::size_t>(cell);
+        if (evidence_[at] > 0) {
+          set_evidence(cell, static_cast<std::uint8_t>(evidence_[at] - 1));
+        } else if (mover_[at] != 0) {  // a tracked mover was here: it passed
+          if (traffic_[at] < 255)
+            ++traffic_[at];
+          mover_[at] = 0;
+        }
+      }
+      if (hit && ((mover_rays >> k) & 1U) != 0) {
+        if (hit_cell[k] >= 0 && evidence_[static_cast<std::size_t>(hit_cell[k])] == 0)
+          mover_[static_cast<std::size_t>(hit_cell[k])] = 1;
+        hit_cell[k] = -1;
+        hit_of[k] = false;
       }
     }
     // Then the hits, and the surfaces between neighbouring hits (the rays
@@ -451,6 +469,35 @@ class GuidanceMap {
     if (guided_cell_ < 0 || goal_cell < 0)
       return 0.0;
     return way_metres(guided_cell_, goal_cell);
+  }
+
+  // The rays of `o` whose hit is on a lasting obstacle: a cell (the hit's,
+  // or the next one along the ray) hit at `lasting_hits` decisions or more
+  // since it was last free (bit k: ray k). Walls, not movers: the mover
+  // tracker leaves them out (mover_tracker.hpp).
+  std::uint32_t lasting_rays(const NavigationObservation& o) const noexcept {
+    std::uint32_t rays = 0;
+    if (!laid_ || !std::isfinite(o.x) || !std::isfinite(o.y) || !std::isfinite(o.heading))
+      return rays;
+    const std::size_t count = o.rays < kMaxNavigationRays ? o.rays : kMaxNavigationRays;
+    for (std::size_t k = 0; k < count; ++k) {
+      const double direction = o.heading + o.angle[k];
+      if (!std::isfinite(o.range[k]) || !(o.range[k] < o.max_range - 1e-6) ||
+          !std::isfinite(direction))
+        continue;
+      const double c = std::cos(direction);
+      const double sn = std::sin(direction);
+      for (const double beyond : {0.0, 0.5 * cell_}) {  // the hit's cell, or the next one
+        const double reach = o.robot_radius + std::fmax(0.0, o.range[k]) + beyond;
+        const int cell = cell_index(o.x + reach * c, o.y + reach * sn);
+        if (cell >= 0 && evidence_[static_cast<std::size_t>(cell)] > 0 &&
+            hits_[static_cast<std::size_t>(cell)] >= settings_.lasting_hits) {
+          rays |= std::uint32_t{1} << k;
+          break;
+        }
+      }
+    }
+    return rays;
   }
 
   // For tests and figures.

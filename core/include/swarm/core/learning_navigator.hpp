@@ -18,6 +18,7 @@
 #include <string>
 #include <type_traits>
 
+#include "swarm/core/crossing_gate.hpp"
 #include "swarm/core/guidance_map.hpp"
 #include "swarm/core/mover_tracker.hpp"
 #include "swarm/core/navigation_encoding.hpp"
@@ -58,6 +59,12 @@ struct NavigatorSettings {
   // too (mover_tracker.hpp), and, guided, encoding bits 20 and 21 tell the
   // learner about them (navigation_encoding.hpp).
   MoverTrackerSettings movers;
+  // Guided, with the movers (and their patrol model, movers.patrol): the
+  // crossing gate chooses instead of the learner while the robot waits for,
+  // crosses or passes beside a patroller's lane, or watches a mover that
+  // crosses its way before it knows its patrol (crossing_gate.hpp). Off by
+  // default; measured in the README (issue 5).
+  CrossingGateSettings crossing_gate;
   // The way to the goal through the robot's own map (guidance_map.hpp;
   // its walls kept from episode to episode in the same arena) instead of
   // the goal's bearing; off: the goal's bearing and the Bug-like escape
@@ -132,6 +139,17 @@ inline NavigatorSettings default_navigator_settings() {
   return s;
 }
 
+// The crossing gate with what it builds on: the movers' patrol model, their
+// readings kept out of the map, the map's lasting walls kept out of the
+// tracker (the movers themselves stay as `s` has them: the gate needs them
+// on, validate says so).
+inline void enable_crossing_gate(NavigatorSettings& s) noexcept {
+  s.movers.patrol = true;
+  s.movers.map_out = true;
+  s.movers.wall_filter = true;
+  s.crossing_gate.enabled = true;
+}
+
 // The parameters in `s` of a learner type.
 template <class Parameters>
 Parameters& learner_parameters(NavigatorSettings& s) noexcept {
@@ -166,6 +184,12 @@ class LearningNavigator {
       return error;
     if (auto error = validate_movers(s.movers))
       return error;
+    if (auto error = validate_crossing_gate(s.crossing_gate))
+      return error;
+    if (s.crossing_gate.enabled && !(s.movers.enabled && s.movers.patrol && s.guidance.enabled))
+      return std::string(
+          "crossing_gate needs movers.enabled, movers.patrol and guidance.enabled (it acts on "
+          "the patrol model's lanes across the map's way)");
     return Learner::validate(learner_parameters<LearnerParameters>(s));
   }
 
@@ -179,13 +203,16 @@ class LearningNavigator {
     learner_.end_trial();
     motion_.reset();
     motion_.update(first, settings_.motion);
-    movers_.reset();
-    if (settings_.shield && settings_.movers.enabled)
-      movers_.update(first, settings_.movers);
     escape_.reset(std::hypot(first.goal_x - first.x, first.goal_y - first.y), first.time);
     if (settings_.guidance.enabled)
       map_.start_episode(first.x, first.y, first.goal_x, first.goal_y, first.robot_radius,
                          settings_.guidance);
+    movers_.reset();
+    gate_.reset();
+    gate_holding_ = false;
+    gate_moving_ = false;
+    if (settings_.shield && settings_.movers.enabled)
+      update_movers(first);
     pending_ = false;
     acted_this_episode_ = false;
     commits_in_a_row_ = 0;
@@ -206,7 +233,12 @@ class LearningNavigator {
       // What comes at the robot (the evasion's detector; a second update
       // at the same time changes nothing) marks the lanes of movers.
       const std::uint32_t moving = settings_.evade ? motion_.update(now, settings_.motion) : 0U;
-      map_.integrate(now, moving);
+      std::uint32_t tracked = 0;
+      if (settings_.shield && settings_.movers.enabled && settings_.movers.map_out) {
+        update_movers(now);
+        tracked = movers_.mover_rays(now, settings_.movers) & ~lasting_;
+      }
+      map_.integrate(now, moving, tracked);
       way = map_.guide(now.x, now.y, now.time);
       // Guided, the escape bits are 0; the memory starts afresh should the
       // robot leave the map (then it seeks the goal's bearing).
@@ -246,6 +278,27 @@ class LearningNavigator {
       situation.input.set_bit(20, (mover_masked_ & forward) != 0);
       situation.input.set_bit(
           21, movers_.nearest_mover(now.x, now.y) <= settings_.movers.near_distance);
+    }
+    gate_holding_ = false;
+    gate_moving_ = false;
+    if (way && settings_.shield && settings_.movers.enabled && settings_.crossing_gate.enabled) {
+      const GateChoice gate =
+          gate_.decide(now, way->x, way->y, movers_, settings_.movers,
+                       gate_safe(situation.sector_range), settings_.max_speed,
+                       settings_.max_turn_rate, settings_.decision_period, settings_.crossing_gate);
+      if (gate.engaged) {
+        // The learner is not asked: its last decision (reinforced above)
+        // waits for the next one it makes to bring its max prediction, as
+        // a decision does for the next (the gate's steps are not its).
+        ++gated_decisions_;
+        pending_ = false;
+        acted_this_episode_ = true;
+        commits_in_a_row_ = 0;
+        gate_holding_ = !(gate.command.v > 0.0);  // standing or turning on the spot
+        gate_moving_ = gate.command.v > 0.0;
+        gate_speed_ = gate.command.v;
+        return gate.command;
+      }
     }
     learner_.set_action_mask(allowed);
     int action = learner_.decide(situation.input, mode);
@@ -297,6 +350,17 @@ class LearningNavigator {
   bool holds_safe_action(const NavigationObservation& now) noexcept {
     if (!settings_.shield)
       return true;
+    if (gate_holding_)
+      return true;
+    if (gate_moving_) {  // driving forward: the static shield's forward
+      if (settings_.movers.enabled)
+        update_movers(now);
+      const std::uint64_t safe = gate_safe(sector_ranges(now));
+      const auto fast = static_cast<unsigned>(gate_speed_ > 0.5 * settings_.max_speed
+                                                  ? MotionPrimitive::kForward
+                                                  : MotionPrimitive::kSlowForward);
+      return ((safe >> fast) & 1U) != 0;
+    }
     const std::uint64_t allowed = allowed_actions(sector_ranges(now), now);
     return ((allowed >> static_cast<unsigned>(last_action_)) & 1U) != 0;
   }
@@ -321,6 +385,8 @@ class LearningNavigator {
   // Decisions at which stall_recovery moved the robot towards its guidance point instead of the
   // learner's choice.
   std::uint64_t stall_recoveries() const noexcept { return stall_recoveries_; }
+  // Decisions at which the crossing gate chose instead of the learner.
+  std::uint64_t gated_decisions() const noexcept { return gated_decisions_; }
   DecisionOutcome last_outcome() const noexcept { return last_outcome_; }
   // The situation of the last decision (its nearest reading is fit1's d).
   const EncodedSituation& last_situation() const noexcept { return previous_; }
@@ -338,7 +404,7 @@ class LearningNavigator {
         settings_.evade ? evasive_actions(safe, motion_.update(now, settings_.motion)) : safe;
     if (!settings_.movers.enabled)
       return evasive;
-    movers_.update(now, settings_.movers);
+    update_movers(now);
     const std::uint64_t clear =
         movers_.clear_actions(evasive, now, settings_.max_speed, settings_.max_turn_rate,
                               settings_.decision_period, settings_.movers);
@@ -368,6 +434,23 @@ class LearningNavigator {
     }
     return -1;
   }
+  // The static shield's primitives for the crossing gate: forward also with
+  // the side sectors at half the shield distance (the gate checks the
+  // straight leg against the readings itself).
+  std::uint64_t gate_safe(const std::array<double, kNavigationSectors>& r) const noexcept {
+    const double d = settings_.encoding.shield_distance;
+    std::uint64_t safe = safe_actions(r, settings_.encoding);
+    if (r[0] >= d && r[1] >= 0.5 * d && r[kNavigationSectors - 1] >= 0.5 * d)
+      safe |= std::uint64_t{1} << static_cast<unsigned>(MotionPrimitive::kForward);
+    return safe;
+  }
+  // The tracker, told which hits are of the map's lasting walls (guided,
+  // movers.wall_filter).
+  void update_movers(const NavigationObservation& now) noexcept {
+    lasting_ =
+        settings_.guidance.enabled && settings_.movers.wall_filter ? map_.lasting_rays(now) : 0U;
+    movers_.update(now, settings_.movers, lasting_);
+  }
   static bool reverses(MotionPrimitive before, MotionPrimitive now) noexcept {
     using enum MotionPrimitive;
     const auto forward = [](MotionPrimitive p) {
@@ -389,6 +472,12 @@ class LearningNavigator {
   GuidanceMap<> map_;
   ScanMotionDetector motion_;
   MoverTracker movers_;
+  CrossingGate gate_;
+  bool gate_holding_ = false;  // the gate holds the robot still or turns it on the spot
+  bool gate_moving_ = false;   // the gate chose the motion being held
+  double gate_speed_ = 0.0;    // m/s of it
+  std::uint64_t gated_decisions_ = 0;
+  std::uint32_t lasting_ = 0;       // the rays on lasting walls at the last tracker update
   std::uint64_t mover_masked_ = 0;  // the primitives the movers masked at the last check
   EncodedSituation previous_{};
   NavigationObservation previous_pose_{};

@@ -36,6 +36,25 @@
 // of a second of `horizon`. When no safe primitive is clear, those whose
 // closest approach is within 0.05 m of the best one are kept (the best
 // escape there is).
+//
+// Patrol model (settings.patrol; crossing_gate.hpp builds on it): a mover's
+// smoothed centre is sampled every kPatrolPeriod s (kPatrolSamples kept,
+// 16 s). Its line is the samples' principal axis through their mean; walking
+// the samples in time order, a reversal along that line by more than 0.1 m
+// is a turn. A mover with a turn at each end at least patrol_min_extent
+// apart, whose samples stay within patrol_width across the line, is a
+// patroller: at time t ahead it is predicted on its line where going to and
+// fro between the outermost turns at its speed between them (the end-to-end
+// distance over the time between the last two turns) brings it, within
+// patrol_margin + patrol_growth * t, instead of anywhere within speed * t
+// of where it was seen. A patroller's lane is kept (KnownLane, merged with a
+// known one on the same line: the union of the extents) from episode to
+// episode, and a mover seen on a known lane (within kLaneMatch of its line
+// and ends, moving along it within kLaneSpeedMatch of its speed) is that
+// lane's patroller at once, its place and direction its own. With 16 s of
+// samples only movers that turn at both ends within 16 s (a lane of about
+// 2 m at 0.25 m/s) become patrollers; the others keep the "may turn back at
+// any time" prediction.
 #pragma once
 
 #include <algorithm>
@@ -66,13 +85,33 @@ struct MoverTrackerSettings {
   double horizon = 2.0;          // s of prediction
   double clearance = 0.1;        // m beyond both radii
   double near_distance = 1.5;    // m: a mover this close sets the encoding's "mover near" bit
+  // The three below are off by default; NavigatorSettings's crossing gate
+  // turns them on (crossing_gate.hpp; measured in the README, issue 5).
+  // Guided: the hits of moving tracks stay out of the robot's map (their
+  // cells count traffic when they clear, guidance_map.hpp), so a mover
+  // does not close a passage in the plan.
+  bool map_out = false;
+  // Guided: hits on the map's lasting walls are not the tracker's (a wall
+  // next to a mover otherwise pulls its track along the wall).
+  bool wall_filter = false;
+  // Patrol model (file comment): a mover seen turning back at both ends of
+  // one line is predicted to go to and fro between them at its speed,
+  // within patrol_margin + patrol_growth * t along the line, instead of
+  // "anywhere it could reach"; one whose centres leave that line by more
+  // than patrol_width is not a patroller (a loop, a robot).
+  bool patrol = false;
+  double patrol_margin = 0.05;     // m
+  double patrol_growth = 0.03;     // m/s
+  double patrol_width = 0.3;       // m
+  double patrol_min_extent = 0.3;  // m between the turns
 };
 
 // nullopt when the settings are usable; otherwise what is wrong.
 inline std::optional<std::string> validate_movers(const MoverTrackerSettings& s) {
   for (const double v :
        {s.free_margin, s.join, s.assumed_radius, s.gate, s.max_mover_speed, s.velocity_window,
-        s.forget_after, s.min_speed, s.horizon, s.clearance, s.near_distance}) {
+        s.forget_after, s.min_speed, s.horizon, s.clearance, s.near_distance, s.patrol_margin,
+        s.patrol_growth, s.patrol_width, s.patrol_min_extent}) {
     if (!std::isfinite(v) || !(v >= 0.0))
       return std::string("movers: every distance, speed and time must be a finite number >= 0");
   }
@@ -86,6 +125,10 @@ class MoverTracker {
   static constexpr std::size_t kHistory = 16;
   static constexpr std::size_t kMaxTracks = 8;
   static constexpr std::size_t kTrail = 16;  // smoothed centres kept per track
+  static constexpr std::size_t kPatrolSamples = 64;
+  static constexpr double kPatrolPeriod = 0.25;    // s between patrol samples (16 s kept)
+  static constexpr double kLaneMatch = 0.25;       // m off a known lane's line (or ends)
+  static constexpr double kLaneSpeedMatch = 0.12;  // m/s from a known lane's speed
 
   struct Track {
     bool live = false;
@@ -101,8 +144,117 @@ class MoverTracker {
     std::array<double, kTrail> trail_y{};
     std::size_t trail_next = 0;
     std::size_t trail_count = 0;
+    // Patrol model (settings.patrol): centres sampled every kPatrolPeriod
+    // s; from them the line (the samples' principal axis through their
+    // mean), the spread across it, the last turn at each end and the speed
+    // between turns.
+    std::array<double, kPatrolSamples> patrol_t{};
+    std::array<double, kPatrolSamples> patrol_x{};
+    std::array<double, kPatrolSamples> patrol_y{};
+    std::size_t patrol_next = 0;
+    std::size_t patrol_count = 0;
+    double axis_x = 1.0;
+    double axis_y = 0.0;
+    double anchor_x = 0.0;  // the samples' mean: along = across = 0
+    double anchor_y = 0.0;
+    double along_lo = 0.0;  // the turns, along the axis
+    double along_hi = 0.0;
+    double across_lo = 0.0;
+    double across_hi = 0.0;
+    int direction = 1;  // +1: towards along_hi
+    bool turned_lo = false;
+    bool turned_hi = false;
+    double patrol_speed = 0.0;  // m/s along the line
+    double mover_since = 0.0;   // s: when the track became a mover
   };
 
+  // Whether `t` is a patroller (settings.patrol's model applies).
+  static bool patrols(const Track& t, const MoverTrackerSettings& s) noexcept {
+    return t.live && t.mover && t.turned_lo && t.turned_hi &&
+           t.along_hi - t.along_lo >= s.patrol_min_extent &&
+           t.across_hi - t.across_lo <= s.patrol_width && t.patrol_speed > 0.0;
+  }
+
+  // Where a moving track may be `ahead` s after `time`: the segment from
+  // (ax, ay) to (bx, by). A patroller (with settings.patrol): its place on
+  // its line going to and fro, within the patrol margin; any other: anywhere
+  // on its line of motion within its travel since it was seen (it may turn
+  // back at any time).
+  static void reach_of(const Track& t, double time, double ahead, const MoverTrackerSettings& s,
+                       double& ax, double& ay, double& bx, double& by) noexcept {
+    const double since = ahead + (time - t.last_seen);
+    if (s.patrol && patrols(t, s)) {
+      const double lo = t.along_lo;
+      const double hi = t.along_hi;
+      const double length = hi - lo;
+      const double now =
+          std::clamp((t.x - t.anchor_x) * t.axis_x + (t.y - t.anchor_y) * t.axis_y, lo, hi);
+      const double across = -(t.x - t.anchor_x) * t.axis_y + (t.y - t.anchor_y) * t.axis_x;
+      // Unfolded onto a circle of 2 * length: going up, then down.
+      double phase = t.direction > 0 ? now - lo : 2.0 * length - (now - lo);
+      phase = std::fmod(phase + t.patrol_speed * since, 2.0 * length);
+      const double along = lo + (phase <= length ? phase : 2.0 * length - phase);
+      const double spread = s.patrol_margin + s.patrol_growth * since;
+      const double px = t.anchor_x - across * t.axis_y;
+      const double py = t.anchor_y + across * t.axis_x;
+      ax = px + (along - spread) * t.axis_x;
+      ay = py + (along - spread) * t.axis_y;
+      bx = px + (along + spread) * t.axis_x;
+      by = py + (along + spread) * t.axis_y;
+      return;
+    }
+    ax = t.x - t.vx * since;
+    ay = t.y - t.vy * since;
+    bx = t.x + t.vx * since;
+    by = t.y + t.vy * since;
+  }
+
+  // The least, over the moving tracks, of the distance between a robot of
+  // `robot_radius` at (x, y) `ahead` s after the last update and where the
+  // track may be then, less both radii and the clearance; +inf without
+  // moving tracks. Tracks that are not patrollers count only within the
+  // horizon (beyond it nothing is known of them).
+  double margin_at(double x, double y, double ahead, double robot_radius,
+                   const MoverTrackerSettings& s, double clearance) const noexcept {
+    double least = std::numeric_limits<double>::infinity();
+    const double reach = robot_radius + s.assumed_radius + clearance;
+    for (const Track& t : tracks_) {
+      if (!t.live || !t.mover)
+        continue;
+      if (ahead > s.horizon + 1e-9 && !(s.patrol && patrols(t, s)))
+        continue;
+      double ax = 0.0;
+      double ay = 0.0;
+      double bx = 0.0;
+      double by = 0.0;
+      reach_of(t, last_time_, ahead, s, ax, ay, bx, by);
+      least = std::fmin(least, segment_distance(x, y, ax, ay, bx, by) - reach);
+    }
+    return least;
+  }
+
+  // A lane a patroller was seen going to and fro on (patrol model); kept
+  // from episode to episode (reset() keeps them, forget_lanes() does not):
+  // a mover seen on a known lane at its speed is a patroller at once.
+  struct KnownLane {
+    bool used = false;
+    double anchor_x = 0.0;
+    double anchor_y = 0.0;
+    double axis_x = 1.0;
+    double axis_y = 0.0;
+    double along_lo = 0.0;
+    double along_hi = 0.0;
+    double speed = 0.0;
+    double learned = 0.0;  // s (the tracker's time) of the last sighting
+  };
+  static constexpr std::size_t kMaxLanes = 8;
+  const std::array<KnownLane, kMaxLanes>& known_lanes() const noexcept { return lanes_; }
+  void forget_lanes() noexcept {
+    for (KnownLane& lane : lanes_)
+      lane.used = false;
+  }
+
+  // A new episode: the tracks end (the known lanes stay).
   void reset() noexcept {
     count_ = 0;
     next_ = 0;
@@ -114,7 +266,10 @@ class MoverTracker {
 
   // Feeds the scan of one control step (a second call with the same time is
   // ignored); returns the rays (bit k: ray k) whose hit moved in.
-  std::uint32_t update(const NavigationObservation& o, const MoverTrackerSettings& s) noexcept {
+  // `static_rays` (bit k: ray k): hits the caller knows are of something
+  // that stays (a wall in the robot's map): neither moved in nor a track's.
+  std::uint32_t update(const NavigationObservation& o, const MoverTrackerSettings& s,
+                       std::uint32_t static_rays = 0) noexcept {
     if (o.time == last_time_)
       return moved_in_rays_;
     last_time_ = o.time;
@@ -124,7 +279,7 @@ class MoverTracker {
       return 0;
     }
     Scan& now = ring_[next_];
-    store(o, now);
+    store(o, now, static_rays);
     moved_in_rays_ = 0;
     const std::size_t lag = s.lag_steps < kHistory ? s.lag_steps : kHistory - 1;
     if (count_ >= lag && lag > 0)
@@ -175,6 +330,44 @@ class MoverTracker {
     return nearest;
   }
 
+  // The rays of `o` whose hit is of a moving track (within assumed_radius
+  // + gate of its centre predicted to o.time; bit k: ray k).
+  std::uint32_t mover_rays(const NavigationObservation& o,
+                           const MoverTrackerSettings& s) const noexcept {
+    std::uint32_t rays = 0;
+    const double surface = s.assumed_radius + s.gate;
+    const std::size_t count = o.rays < kMaxNavigationRays ? o.rays : kMaxNavigationRays;
+    for (const Track& t : tracks_) {
+      if (!t.live || !t.mover)
+        continue;
+      const double elapsed = o.time - t.last_seen;
+      const double px = t.x + t.vx * elapsed;
+      const double py = t.y + t.vy * elapsed;
+      for (std::size_t k = 0; k < count; ++k) {
+        if (!std::isfinite(o.range[k]) || !(o.range[k] < o.max_range - 1e-6))
+          continue;
+        const double direction = o.heading + o.angle[k];
+        const double reach = o.robot_radius + std::fmax(0.0, o.range[k]);
+        const double hx = o.x + reach * std::cos(direction);
+        const double hy = o.y + reach * std::sin(direction);
+        if (std::hypot(hx - px, hy - py) <= surface)
+          rays |= std::uint32_t{1} << k;
+      }
+    }
+    return rays;
+  }
+
+  // Distance from (x, y) to the segment from (ax, ay) to (bx, by).
+  static double segment_distance(double x, double y, double ax, double ay, double bx,
+                                 double by) noexcept {
+    const double dx = bx - ax;
+    const double dy = by - ay;
+    const double length2 = dx * dx + dy * dy;
+    double u = length2 > 0.0 ? ((x - ax) * dx + (y - ay) * dy) / length2 : 0.0;
+    u = std::clamp(u, 0.0, 1.0);
+    return std::hypot(x - (ax + u * dx), y - (ay + u * dy));
+  }
+
   // The rays whose hit moved in at the last update (bit k: ray k).
   std::uint32_t moved_in_rays() const noexcept { return moved_in_rays_; }
   const std::array<Track, kMaxTracks>& tracks() const noexcept { return tracks_; }
@@ -192,7 +385,10 @@ class MoverTracker {
     std::array<bool, kMaxNavigationRays> hit{};
   };
 
-  static void store(const NavigationObservation& o, Scan& scan) noexcept {
+  // A ray of `static_rays` keeps its reach (the space before it was free)
+  // but not its hit.
+  static void store(const NavigationObservation& o, Scan& scan,
+                    std::uint32_t static_rays) noexcept {
     scan.rays = o.rays < kMaxNavigationRays ? o.rays : kMaxNavigationRays;
     scan.ox = o.x;
     scan.oy = o.y;
@@ -201,7 +397,7 @@ class MoverTracker {
       const double range = o.range[k];
       const bool valid = std::isfinite(range) && std::isfinite(o.angle[k]);
       scan.angle[k] = valid ? o.angle[k] : 0.0;
-      scan.hit[k] = valid && range < o.max_range - 1e-6;
+      scan.hit[k] = valid && range < o.max_range - 1e-6 && ((static_rays >> k) & 1U) == 0;
       const double length = valid ? std::fmin(o.max_range, std::fmax(0.0, range)) : 0.0;
       scan.reach[k] = valid ? o.robot_radius + length : -1.0;  // -1: saw nothing
       const double direction = o.heading + scan.angle[k];
@@ -372,8 +568,8 @@ class MoverTracker {
     push_trail(t, time);
   }
 
-  static void update_track(Track& t, double cx, double cy, double time,
-                           const MoverTrackerSettings& s) noexcept {
+  void update_track(Track& t, double cx, double cy, double time,
+                    const MoverTrackerSettings& s) noexcept {
     const double elapsed = time - t.last_seen;
     t.x = 0.5 * (t.x + t.vx * elapsed) + 0.5 * cx;
     t.y = 0.5 * (t.y + t.vy * elapsed) + 0.5 * cy;
@@ -418,8 +614,194 @@ class MoverTracker {
       t.vy *= s.max_mover_speed / speed;
     }
     if (t.trail_count >= 2 && time - t.first_seen >= 0.5 * s.velocity_window &&
-        speed >= s.min_speed)
+        speed >= s.min_speed && !t.mover) {
       t.mover = true;
+      t.mover_since = time;
+    }
+    if (t.mover && s.patrol) {
+      follow_patrol(t, time);
+      if (patrols(t, s))
+        learn_lane(t, time);
+      else
+        adopt_lane(t, s);
+    }
+  }
+
+  // Records a patroller's lane (merged with a known one on the same line).
+  void learn_lane(const Track& t, double time) noexcept {
+    std::size_t slot = kMaxLanes;
+    std::size_t oldest = 0;
+    bool merge = false;
+    for (std::size_t i = 0; i < kMaxLanes; ++i) {
+      const KnownLane& lane = lanes_[i];
+      if (!lane.used) {
+        if (slot == kMaxLanes)
+          slot = i;
+        continue;
+      }
+      if (lanes_[oldest].used && lane.learned < lanes_[oldest].learned)
+        oldest = i;
+      const double parallel = std::fabs(lane.axis_x * t.axis_x + lane.axis_y * t.axis_y);
+      const double off = std::fabs(-(t.anchor_x - lane.anchor_x) * lane.axis_y +
+                                   (t.anchor_y - lane.anchor_y) * lane.axis_x);
+      const double centre =
+          (t.anchor_x - lane.anchor_x) * lane.axis_x + (t.anchor_y - lane.anchor_y) * lane.axis_y;
+      if (parallel > std::cos(0.25) && off < kLaneMatch && centre > lane.along_lo &&
+          centre < lane.along_hi) {
+        slot = i;
+        merge = true;
+        break;
+      }
+    }
+    if (slot == kMaxLanes)
+      slot = oldest;
+    KnownLane& lane = lanes_[slot];
+    if (lane.used && merge) {
+      // The same lane seen again: the union of the extents (a fit of a
+      // partly hidden patroller is short), on the known lane's line.
+      const double sign = lane.axis_x * t.axis_x + lane.axis_y * t.axis_y >= 0.0 ? 1.0 : -1.0;
+      const double shift =
+          (t.anchor_x - lane.anchor_x) * lane.axis_x + (t.anchor_y - lane.anchor_y) * lane.axis_y;
+      const double a = shift + sign * t.along_lo;
+      const double b = shift + sign * t.along_hi;
+      lane.along_lo = std::fmin(lane.along_lo, std::fmin(a, b));
+      lane.along_hi = std::fmax(lane.along_hi, std::fmax(a, b));
+    } else {
+      lane.used = true;
+      lane.anchor_x = t.anchor_x;
+      lane.anchor_y = t.anchor_y;
+      lane.axis_x = t.axis_x;
+      lane.axis_y = t.axis_y;
+      lane.along_lo = t.along_lo;
+      lane.along_hi = t.along_hi;
+    }
+    lane.speed = t.patrol_speed;
+    lane.learned = time;
+  }
+
+  // A mover not (yet) seen turning at both ends, on a known lane at its
+  // speed: that lane's patroller (its place and direction its own).
+  void adopt_lane(Track& t, const MoverTrackerSettings& s) const noexcept {
+    const double speed = std::hypot(t.vx, t.vy);
+    if (!(speed >= s.min_speed))
+      return;
+    for (const KnownLane& lane : lanes_) {
+      if (!lane.used)
+        continue;
+      const double dx = t.x - lane.anchor_x;
+      const double dy = t.y - lane.anchor_y;
+      const double along = dx * lane.axis_x + dy * lane.axis_y;
+      const double across = -dx * lane.axis_y + dy * lane.axis_x;
+      const double v = t.vx * lane.axis_x + t.vy * lane.axis_y;
+      if (std::fabs(across) > kLaneMatch || along < lane.along_lo - kLaneMatch ||
+          along > lane.along_hi + kLaneMatch || std::fabs(v) < std::cos(0.5) * speed ||
+          std::fabs(speed - lane.speed) > kLaneSpeedMatch)
+        continue;
+      t.axis_x = lane.axis_x;
+      t.axis_y = lane.axis_y;
+      t.anchor_x = lane.anchor_x;
+      t.anchor_y = lane.anchor_y;
+      t.along_lo = lane.along_lo;
+      t.along_hi = lane.along_hi;
+      t.across_lo = 0.0;
+      t.across_hi = 0.0;
+      t.turned_lo = true;
+      t.turned_hi = true;
+      t.patrol_speed = lane.speed;
+      t.direction = v > 0.0 ? 1 : -1;
+      return;
+    }
+  }
+
+  // The patrol model's fit (Track) after a new sample.
+  static void follow_patrol(Track& t, double time) noexcept {
+    if (t.patrol_count > 0 &&
+        time - t.patrol_t[(t.patrol_next + kPatrolSamples - 1) % kPatrolSamples] <
+            kPatrolPeriod - 1e-9)
+      return;
+    t.patrol_t[t.patrol_next] = time;
+    t.patrol_x[t.patrol_next] = t.x;
+    t.patrol_y[t.patrol_next] = t.y;
+    t.patrol_next = (t.patrol_next + 1) % kPatrolSamples;
+    if (t.patrol_count < kPatrolSamples)
+      ++t.patrol_count;
+    t.turned_lo = false;
+    t.turned_hi = false;
+    const std::size_t n = t.patrol_count;
+    if (n < 8)
+      return;
+    const std::size_t first = (t.patrol_next + kPatrolSamples - n) % kPatrolSamples;
+    double mx = 0.0;
+    double my = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      mx += t.patrol_x[(first + i) % kPatrolSamples];
+      my += t.patrol_y[(first + i) % kPatrolSamples];
+    }
+    mx /= static_cast<double>(n);
+    my /= static_cast<double>(n);
+    double sxx = 0.0;
+    double syy = 0.0;
+    double sxy = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double dx = t.patrol_x[(first + i) % kPatrolSamples] - mx;
+      const double dy = t.patrol_y[(first + i) % kPatrolSamples] - my;
+      sxx += dx * dx;
+      syy += dy * dy;
+      sxy += dx * dy;
+    }
+    const double angle = 0.5 * std::atan2(2.0 * sxy, sxx - syy);
+    t.axis_x = std::cos(angle);
+    t.axis_y = std::sin(angle);
+    t.anchor_x = mx;
+    t.anchor_y = my;
+    // Turns: reversals of the position along the axis by more than the
+    // hysteresis, walked in time order.
+    constexpr double kHysteresis = 0.1;
+    t.across_lo = 0.0;
+    t.across_hi = 0.0;
+    int direction = 0;
+    double extreme = 0.0;
+    double extreme_t = 0.0;
+    double lo_t = 0.0;
+    double hi_t = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t at = (first + i) % kPatrolSamples;
+      const double dx = t.patrol_x[at] - mx;
+      const double dy = t.patrol_y[at] - my;
+      const double along = dx * t.axis_x + dy * t.axis_y;
+      const double across = -dx * t.axis_y + dy * t.axis_x;
+      t.across_lo = std::fmin(t.across_lo, across);
+      t.across_hi = std::fmax(t.across_hi, across);
+      const double when = t.patrol_t[at];
+      if (i == 0 || (direction != 0 && direction * (along - extreme) > 0.0)) {
+        extreme = along;  // the first, or still going the same way
+        extreme_t = when;
+      } else if (direction == 0) {
+        if (std::fabs(along - extreme) > kHysteresis) {
+          direction = along > extreme ? 1 : -1;
+          extreme = along;
+          extreme_t = when;
+        }
+      } else if (direction * (extreme - along) > kHysteresis) {
+        if (direction > 0) {  // came back from the top end
+          t.along_hi = t.turned_hi ? std::fmax(t.along_hi, extreme) : extreme;
+          t.turned_hi = true;
+          hi_t = extreme_t;
+        } else {
+          t.along_lo = t.turned_lo ? std::fmin(t.along_lo, extreme) : extreme;
+          t.turned_lo = true;
+          lo_t = extreme_t;
+        }
+        direction = -direction;
+        extreme = along;
+        extreme_t = when;
+      }
+    }
+    t.direction = direction >= 0 ? 1 : -1;
+    if (t.turned_lo && t.turned_hi && std::fabs(hi_t - lo_t) > kPatrolPeriod)
+      t.patrol_speed = (t.along_hi - t.along_lo) / std::fabs(hi_t - lo_t);
+    else
+      t.patrol_speed = std::fabs(t.vx * t.axis_x + t.vy * t.axis_y);
   }
 
   static void push_trail(Track& t, double time) noexcept {
@@ -464,13 +846,11 @@ class MoverTracker {
       for (const Track& track : tracks_) {
         if (!track.live || !track.mover)
           continue;
-        // Anywhere on its line of motion within its travel since it was
-        // seen: it may turn back at any time.
-        const double ahead = t + (o.time - track.last_seen);
-        const double ax = track.x - track.vx * ahead;
-        const double ay = track.y - track.vy * ahead;
-        const double bx = track.x + track.vx * ahead;
-        const double by = track.y + track.vy * ahead;
+        double ax = 0.0;
+        double ay = 0.0;
+        double bx = 0.0;
+        double by = 0.0;
+        reach_of(track, o.time, t, s, ax, ay, bx, by);
         stopping.least = std::fmin(
             stopping.least, segment_distance(stopping.x, stopping.y, ax, ay, bx, by) - reach);
         holding.least = std::fmin(holding.least,
@@ -480,21 +860,11 @@ class MoverTracker {
     return std::fmax(stopping.least, holding.least);
   }
 
-  // Distance from (x, y) to the segment from (ax, ay) to (bx, by).
-  static double segment_distance(double x, double y, double ax, double ay, double bx,
-                                 double by) noexcept {
-    const double dx = bx - ax;
-    const double dy = by - ay;
-    const double length2 = dx * dx + dy * dy;
-    double u = length2 > 0.0 ? ((x - ax) * dx + (y - ay) * dy) / length2 : 0.0;
-    u = std::clamp(u, 0.0, 1.0);
-    return std::hypot(x - (ax + u * dx), y - (ay + u * dy));
-  }
-
   std::array<Scan, kHistory> ring_{};
   std::size_t count_ = 0;
   std::size_t next_ = 0;
   std::array<Track, kMaxTracks> tracks_{};
+  std::array<KnownLane, kMaxLanes> lanes_{};
   std::uint32_t moved_in_rays_ = 0;
   double last_time_ = -1e300;
 };

@@ -101,6 +101,9 @@ struct LoopCounters {
   // instead of the learner (core NavigatorSettings).
   std::uint64_t committed_motions = 0;
   std::uint64_t stall_recoveries = 0;
+  // learner.crossing_gate: decisions at which the gate chose instead of the
+  // learner.
+  std::uint64_t gated_decisions = 0;
   std::uint64_t frames_read = 0;
   std::uint64_t sync_frames = 0;
   std::uint64_t sync_missed = 0;            // ticks skipped by the plant's SYNC sequence

@@ -134,7 +134,10 @@ struct LearnerSection {
   // nearer its goal for 10 s moves towards its guidance point,
   // NavigatorSettings::stall_recovery; default true);
   // learner.movers (track moving obstacles and robots and mask the motions
-  // that would meet one, NavigatorSettings::movers; default false).
+  // that would meet one, NavigatorSettings::movers; default false);
+  // learner.crossing_gate (with movers and guidance map: learn the lanes of
+  // movers that go to and fro and time the crossing of one instead of the
+  // learner, core::enable_crossing_gate; default false).
   // decision_period_s is (0, 60] and at least one control period.
   // Defaults: default_firmware_navigator_settings(). The loader also sets
   // xcs.gradient_descent from `method`, xcs.p_explr from explore_start, and

@@ -46,6 +46,9 @@ struct ControllerContext {
   // Learning kinds: track movers and mask the motions that would meet one
   // (core NavigatorSettings::movers).
   bool predict_movers = false;
+  // Learning kinds, with predict_movers and map guidance: the crossing gate
+  // (core NavigatorSettings::crossing_gate, core::enable_crossing_gate).
+  bool crossing_gate = false;
   bool evaluation = false;  // learning kinds: exploit only, no learning
   // Learning kinds: a saved population (core/population_codec.hpp) every
   // robot starts from; empty: start empty. Checked with
@@ -74,12 +77,13 @@ std::string saved_map_misfit(const core::KeptMap<>& kept, double radius, Vec2 st
 // one that never started an episode).
 std::vector<std::uint8_t> map_of(RobotController& controller);
 // A learning controller's decisions, and those at which evaluation's
-// commit_motion or stall_recovery chose instead of the learner (core
-// NavigatorSettings); all 0 for the other kinds.
+// commit_motion or stall_recovery, or the crossing gate, chose instead of
+// the learner (core NavigatorSettings); all 0 for the other kinds.
 struct NavigatorCounts {
   std::uint64_t decisions = 0;
   std::uint64_t committed_motions = 0;
   std::uint64_t stall_recoveries = 0;
+  std::uint64_t gated_decisions = 0;
 };
 NavigatorCounts navigator_counts_of(RobotController& controller);
 

@@ -34,6 +34,7 @@ struct LearningControllerOptions {
   bool commit_motion = true;      // exploit only: NavigatorSettings::commit_motion
   bool stall_recovery = true;     // exploit only: NavigatorSettings::stall_recovery
   bool predict_movers = false;    // NavigatorSettings::movers.enabled
+  bool crossing_gate = false;     // core::enable_crossing_gate (with predict_movers)
   std::span<const std::uint8_t> initial_population;  // XCS learners: a saved population
   const core::KeptMap<>* initial_map = nullptr;      // a saved map (read_saved_map); null: empty
   core::RuleSharingSettings sharing;

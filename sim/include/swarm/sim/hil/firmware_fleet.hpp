@@ -62,6 +62,7 @@ struct FirmwareFleetSettings {
   bool commit_motion = true;    // learner.commit_motion
   bool stall_recovery = true;   // learner.stall_recovery
   bool predict_movers = false;  // learner.movers (swarm_sim run --movers)
+  bool crossing_gate = false;   // learner.crossing_gate (swarm_sim run --crossing-gate)
   bool share_rules = true;
   bool dds = true;
   std::uint32_t dds_domain = 0;

@@ -1,0 +1,300 @@
+#include "swarm/core/crossing_gate.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <optional>
+
+#include "allocation_counter.hpp"
+#include "scan_test_world.hpp"
+#include "swarm/core/learning_navigator.hpp"
+#include "swarm/core/mover_tracker.hpp"
+
+namespace swarm::core {
+namespace {
+
+using test::TestWorld;
+
+constexpr std::uint64_t kAll = (std::uint64_t{1} << kMotionPrimitives) - 1;
+
+// A disc of radius 0.25 going to and fro across the x axis at x = lane_x,
+// between y = -0.6 and 0.6 at 0.2 m/s (a period of 12 s), from y = -0.6
+// upwards at time 0.
+struct Patroller {
+  double lane_x = 1.5;
+  double y_at(double time) const {
+    const double phase = std::fmod(0.2 * time, 2.4);
+    return -0.6 + (phase <= 1.2 ? phase : 2.4 - phase);
+  }
+  std::array<double, 3> disc(double time) const { return {lane_x, y_at(time), 0.25}; }
+};
+
+MoverTrackerSettings patrol_settings() {
+  MoverTrackerSettings s;
+  s.enabled = true;
+  s.patrol = true;
+  return s;
+}
+
+// A robot at (x, y) facing +x, standing, while the patroller goes on.
+struct Watcher {
+  TestWorld world;
+  Patroller patroller;
+  MoverTracker tracker;
+  MoverTrackerSettings settings = patrol_settings();
+  NavigationObservation last;
+  double x = 0.0;
+
+  Watcher() { world.wall_x = 20.0; }  // out of range
+  void run(double from, double to) {
+    for (int step = static_cast<int>(std::lround(from * 10.0));
+         step <= static_cast<int>(std::lround(to * 10.0)); ++step) {
+      const double time = 0.1 * step;
+      world.disc = patroller.disc(time);
+      last = world.scan(x, 0.0, 0.0, time);
+      tracker.update(last, settings);
+    }
+  }
+  const MoverTracker::Track* patroller_track() const {
+    for (const auto& t : tracker.tracks()) {
+      if (MoverTracker::patrols(t, settings))
+        return &t;
+    }
+    return nullptr;
+  }
+};
+
+TEST(MoverTrackerPatrol, ADiscGoingToAndFroIsAPatrollerPredictedOnItsLine) {
+  Watcher w;
+  w.run(0.0, 5.0);  // not yet turned at both ends
+  EXPECT_EQ(w.patroller_track(), nullptr);
+  w.run(5.1, 26.0);
+  const MoverTracker::Track* t = w.patroller_track();
+  ASSERT_NE(t, nullptr);
+  EXPECT_GT(std::fabs(t->axis_y), 0.97);  // its line: across the x axis
+  EXPECT_NEAR(t->along_hi - t->along_lo, 1.2, 0.3);
+  EXPECT_NEAR(t->patrol_speed, 0.2, 0.05);
+  // Predicted within the margin (and the centre estimate's error) over
+  // the next 6 s, a half period: through a turn.
+  for (const double ahead : {0.5, 2.0, 4.0, 6.0}) {
+    double ax = 0.0;
+    double ay = 0.0;
+    double bx = 0.0;
+    double by = 0.0;
+    MoverTracker::reach_of(*t, 26.0, ahead, w.settings, ax, ay, bx, by);
+    EXPECT_NEAR(0.5 * (ax + bx), 1.5, 0.15) << "ahead " << ahead;
+    EXPECT_NEAR(0.5 * (ay + by), w.patroller.y_at(26.0 + ahead), 0.2) << "ahead " << ahead;
+    EXPECT_LT(std::hypot(bx - ax, by - ay), 2.0 * (0.05 + 0.03 * (ahead + 0.1)) + 1e-6);
+  }
+  // Without the patrol model: anywhere within its travel (both ways).
+  MoverTrackerSettings plain = w.settings;
+  plain.patrol = false;
+  double ax = 0.0;
+  double ay = 0.0;
+  double bx = 0.0;
+  double by = 0.0;
+  MoverTracker::reach_of(*t, 26.0, 4.0, plain, ax, ay, bx, by);
+  EXPECT_GT(std::hypot(bx - ax, by - ay), 1.0);
+}
+
+TEST(MoverTrackerPatrol, ADiscGoingRoundIsNoPatroller) {
+  TestWorld world;
+  world.wall_x = 20.0;
+  MoverTracker tracker;
+  const MoverTrackerSettings settings = patrol_settings();
+  bool tracked = false;
+  for (int step = 0; step <= 400; ++step) {
+    const double time = 0.1 * step;
+    const double angle = 0.5 * time;  // 0.3 m/s on a circle of 0.6 m
+    world.disc = std::array<double, 3>{1.6 + 0.6 * std::cos(angle), 0.6 * std::sin(angle), 0.25};
+    tracker.update(world.scan(0.0, 0.0, 0.0, time), settings);
+    for (const auto& t : tracker.tracks()) {
+      tracked = tracked || (t.live && t.mover);
+      EXPECT_FALSE(MoverTracker::patrols(t, settings)) << "t " << time;
+    }
+  }
+  EXPECT_TRUE(tracked);
+}
+
+TEST(MoverTrackerPatrol, AKnownLaneMakesTheNextEpisodesMoverAPatrollerAtOnce) {
+  Watcher w;
+  w.run(0.0, 26.0);
+  ASSERT_NE(w.patroller_track(), nullptr);
+  bool known = false;
+  for (const auto& lane : w.tracker.known_lanes())
+    known = known || lane.used;
+  EXPECT_TRUE(known);
+  // A new episode (the tracks end, the lanes stay): a patroller again
+  // within 3 s, before it could turn at both ends.
+  w.tracker.reset();
+  w.run(30.0, 33.0);
+  EXPECT_NE(w.patroller_track(), nullptr);
+  // Forgotten lanes: not within those 3 s.
+  w.tracker.forget_lanes();
+  w.tracker.reset();
+  w.run(40.0, 43.0);
+  EXPECT_EQ(w.patroller_track(), nullptr);
+}
+
+TEST(MoverTrackerPatrol, SettingsAreChecked) {
+  MoverTrackerSettings s = patrol_settings();
+  EXPECT_EQ(validate_movers(s), std::nullopt);
+  s.patrol_growth = -0.1;
+  EXPECT_NE(validate_movers(s), std::nullopt);
+  s = patrol_settings();
+  s.patrol_width = std::nan("");
+  EXPECT_NE(validate_movers(s), std::nullopt);
+}
+
+// A robot 1.5 m before the patroller's lane, heading for (4, 0) across it
+// (every primitive safe: no walls): it stands for the first 3 s (the
+// tracker's first sight of the disc), then drives with the gate's choice,
+// or straight on where the gate leaves the choice to the learner.
+struct GateRun {
+  TestWorld world;
+  Patroller patroller;
+  MoverTracker tracker;
+  MoverTrackerSettings settings = patrol_settings();
+  CrossingGate gate;
+  CrossingGateSettings gate_settings;
+  double x = 0.0;
+  double y = 0.0;
+  double heading = 0.0;
+  double closest = 1e9;  // m between the robot's and the disc's centres
+  int holds = 0;
+  int engaged = 0;
+  double crossed_at = -1.0;
+
+  GateRun() {
+    world.wall_x = 20.0;
+    gate_settings.enabled = true;
+  }
+  void run(double end_time) {
+    VelocityCommand command{};
+    for (int step = 0; 0.1 * step <= end_time + 1e-9; ++step) {
+      const double time = 0.1 * step;
+      world.disc = patroller.disc(time);
+      closest = std::fmin(closest, std::hypot(x - patroller.lane_x, y - patroller.y_at(time)));
+      const NavigationObservation o = world.scan(x, y, heading, time);
+      tracker.update(o, settings);
+      if (step % 5 == 0) {
+        const GateChoice choice =
+            gate.decide(o, 4.0, 0.0, tracker, settings, kAll, 0.5, 2.0, 0.5, gate_settings);
+        engaged += choice.engaged ? 1 : 0;
+        holds += choice.engaged && choice.hold ? 1 : 0;
+        // Not engaged: the learner's place; here it drives on towards the goal.
+        command = choice.engaged ? choice.command : VelocityCommand{0.5, -heading};
+        if (time < 3.0)
+          command = {};
+      }
+      heading += command.omega * 0.1;
+      x += command.v * 0.1 * std::cos(heading);
+      y += command.v * 0.1 * std::sin(heading);
+      if (crossed_at < 0.0 && x > patroller.lane_x + 0.7)
+        crossed_at = time;
+    }
+  }
+};
+
+TEST(CrossingGate, WaitsForThePatrollerAndCrossesItsLaneWithoutContact) {
+  GateRun run;
+  run.run(60.0);
+  EXPECT_GT(run.crossed_at, 0.0);
+  EXPECT_LT(run.crossed_at, 45.0);
+  EXPECT_GT(run.holds, 0);                 // it waited (watching, then for the window)
+  EXPECT_GT(run.closest, 0.2 + 0.25);      // never in contact
+  EXPECT_GT(run.x, run.patroller.lane_x);  // and went on
+}
+
+TEST(CrossingGate, WithoutMoversItLeavesTheChoiceToTheLearner) {
+  TestWorld world;
+  world.wall_x = 20.0;
+  MoverTracker tracker;
+  const MoverTrackerSettings settings = patrol_settings();
+  CrossingGate gate;
+  CrossingGateSettings gate_settings;
+  gate_settings.enabled = true;
+  for (int step = 0; step < 100; ++step) {
+    const NavigationObservation o = world.scan(0.05 * step, 0.0, 0.0, 0.1 * step);
+    tracker.update(o, settings);
+    EXPECT_FALSE(
+        gate.decide(o, 6.0, 0.0, tracker, settings, kAll, 0.5, 2.0, 0.5, gate_settings).engaged)
+        << "step " << step;
+  }
+}
+
+TEST(CrossingGate, SettingsAreChecked) {
+  EXPECT_EQ(validate_crossing_gate(CrossingGateSettings{}), std::nullopt);
+  CrossingGateSettings s;
+  s.engage_distance = -1.0;
+  EXPECT_NE(validate_crossing_gate(s), std::nullopt);
+  s = CrossingGateSettings{};
+  s.longest_wait = 61.0;
+  EXPECT_NE(validate_crossing_gate(s), std::nullopt);
+  s = CrossingGateSettings{};
+  s.watch_time = std::nan("");
+  EXPECT_NE(validate_crossing_gate(s), std::nullopt);
+  // The navigator needs what the gate builds on.
+  NavigatorSettings n = default_navigator_settings();
+  n.crossing_gate.enabled = true;
+  EXPECT_NE(XcsNavigator<4096>::validate(n), std::nullopt);  // movers off
+  n.movers.enabled = true;
+  enable_crossing_gate(n);
+  EXPECT_EQ(XcsNavigator<4096>::validate(n), std::nullopt);
+  n.guidance.enabled = false;
+  EXPECT_NE(XcsNavigator<4096>::validate(n), std::nullopt);
+}
+
+// The navigator with the gate, driving across the patroller's lane towards
+// its goal again and again: the gate chooses at some decisions, and a
+// decision step allocates nothing.
+TEST(CrossingGate, ANavigatorsDecisionWithTheGateAllocatesNothing) {
+  NavigatorSettings settings = default_navigator_settings();
+  settings.movers.enabled = true;
+  enable_crossing_gate(settings);
+  settings.xcs.seed = 3;
+  ASSERT_EQ(XcsNavigator<4096>::validate(settings), std::nullopt);
+  auto navigator = std::make_unique<XcsNavigator<4096>>(settings);
+  TestWorld world;
+  world.wall_x = 6.0;
+  const Patroller patroller;
+  double x = 0.0;
+  double y = 0.0;
+  double heading = 0.0;
+  double time = 0.0;
+  const auto observe = [&] {
+    world.disc = patroller.disc(time);
+    NavigationObservation o = world.scan(x, y, heading, time);
+    o.goal_x = 4.0;
+    o.goal_y = 0.0;
+    return o;
+  };
+  navigator->start_episode(observe());
+  const auto drive = [&](int decisions) {
+    for (int k = 0; k < decisions; ++k) {
+      time += 0.5;
+      const VelocityCommand c = navigator->decide(observe(), XcsMode::kExplore);
+      heading += c.omega * 0.5;
+      x += c.v * 0.5 * std::cos(heading);
+      y += c.v * 0.5 * std::sin(heading);
+      if (x > 3.5 || std::fabs(y) > 2.0 || x < -1.0) {  // a new episode from the start
+        navigator->end_episode();
+        x = 0.0;
+        y = 0.0;
+        heading = 0.0;
+        navigator->start_episode(observe());
+      }
+    }
+  };
+  drive(2000);
+  const std::uint64_t gated_before = navigator->gated_decisions();
+  const long before = swarm::testing::heap_operations();
+  drive(2000);
+  EXPECT_EQ(swarm::testing::heap_operations() - before, 0);
+  EXPECT_GT(navigator->gated_decisions(), gated_before);
+}
+
+}  // namespace
+}  // namespace swarm::core
