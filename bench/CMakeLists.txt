@@ -3,6 +3,8 @@ find_package(benchmark REQUIRED)
 
 add_executable(core_bench core_bench.cpp)
 target_link_libraries(core_bench PRIVATE swarm::core benchmark::benchmark_main swarm::warnings)
+# The scan world the crossing gate's tests use (tests/core/scan_test_world.hpp).
+target_include_directories(core_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/core)
 
 add_executable(sim_bench sim_bench.cpp)
 target_link_libraries(sim_bench PRIVATE swarm::sim benchmark::benchmark_main swarm::warnings)

@@ -191,3 +191,67 @@ void BM_QLearningNavigatorDecision(benchmark::State& state) {
 BENCHMARK(BM_QLearningNavigatorDecision);
 
 }  // namespace
+
+#include "scan_test_world.hpp"  // tests/core: the scan world of the gate's tests
+#include "swarm/core/crossing_gate.hpp"
+
+namespace {
+
+// The crossing gate's choice (crossing_gate.hpp) for a robot standing 1.5 m
+// before a patroller's lane, heading across it for (4, 0): the disc (radius
+// 0.25) goes to and fro across the way on 1.2 m at 0.2 m/s, and the
+// tracker's state and the scan are taken at every 0.5 s of one 12 s period
+// after the tracker knows the patrol, so the plan search (12 places x up to
+// 21 waits) meets every phase. Arg 0: the gate as configured; arg 1: with a
+// clearance no plan meets, so every wait of every place is checked (the
+// search's worst case for this lane; a lane of 9 m has 64 places). The
+// "engaged" counter is the share of choices the gate made.
+void BM_CrossingGateDecision(benchmark::State& state) {
+  using swarm::core::CrossingGate;
+  using swarm::core::CrossingGateSettings;
+  using swarm::core::MoverTracker;
+  using swarm::core::MoverTrackerSettings;
+  using swarm::core::NavigationObservation;
+  MoverTrackerSettings movers;
+  movers.enabled = true;
+  movers.patrol = true;
+  CrossingGateSettings gate_settings;
+  gate_settings.enabled = true;
+  if (state.range(0) == 1)
+    gate_settings.clearance = 1.0;
+  swarm::core::test::TestWorld world;
+  world.wall_x = 20.0;  // out of range
+  struct Moment {
+    MoverTracker tracker;
+    NavigationObservation observation;
+  };
+  std::vector<Moment> moments;
+  MoverTracker tracker;
+  for (int step = 0; step <= 380; ++step) {
+    const double time = 0.1 * step;
+    const double phase = std::fmod(0.2 * time, 2.4);
+    world.disc = std::array<double, 3>{1.5, -0.6 + (phase <= 1.2 ? phase : 2.4 - phase), 0.25};
+    const NavigationObservation o = world.scan(0.0, 0.0, 0.0, time);
+    tracker.update(o, movers);
+    if (step >= 260 && step % 5 == 0)
+      moments.push_back({tracker, o});
+  }
+  constexpr std::uint64_t kAll = (std::uint64_t{1} << swarm::core::kMotionPrimitives) - 1;
+  CrossingGate gate;
+  std::size_t next = 0;
+  double engaged = 0.0;
+  double choices = 0.0;
+  for (auto _ : state) {
+    const Moment& m = moments[next];
+    next = (next + 1) % moments.size();
+    const swarm::core::GateChoice choice =
+        gate.decide(m.observation, 4.0, 0.0, m.tracker, movers, kAll, 0.5, 2.0, 0.5, gate_settings);
+    benchmark::DoNotOptimize(choice);
+    engaged += choice.engaged ? 1.0 : 0.0;
+    choices += 1.0;
+  }
+  state.counters["engaged"] = choices > 0.0 ? engaged / choices : 0.0;
+}
+BENCHMARK(BM_CrossingGateDecision)->Arg(0)->Arg(1);
+
+}  // namespace

@@ -138,6 +138,81 @@ TEST(MoverTrackerPatrol, AKnownLaneMakesTheNextEpisodesMoverAPatrollerAtOnce) {
   EXPECT_EQ(w.patroller_track(), nullptr);
 }
 
+// The first track in `tracker` that is a live mover, or nullptr.
+const MoverTracker::Track* mover_track(const MoverTracker& tracker) {
+  for (const auto& t : tracker.tracks()) {
+    if (t.live && t.mover)
+      return &t;
+  }
+  return nullptr;
+}
+
+TEST(MoverTrackerPatrol, AMoverThatTurnedAtOneEndOfAShortLineMayBecomeAPatroller) {
+  Watcher w;  // the patroller turns at y = 0.6 at 6 s and at y = -0.6 at 12 s
+  w.run(0.0, 5.0);
+  ASSERT_NE(mover_track(w.tracker), nullptr);
+  EXPECT_FALSE(MoverTracker::patrol_candidate(*mover_track(w.tracker), w.settings));
+  w.run(5.1, 9.0);
+  const MoverTracker::Track* t = mover_track(w.tracker);
+  ASSERT_NE(t, nullptr);
+  EXPECT_FALSE(MoverTracker::patrols(*t, w.settings));
+  EXPECT_TRUE(MoverTracker::patrol_candidate(*t, w.settings));
+  MoverTrackerSettings shorter = w.settings;
+  shorter.patrol_candidate_extent = 0.8;  // its line: 1.2 m
+  EXPECT_FALSE(MoverTracker::patrol_candidate(*t, shorter));
+  MoverTrackerSettings plain = w.settings;
+  plain.patrol = false;
+  EXPECT_FALSE(MoverTracker::patrol_candidate(*t, plain));
+  w.run(9.1, 26.0);  // turned at both ends: a patroller, no more a candidate
+  ASSERT_NE(w.patroller_track(), nullptr);
+  EXPECT_FALSE(MoverTracker::patrol_candidate(*w.patroller_track(), w.settings));
+}
+
+TEST(MoverTrackerPatrol, AMoverThatTurnedAtTheEndOfALongLaneIsNoCandidate) {
+  // Along y = 1 from x = -1 to 1.5 and back at 0.3 m/s: 2.5 m seen before
+  // its first turn (at 8.3 s).
+  TestWorld world;
+  world.wall_x = 20.0;
+  MoverTracker tracker;
+  const MoverTrackerSettings settings = patrol_settings();
+  for (int step = 0; step <= 100; ++step) {
+    const double time = 0.1 * step;
+    const double travel = 0.3 * time;
+    const double x = travel <= 2.5 ? -1.0 + travel : 1.5 - (travel - 2.5);
+    world.disc = std::array<double, 3>{x, 1.0, 0.25};
+    tracker.update(world.scan(0.0, 0.0, 0.0, time), settings);
+  }
+  const MoverTracker::Track* t = mover_track(tracker);
+  ASSERT_NE(t, nullptr);
+  ASSERT_NE(t->turned_lo, t->turned_hi);  // turned once
+  EXPECT_FALSE(MoverTracker::patrol_candidate(*t, settings));
+  MoverTrackerSettings longer = settings;
+  longer.patrol_candidate_extent = 3.0;
+  EXPECT_TRUE(MoverTracker::patrol_candidate(*t, longer));
+}
+
+// map_out with the patrol model keeps a patroller's readings out of the
+// map, not those of a mover going straight on (another robot).
+TEST(MoverTrackerPatrol, OnlyThePatrolModelsMoversRaysAreKeptOutOfTheMap) {
+  Watcher w;
+  w.run(0.0, 26.0);
+  ASSERT_NE(w.patroller_track(), nullptr);
+  EXPECT_NE(w.tracker.mover_rays(w.last, w.settings, true), 0U);
+  TestWorld world;
+  world.wall_x = 20.0;
+  MoverTracker tracker;
+  NavigationObservation last;
+  for (int step = 0; step <= 60; ++step) {
+    const double time = 0.1 * step;
+    world.disc = std::array<double, 3>{1.2, -1.5 + 0.3 * time, 0.25};
+    last = world.scan(0.0, 0.0, 0.0, time);
+    tracker.update(last, w.settings);
+  }
+  ASSERT_NE(mover_track(tracker), nullptr);
+  EXPECT_NE(tracker.mover_rays(last, w.settings), 0U);
+  EXPECT_EQ(tracker.mover_rays(last, w.settings, true), 0U);
+}
+
 TEST(MoverTrackerPatrol, SettingsAreChecked) {
   MoverTrackerSettings s = patrol_settings();
   EXPECT_EQ(validate_movers(s), std::nullopt);
@@ -146,12 +221,16 @@ TEST(MoverTrackerPatrol, SettingsAreChecked) {
   s = patrol_settings();
   s.patrol_width = std::nan("");
   EXPECT_NE(validate_movers(s), std::nullopt);
+  s = patrol_settings();
+  s.patrol_candidate_extent = -0.5;
+  EXPECT_NE(validate_movers(s), std::nullopt);
 }
 
 // A robot 1.5 m before the patroller's lane, heading for (4, 0) across it
-// (every primitive safe: no walls): it stands for the first 3 s (the
-// tracker's first sight of the disc), then drives with the gate's choice,
-// or straight on where the gate leaves the choice to the learner.
+// (every primitive safe: no walls): it stands for the first 7 s (the
+// tracker's first sight of the disc and its first turn, at 6 s), then
+// drives with the gate's choice, or straight on where the gate leaves the
+// choice to the learner.
 struct GateRun {
   TestWorld world;
   Patroller patroller;
@@ -186,7 +265,7 @@ struct GateRun {
         holds += choice.engaged && choice.hold ? 1 : 0;
         // Not engaged: the learner's place; here it drives on towards the goal.
         command = choice.engaged ? choice.command : VelocityCommand{0.5, -heading};
-        if (time < 3.0)
+        if (time < 7.0)
           command = {};
       }
       heading += command.omega * 0.1;
@@ -208,6 +287,30 @@ TEST(CrossingGate, WaitsForThePatrollerAndCrossesItsLaneWithoutContact) {
   EXPECT_GT(run.x, run.patroller.lane_x);  // and went on
 }
 
+// Just inside the widened lane, facing across it, with the patroller
+// coming down towards the robot's way (0.5 m up, 2.5 s away): driving
+// through would meet it, so the gate backs out in reverse, without a turn
+// on the spot in the lane.
+TEST(CrossingGate, InTheLaneItBacksOutInReverseWhenThroughIsNotClear) {
+  Watcher w;
+  w.run(0.0, 30.4);
+  ASSERT_NE(w.patroller_track(), nullptr);
+  const double time = 30.5;  // the patroller at y = 0.5, going down
+  ASSERT_NEAR(w.patroller.y_at(time), 0.5, 1e-9);
+  w.world.disc = w.patroller.disc(time);
+  const NavigationObservation o = w.world.scan(1.05, 0.0, 0.0, time);
+  w.tracker.update(o, w.settings);
+  CrossingGate gate;
+  CrossingGateSettings gate_settings;
+  gate_settings.enabled = true;
+  const GateChoice choice =
+      gate.decide(o, 4.0, 0.0, w.tracker, w.settings, kAll, 0.5, 2.0, 0.5, gate_settings);
+  EXPECT_TRUE(gate.crossing());
+  EXPECT_TRUE(choice.engaged);
+  EXPECT_LT(choice.command.v, 0.0);
+  EXPECT_EQ(choice.command.omega, 0.0);
+}
+
 TEST(CrossingGate, WithoutMoversItLeavesTheChoiceToTheLearner) {
   TestWorld world;
   world.wall_x = 20.0;
@@ -225,6 +328,40 @@ TEST(CrossingGate, WithoutMoversItLeavesTheChoiceToTheLearner) {
   }
 }
 
+// Watching holds the robot for a mover that may become a patroller, not
+// for one crossing its way on a straight line (another robot, a mover on a
+// long lane): that one is left to the shield and the learner.
+TEST(CrossingGate, ItWatchesAMoverThatMayPatrolButNotOneGoingStraightOn) {
+  const MoverTrackerSettings settings = patrol_settings();
+  CrossingGateSettings gate_settings;
+  gate_settings.enabled = true;
+  const auto holds_while = [&](const auto& disc_at) {
+    TestWorld world;
+    world.wall_x = 20.0;
+    MoverTracker tracker;
+    CrossingGate gate;
+    int holds = 0;
+    for (int step = 0; step <= 100; ++step) {
+      const double time = 0.1 * step;
+      world.disc = disc_at(time);
+      const NavigationObservation o = world.scan(0.0, 0.0, 0.0, time);
+      tracker.update(o, settings);
+      const GateChoice choice =
+          gate.decide(o, 4.0, 0.0, tracker, settings, kAll, 0.5, 2.0, 0.5, gate_settings);
+      holds += choice.engaged && choice.hold ? 1 : 0;
+    }
+    return holds;
+  };
+  const Patroller patroller;  // turns at 6 s: a candidate from then on
+  EXPECT_GT(holds_while([&](double time) { return patroller.disc(time); }), 0);
+  // Across the way at x = 1.2 from y = -1.5 upwards at 0.3 m/s, never
+  // turning.
+  EXPECT_EQ(holds_while([](double time) {
+              return std::array<double, 3>{1.2, -1.5 + 0.3 * time, 0.25};
+            }),
+            0);
+}
+
 TEST(CrossingGate, SettingsAreChecked) {
   EXPECT_EQ(validate_crossing_gate(CrossingGateSettings{}), std::nullopt);
   CrossingGateSettings s;
@@ -236,6 +373,7 @@ TEST(CrossingGate, SettingsAreChecked) {
   s = CrossingGateSettings{};
   s.watch_time = std::nan("");
   EXPECT_NE(validate_crossing_gate(s), std::nullopt);
+
   // The navigator needs what the gate builds on.
   NavigatorSettings n = default_navigator_settings();
   n.crossing_gate.enabled = true;

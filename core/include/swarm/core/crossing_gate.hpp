@@ -24,15 +24,19 @@
 // first, keeping the place it chose before unless another leaves kKeepPlan
 // s sooner (replanning that flips between places never gets there): it
 // drives to E, waits there facing X, or drives through. In the widened
-// lane it drives straight through, or backs out, whichever is clear (when
-// neither is, the one with the most room). Without a feasible plan it
+// lane it drives straight through, or backs out (in reverse when it faces
+// across the lane: no turn on the spot in the lane), whichever is clear
+// (when none is, the one with the most room). Without a feasible plan it
 // holds still when standing is clear of every mover over the tracker's
 // horizon, and otherwise leaves the choice to the shield and the learner.
 //
-// Watching. A mover that is not (yet) a patroller, moving across the way,
-// whose line of motion the robot's next `watch_step` m would come within
-// `reach` of, holds the robot (standing clear) for up to `watch_time` s
-// after it became a mover: time to see it turn at both ends.
+// Watching. A mover that may become a patroller (MoverTracker::
+// patrol_candidate: seen turning back at one end of a short line), moving
+// across the way, whose line of motion the
+// robot's next `watch_step` m would come within `reach` of, holds the robot
+// (standing clear) for up to `watch_time` s after it became a mover: time
+// to see it turn at the other end. Other robots and movers on long lanes
+// or loops are left to the shield.
 //
 // Beside. A patroller's lane that runs along the way next to the robot:
 // the robot drives onto the side line (the lane's line offset by reach +
@@ -47,6 +51,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <numbers>
 #include <optional>
 #include <string>
 
@@ -63,12 +68,13 @@ struct CrossingGateSettings {
   double longest_wait = 10.0;      // s a plan may wait at its entry
   double entry_tolerance = 0.12;   // m: the robot is at E
   double clearance = 0.0;          // m beyond both radii from a mover (the tracker's: clearance)
-  // Watching: a mover that is not (yet) a patroller, moving across the way,
+  // Watching: a mover that may become a patroller (MoverTracker::
+  // patrol_candidate), moving across the way,
   // whose line of motion the robot's next `watch_step` m along the way
   // would come within both radii and the clearance of (its line out to
   // `watch_travel` s of its travel each way), holds the robot (standing
   // clear) for up to `watch_time` s after the track became a mover: time
-  // to see it turn at both ends.
+  // to see it turn at the other end.
   double watch_time = 12.0;   // s
   double watch_step = 1.0;    // m
   double watch_travel = 4.0;  // s
@@ -112,7 +118,8 @@ class CrossingGate {
     if (!lane.found) {
       crossing_ = false;
       chosen_ = false;
-      // A mover not yet known crossing ahead first: wait and watch it.
+      // A mover that may become a patroller crossing ahead first: wait and
+      // watch it.
       if (watches(o, way_x, way_y, tracker, ms, s) && standing_clear(o, tracker, ms)) {
         out.engaged = true;
         out.hold = true;
@@ -155,26 +162,46 @@ class CrossingGate {
         best_xx = xx;
         best_xy = xy;
       } else {
-        // Back out, straight to the entry side.
+        // Back out to the entry side: in reverse when the robot faces
+        // across the lane (a turn on the spot in the lane is what lets the
+        // mover come), else turning back and driving straight out.
+        const double reverse_speed = kReverseShare * max_speed;
+        const double facing = std::cos(o.heading) * lane.nx + std::sin(o.heading) * lane.ny;
+        const bool can_reverse = facing > kReverseFacing;
+        const double reverse = can_reverse ? (outside + robot_depth) / facing : 0.0;
+        const double rx = o.x - reverse * std::cos(o.heading);
+        const double ry = o.y - reverse * std::sin(o.heading);
+        const double behind = o.heading + std::numbers::pi;
+        double back = 0.0;
+        const bool reverse_ok = can_reverse && feasible_leg(o, o.x, o.y, rx, ry, s);
+        if (reverse_ok && timed_clear(o, tracker, ms, o.x, o.y, behind, rx, ry, 0.0, rx, ry,
+                                      reverse_speed, turn_rate, s.clearance, back))
+          return reversing(reverse_speed);
         const double bx = o.x - (outside + robot_depth) * lane.nx;
         const double by = o.y - (outside + robot_depth) * lane.ny;
-        double back = 0.0;
         const Steering steering{safe, max_speed, turn_rate, decision_period};
         if (feasible_leg(o, o.x, o.y, bx, by, s) &&
             timed_clear(o, tracker, ms, o.x, o.y, o.heading, bx, by, 0.0, bx, by, max_speed,
                         turn_rate, s.clearance, back))
           return steer(o, bx, by, steering);
-        // Neither is clear: the one that keeps the most room.
+        // None is clear: the one that keeps the most room.
+        constexpr double kNone = -std::numeric_limits<double>::infinity();
         const bool through_ok = feasible_leg(o, o.x, o.y, xx, xy, s);
         const bool back_ok = feasible_leg(o, o.x, o.y, bx, by, s);
-        const double through =
-            through_ok ? timed_least(o, tracker, ms, xx, xy, max_speed, turn_rate, s.clearance)
-                       : -std::numeric_limits<double>::infinity();
-        const double backing =
-            back_ok ? timed_least(o, tracker, ms, bx, by, max_speed, turn_rate, s.clearance)
-                    : -std::numeric_limits<double>::infinity();
-        if (through_ok || back_ok)
-          return through >= backing ? steer(o, xx, xy, steering) : steer(o, bx, by, steering);
+        const double through = through_ok ? timed_least(o, tracker, ms, o.heading, xx, xy,
+                                                        max_speed, turn_rate, s.clearance)
+                                          : kNone;
+        const double backing = back_ok ? timed_least(o, tracker, ms, o.heading, bx, by, max_speed,
+                                                     turn_rate, s.clearance)
+                                       : kNone;
+        const double reversed = reverse_ok ? timed_least(o, tracker, ms, behind, rx, ry,
+                                                         reverse_speed, turn_rate, s.clearance)
+                                           : kNone;
+        if (through_ok || back_ok || reverse_ok) {
+          if (through >= backing && through >= reversed)
+            return steer(o, xx, xy, steering);
+          return reversed >= backing ? reversing(reverse_speed) : steer(o, bx, by, steering);
+        }
       }
     } else {
       const int places = static_cast<int>(std::floor((lane.hi - lane.lo + 0.6) / kPlaceStep));
@@ -188,17 +215,27 @@ class CrossingGate {
         const double xy = py + (outside + s.margin) * lane.ny;
         if (!feasible_leg(o, o.x, o.y, ex, ey, s) || !feasible_leg(o, ex, ey, xx, xy, s))
           continue;
+        // An entry or exit in the lane of a patroller going along the way
+        // is a last resort.
+        const double penalty = in_along_band(o, ex, ey, way_x, way_y, tracker, ms, s) ||
+                                       in_along_band(o, xx, xy, way_x, way_y, tracker, ms, s)
+                                   ? kBandPenalty
+                                   : 0.0;
+        const bool kept_place = chosen_ && std::hypot(ex - chosen_x_, ey - chosen_y_) < kSamePlace;
         const int waits = static_cast<int>(std::floor(s.longest_wait / kWaitStep + 1e-9));
         for (int step = 0; step <= waits; ++step) {
           const double w = kWaitStep * step;
+          // A plan's exit grows with its wait: once it is no sooner than the
+          // best (and, at the place kept, than the kept plan's), no longer
+          // wait here can be chosen, so its timing is not checked.
+          const double planned =
+              plan_exit(o.x, o.y, o.heading, ex, ey, w, xx, xy, max_speed, turn_rate) + penalty;
+          if (planned >= best_exit && (!kept_place || planned >= kept_exit))
+            break;
           double exit = 0.0;
           if (timed_clear(o, tracker, ms, o.x, o.y, o.heading, ex, ey, w, xx, xy, max_speed,
                           turn_rate, s.clearance, exit)) {
-            // An entry or exit in the lane of a patroller going along the
-            // way is a last resort.
-            if (in_along_band(o, ex, ey, way_x, way_y, tracker, ms, s) ||
-                in_along_band(o, xx, xy, way_x, way_y, tracker, ms, s))
-              exit += kBandPenalty;
+            exit += penalty;
             if (exit < best_exit) {
               best_exit = exit;
               best_ex = ex;
@@ -207,8 +244,7 @@ class CrossingGate {
               best_xy = xy;
               best_wait = w;
             }
-            if (chosen_ && std::hypot(ex - chosen_x_, ey - chosen_y_) < kSamePlace &&
-                exit < kept_exit) {
+            if (kept_place && exit < kept_exit) {
               kept_exit = exit;
               kept_ex = ex;
               kept_ey = ey;
@@ -467,7 +503,7 @@ class CrossingGate {
     return out;
   }
 
-  // Whether a mover that is not yet a patroller crosses the robot's way
+  // Whether a mover that may become a patroller crosses the robot's way
   // ahead (CrossingGateSettings::watch_time).
   static bool watches(const NavigationObservation& o, double way_x, double way_y,
                       const MoverTracker& tracker, const MoverTrackerSettings& ms,
@@ -478,8 +514,7 @@ class CrossingGate {
       return false;
     const double reach = o.robot_radius + ms.assumed_radius + ms.clearance;
     for (const MoverTracker::Track& t : tracker.tracks()) {
-      if (!t.live || !t.mover || MoverTracker::patrols(t, ms) ||
-          o.time - t.mover_since > s.watch_time)
+      if (!MoverTracker::patrol_candidate(t, ms) || o.time - t.mover_since > s.watch_time)
         continue;
       const double speed = std::hypot(t.vx, t.vy);
       if (!(speed > 1e-6) || std::fabs((t.vx * gx + t.vy * gy) / speed) > std::sqrt(0.5))
@@ -563,14 +598,51 @@ class CrossingGate {
   }
 
   // The least margin to the movers over the whole plan (timed_clear's).
+  // `heading`: the direction the robot drives in (behind it when it
+  // reverses), `speed` its speed.
   static double timed_least(const NavigationObservation& o, const MoverTracker& tracker,
-                            const MoverTrackerSettings& ms, double tx, double ty, double max_speed,
-                            double turn_rate, double clearance) noexcept {
+                            const MoverTrackerSettings& ms, double heading, double tx, double ty,
+                            double speed, double turn_rate, double clearance) noexcept {
     double exit = 0.0;
     double least = 0.0;
-    timed_plan(o, tracker, ms, o.x, o.y, o.heading, tx, ty, 0.0, tx, ty, max_speed, turn_rate,
-               clearance, true, exit, least);
+    timed_plan(o, tracker, ms, o.x, o.y, heading, tx, ty, 0.0, tx, ty, speed, turn_rate, clearance,
+               true, exit, least);
     return least;
+  }
+
+  // Straight back at `speed` (the back-off primitive's share of the top
+  // speed, navigation_encoding.hpp), without turning.
+  static GateChoice reversing(double speed) noexcept {
+    GateChoice out;
+    out.engaged = true;
+    out.command = {-speed, 0.0};
+    return out;
+  }
+
+  // When a plan from (x, y, heading) that turns to E, drives to it, waits
+  // `wait`, turns to X and drives through is out at X: timed_plan's exit,
+  // summed in its order (the same number).
+  static double plan_exit(double x, double y, double heading, double ex, double ey, double wait,
+                          double xx, double xy, double max_speed, double turn_rate) noexcept {
+    double t = 0.0;
+    double h = heading;
+    const double to_entry = std::hypot(ex - x, ey - y);
+    if (to_entry > 1e-6) {
+      const double face = std::atan2(ey - y, ex - x);
+      t += turn_time(h, face, turn_rate);
+      t += to_entry / max_speed;
+      h = face;
+    }
+    if (std::hypot(xx - ex, xy - ey) > 1e-6 || wait > 0.0) {
+      const double face = std::atan2(xy - ey, xx - ex);
+      t += wait + turn_time(h, face, turn_rate);
+      t += std::hypot(xx - ex, xy - ey) / max_speed;
+    }
+    return t;
+  }
+
+  static double turn_time(double from, double to, double turn_rate) noexcept {
+    return std::fabs(wrap_to_pi(to - from)) / turn_rate;
   }
 
   // timed_clear's plan; `whole`: the least margin over all of it (else it
@@ -600,21 +672,18 @@ class CrossingGate {
       t += duration;
       return true;
     };
-    const auto turn_time = [turn_rate](double from, double to) noexcept {
-      return std::fabs(wrap_to_pi(to - from)) / turn_rate;
-    };
     const double to_entry = std::hypot(ex - x, ey - y);
     double h = heading;
     if (to_entry > 1e-6) {
       const double face = std::atan2(ey - y, ex - x);
-      if (!clear_for(x, y, x, y, turn_time(h, face)) ||
+      if (!clear_for(x, y, x, y, turn_time(h, face, turn_rate)) ||
           !clear_for(x, y, ex, ey, to_entry / max_speed))
         return false;
       h = face;
     }
     if (std::hypot(xx - ex, xy - ey) > 1e-6 || wait > 0.0) {
       const double face = std::atan2(xy - ey, xx - ex);
-      if (!clear_for(ex, ey, ex, ey, wait + turn_time(h, face)) ||
+      if (!clear_for(ex, ey, ex, ey, wait + turn_time(h, face, turn_rate)) ||
           !clear_for(ex, ey, xx, xy, std::hypot(xx - ex, xy - ey) / max_speed))
         return false;
     }
@@ -660,11 +729,13 @@ class CrossingGate {
   }
 
   static constexpr double kSlack = 0.3;
-  static constexpr double kPlaceStep = 0.15;    // m between crossing places
-  static constexpr int kMostPlaces = 64;        // places looked at (a lane of 9 m)
-  static constexpr double kWaitStep = 0.5;      // s between the waits a plan looks at
-  static constexpr double kKeepPlan = 3.0;      // s sooner another place must leave
-  static constexpr double kSamePlace = 0.12;    // m between entries of one place
+  static constexpr double kReverseShare = 0.3;   // of the top speed (command_for's kBackOff)
+  static constexpr double kReverseFacing = 0.7;  // cos of the most heading off the lane's normal
+  static constexpr double kPlaceStep = 0.15;     // m between crossing places
+  static constexpr int kMostPlaces = 64;         // places looked at (a lane of 9 m)
+  static constexpr double kWaitStep = 0.5;       // s between the waits a plan looks at
+  static constexpr double kKeepPlan = 3.0;       // s sooner another place must leave
+  static constexpr double kSamePlace = 0.12;     // m between entries of one place
   static constexpr double kBandPenalty = 10.0;  // s added to a plan that enters or leaves in a lane
   static constexpr double kBesideReach = 0.4;   // m beyond the widened lane that beside() acts
   static constexpr double kBesideLead = 0.8;    // m ahead on the side line

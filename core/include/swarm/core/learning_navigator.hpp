@@ -236,7 +236,7 @@ class LearningNavigator {
       std::uint32_t tracked = 0;
       if (settings_.shield && settings_.movers.enabled && settings_.movers.map_out) {
         update_movers(now);
-        tracked = movers_.mover_rays(now, settings_.movers) & ~lasting_;
+        tracked = movers_.mover_rays(now, settings_.movers, settings_.movers.patrol) & ~lasting_;
       }
       map_.integrate(now, moving, tracked);
       way = map_.guide(now.x, now.y, now.time);
@@ -294,8 +294,8 @@ class LearningNavigator {
         pending_ = false;
         acted_this_episode_ = true;
         commits_in_a_row_ = 0;
-        gate_holding_ = !(gate.command.v > 0.0);  // standing or turning on the spot
-        gate_moving_ = gate.command.v > 0.0;
+        gate_holding_ = gate.command.v == 0.0;  // standing or turning on the spot
+        gate_moving_ = !gate_holding_;
         gate_speed_ = gate.command.v;
         return gate.command;
       }
@@ -352,14 +352,15 @@ class LearningNavigator {
       return true;
     if (gate_holding_)
       return true;
-    if (gate_moving_) {  // driving forward: the static shield's forward
+    if (gate_moving_) {  // the static shield's forward, or its back-off in reverse
       if (settings_.movers.enabled)
         update_movers(now);
       const std::uint64_t safe = gate_safe(sector_ranges(now));
-      const auto fast = static_cast<unsigned>(gate_speed_ > 0.5 * settings_.max_speed
-                                                  ? MotionPrimitive::kForward
-                                                  : MotionPrimitive::kSlowForward);
-      return ((safe >> fast) & 1U) != 0;
+      const auto primitive = static_cast<unsigned>(gate_speed_ < 0.0 ? MotionPrimitive::kBackOff
+                                                   : gate_speed_ > 0.5 * settings_.max_speed
+                                                       ? MotionPrimitive::kForward
+                                                       : MotionPrimitive::kSlowForward);
+      return ((safe >> primitive) & 1U) != 0;
     }
     const std::uint64_t allowed = allowed_actions(sector_ranges(now), now);
     return ((allowed >> static_cast<unsigned>(last_action_)) & 1U) != 0;

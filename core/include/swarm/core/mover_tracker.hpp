@@ -89,7 +89,10 @@ struct MoverTrackerSettings {
   // turns them on (crossing_gate.hpp; measured in the README, issue 5).
   // Guided: the hits of moving tracks stay out of the robot's map (their
   // cells count traffic when they clear, guidance_map.hpp), so a mover
-  // does not close a passage in the plan.
+  // does not close a passage in the plan. With the patrol model only those
+  // of patrollers and patrol candidates: other robots' and other movers'
+  // hits stay in (kept out, they cost the scenes without patrollers
+  // longer paths and slower learning; README, session 20).
   bool map_out = false;
   // Guided: hits on the map's lasting walls are not the tracker's (a wall
   // next to a mover otherwise pulls its track along the wall).
@@ -104,6 +107,10 @@ struct MoverTrackerSettings {
   double patrol_growth = 0.03;     // m/s
   double patrol_width = 0.3;       // m
   double patrol_min_extent = 0.3;  // m between the turns
+  // A patrol candidate (patrol_candidate): seen turning back at one end of
+  // a line, its samples within patrol_width across it and within this
+  // along it. Other robots and movers on long lanes or loops seldom are.
+  double patrol_candidate_extent = 2.0;  // m
 };
 
 // nullopt when the settings are usable; otherwise what is wrong.
@@ -111,7 +118,7 @@ inline std::optional<std::string> validate_movers(const MoverTrackerSettings& s)
   for (const double v :
        {s.free_margin, s.join, s.assumed_radius, s.gate, s.max_mover_speed, s.velocity_window,
         s.forget_after, s.min_speed, s.horizon, s.clearance, s.near_distance, s.patrol_margin,
-        s.patrol_growth, s.patrol_width, s.patrol_min_extent}) {
+        s.patrol_growth, s.patrol_width, s.patrol_min_extent, s.patrol_candidate_extent}) {
     if (!std::isfinite(v) || !(v >= 0.0))
       return std::string("movers: every distance, speed and time must be a finite number >= 0");
   }
@@ -161,6 +168,8 @@ class MoverTracker {
     double along_hi = 0.0;
     double across_lo = 0.0;
     double across_hi = 0.0;
+    double seen_lo = 0.0;  // the samples' extent along the axis
+    double seen_hi = 0.0;
     int direction = 1;  // +1: towards along_hi
     bool turned_lo = false;
     bool turned_hi = false;
@@ -173,6 +182,16 @@ class MoverTracker {
     return t.live && t.mover && t.turned_lo && t.turned_hi &&
            t.along_hi - t.along_lo >= s.patrol_min_extent &&
            t.across_hi - t.across_lo <= s.patrol_width && t.patrol_speed > 0.0;
+  }
+
+  // Whether `t` may become a patroller (a patrol candidate): a mover seen
+  // turning back at one end of a line (not yet at both), its samples within
+  // patrol_width across the line and within patrol_candidate_extent along
+  // it (crossing_gate.hpp watches these; map_out keeps them out of the map).
+  static bool patrol_candidate(const Track& t, const MoverTrackerSettings& s) noexcept {
+    return s.patrol && t.live && t.mover && t.turned_lo != t.turned_hi &&
+           t.across_hi - t.across_lo <= s.patrol_width &&
+           t.seen_hi - t.seen_lo <= s.patrol_candidate_extent;
   }
 
   // Where a moving track may be `ahead` s after `time`: the segment from
@@ -331,14 +350,15 @@ class MoverTracker {
   }
 
   // The rays of `o` whose hit is of a moving track (within assumed_radius
-  // + gate of its centre predicted to o.time; bit k: ray k).
-  std::uint32_t mover_rays(const NavigationObservation& o,
-                           const MoverTrackerSettings& s) const noexcept {
+  // + gate of its centre predicted to o.time; bit k: ray k); with
+  // `patrol_only`, of a patroller or a patrol candidate only.
+  std::uint32_t mover_rays(const NavigationObservation& o, const MoverTrackerSettings& s,
+                           bool patrol_only = false) const noexcept {
     std::uint32_t rays = 0;
     const double surface = s.assumed_radius + s.gate;
     const std::size_t count = o.rays < kMaxNavigationRays ? o.rays : kMaxNavigationRays;
     for (const Track& t : tracks_) {
-      if (!t.live || !t.mover)
+      if (!t.live || !t.mover || (patrol_only && !patrols(t, s) && !patrol_candidate(t, s)))
         continue;
       const double elapsed = o.time - t.last_seen;
       const double px = t.x + t.vx * elapsed;
@@ -727,6 +747,8 @@ class MoverTracker {
       ++t.patrol_count;
     t.turned_lo = false;
     t.turned_hi = false;
+    t.seen_lo = 0.0;
+    t.seen_hi = 0.0;
     const std::size_t n = t.patrol_count;
     if (n < 8)
       return;
@@ -772,6 +794,8 @@ class MoverTracker {
       const double across = -dx * t.axis_y + dy * t.axis_x;
       t.across_lo = std::fmin(t.across_lo, across);
       t.across_hi = std::fmax(t.across_hi, across);
+      t.seen_lo = i == 0 ? along : std::fmin(t.seen_lo, along);
+      t.seen_hi = i == 0 ? along : std::fmax(t.seen_hi, along);
       const double when = t.patrol_t[at];
       if (i == 0 || (direction != 0 && direction * (along - extreme) > 0.0)) {
         extreme = along;  // the first, or still going the same way
