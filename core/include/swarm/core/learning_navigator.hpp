@@ -446,8 +446,12 @@ class LearningNavigator {
     return safe;
   }
   // The tracker, told which hits are of the map's lasting walls (guided,
-  // movers.wall_filter).
+  // movers.wall_filter). Once per time: with map_out the decision updates
+  // it before the map and again in allowed_actions, and the tracker would
+  // ignore the second (lasting_ is read only after the first).
   void update_movers(const NavigationObservation& now) noexcept {
+    if (movers_.updated_at(now.time))
+      return;
     lasting_ =
         settings_.guidance.enabled && settings_.movers.wall_filter ? map_.lasting_rays(now) : 0U;
     movers_.update(now, settings_.movers, lasting_);

@@ -287,6 +287,10 @@ class MoverTracker {
   // ignored); returns the rays (bit k: ray k) whose hit moved in.
   // `static_rays` (bit k: ray k): hits the caller knows are of something
   // that stays (a wall in the robot's map): neither moved in nor a track's.
+  // Whether update() has seen `time` already (a second update at the same
+  // time changes nothing).
+  bool updated_at(double time) const noexcept { return time == last_time_; }
+
   std::uint32_t update(const NavigationObservation& o, const MoverTrackerSettings& s,
                        std::uint32_t static_rays = 0) noexcept {
     if (o.time == last_time_)
