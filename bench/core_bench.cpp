@@ -3,7 +3,9 @@
 #include <benchmark/benchmark.h>
 
 #include <array>
+#include <cmath>
 #include <memory>
+#include <numbers>
 #include <vector>
 
 #include "swarm/core/random.hpp"
@@ -197,61 +199,91 @@ BENCHMARK(BM_QLearningNavigatorDecision);
 
 namespace {
 
-// The crossing gate's choice (crossing_gate.hpp) for a robot standing 1.5 m
-// before a patroller's lane, heading across it for (4, 0): the disc (radius
-// 0.25) goes to and fro across the way on 1.2 m at 0.2 m/s, and the
-// tracker's state and the scan are taken at every 0.5 s of one 12 s period
-// after the tracker knows the patrol, so the plan search (12 places x up to
-// 21 waits) meets every phase. Arg 0: the gate as configured; arg 1: with a
-// clearance no plan meets, so every wait of every place is checked (the
-// search's worst case for this lane; a lane of 9 m has 64 places). The
-// "engaged" counter is the share of choices the gate made.
-void BM_CrossingGateDecision(benchmark::State& state) {
-  using swarm::core::CrossingGate;
-  using swarm::core::CrossingGateSettings;
-  using swarm::core::MoverTracker;
-  using swarm::core::MoverTrackerSettings;
-  using swarm::core::NavigationObservation;
-  MoverTrackerSettings movers;
+// The gate's benchmarks: a robot standing at (x, y, heading) while the disc
+// (radius 0.25) goes to and fro across the x axis at x = 1.5 on 1.2 m at
+// 0.2 m/s (a 12 s period, from y = -0.6 upwards at time 0); the tracker's
+// state and the scan at every `every`-th 0.1 s step from `first` to `last`.
+struct GateMoment {
+  swarm::core::MoverTracker tracker;
+  swarm::core::NavigationObservation observation;
+};
+
+swarm::core::MoverTrackerSettings gate_bench_movers() {
+  swarm::core::MoverTrackerSettings movers;
   movers.enabled = true;
   movers.patrol = true;
-  CrossingGateSettings gate_settings;
-  gate_settings.enabled = true;
-  if (state.range(0) == 1)
-    gate_settings.clearance = 1.0;
+  return movers;
+}
+
+std::vector<GateMoment> gate_moments(double x, double y, double heading, int first, int last,
+                                     int every) {
+  const swarm::core::MoverTrackerSettings movers = gate_bench_movers();
   swarm::core::test::TestWorld world;
   world.wall_x = 20.0;  // out of range
-  struct Moment {
-    MoverTracker tracker;
-    NavigationObservation observation;
-  };
-  std::vector<Moment> moments;
-  MoverTracker tracker;
-  for (int step = 0; step <= 380; ++step) {
+  std::vector<GateMoment> moments;
+  swarm::core::MoverTracker tracker;
+  for (int step = 0; step <= last; ++step) {
     const double time = 0.1 * step;
     const double phase = std::fmod(0.2 * time, 2.4);
     world.disc = std::array<double, 3>{1.5, -0.6 + (phase <= 1.2 ? phase : 2.4 - phase), 0.25};
-    const NavigationObservation o = world.scan(0.0, 0.0, 0.0, time);
+    const swarm::core::NavigationObservation o = world.scan(x, y, heading, time);
     tracker.update(o, movers);
-    if (step >= 260 && step % 5 == 0)
+    if (step >= first && (step - first) % every == 0)
       moments.push_back({tracker, o});
   }
+  return moments;
+}
+
+// The gate's choice at each moment in turn, its way leading to (way_x,
+// way_y); the "engaged" counter is the share of choices the gate made.
+void run_gate_choices(benchmark::State& state, const std::vector<GateMoment>& moments, double way_x,
+                      double way_y, const swarm::core::CrossingGateSettings& gate_settings) {
+  const swarm::core::MoverTrackerSettings movers = gate_bench_movers();
   constexpr std::uint64_t kAll = (std::uint64_t{1} << swarm::core::kMotionPrimitives) - 1;
-  CrossingGate gate;
+  swarm::core::CrossingGate gate;
   std::size_t next = 0;
   double engaged = 0.0;
   double choices = 0.0;
   for (auto _ : state) {
-    const Moment& m = moments[next];
+    const GateMoment& m = moments[next];
     next = (next + 1) % moments.size();
-    const swarm::core::GateChoice choice =
-        gate.decide(m.observation, 4.0, 0.0, m.tracker, movers, kAll, 0.5, 2.0, 0.5, gate_settings);
+    const swarm::core::GateChoice choice = gate.decide(m.observation, way_x, way_y, m.tracker,
+                                                       movers, kAll, 0.5, 2.0, 0.5, gate_settings);
     benchmark::DoNotOptimize(choice);
     engaged += choice.engaged ? 1.0 : 0.0;
     choices += 1.0;
   }
   state.counters["engaged"] = choices > 0.0 ? engaged / choices : 0.0;
 }
+
+// The crossing gate's choice (crossing_gate.hpp) for a robot standing 1.5 m
+// before the patroller's lane at the origin, heading across it for (4, 0),
+// at every 0.5 s of one period after the tracker knows the patrol, so the
+// plan search (12 places x up to 21 waits) meets every phase. Arg 0: the
+// gate as configured; arg 1: with a clearance no plan meets, so every wait
+// of every place is checked (the search's worst case for this lane; a lane
+// of 9 m has 64 places).
+void BM_CrossingGateDecision(benchmark::State& state) {
+  swarm::core::CrossingGateSettings gate_settings;
+  gate_settings.enabled = true;
+  if (state.range(0) == 1)
+    gate_settings.clearance = 1.0;
+  run_gate_choices(state, gate_moments(0.0, 0.0, 0.0, 260, 380, 5), 4.0, 0.0, gate_settings);
+}
 BENCHMARK(BM_CrossingGateDecision)->Arg(0)->Arg(1);
+
+// The gate's escape in the pocket of its test (crossing_gate_test.cpp,
+// NextToALaneWithNoPlanItEscapesClearOfThePatroller): a robot standing at
+// (1.9, 1.0) facing +y, 0.56 m from the patroller's top turn, its way
+// leading off at 50 degrees to the lane, so no plan; at every 0.1 s of the
+// 2 s before the turn, when standing is not clear.
+void BM_CrossingGateEscape(benchmark::State& state) {
+  swarm::core::CrossingGateSettings gate_settings;
+  gate_settings.enabled = true;
+  const double off = 50.0 * std::numbers::pi / 180.0;
+  run_gate_choices(state, gate_moments(1.9, 1.0, 0.5 * std::numbers::pi, 280, 300, 1),
+                   1.9 - 4.0 * std::sin(off), 1.0 + 4.0 * std::cos(off), gate_settings);
+}
+BENCHMARK(BM_CrossingGateEscape);
 
 }  // namespace

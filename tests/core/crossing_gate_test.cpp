@@ -15,6 +15,7 @@
 namespace swarm::core {
 namespace {
 
+using test::kPi;
 using test::TestWorld;
 
 constexpr std::uint64_t kAll = (std::uint64_t{1} << kMotionPrimitives) - 1;
@@ -362,6 +363,106 @@ TEST(CrossingGate, ItWatchesAMoverThatMayPatrolButNotOneGoingStraightOn) {
             0);
 }
 
+// Beside the top end of the patroller's lane (it turns at (1.5, 0.6)),
+// 0.56 m from that turn, with the way leading off at 50 degrees to the
+// lane: neither across the lane nor along it, so no plan, and standing is
+// not clear of the tracker's reach of the patroller (robot, assumed mover
+// radius and clearance: 0.6 m) as it comes up. Without the escape the
+// gate leaves the choice to the learner; with it the gate drives the robot
+// away, and it keeps the tracker's reach of the patroller over its turn.
+TEST(CrossingGate, NextToALaneWithNoPlanItEscapesClearOfThePatroller) {
+  const auto run = [](bool escape, bool& engaged) {
+    Watcher w;
+    w.run(0.0, 26.4);  // the patroller at y = -0.1 going up, at its turn at 30 s
+    EXPECT_NE(w.patroller_track(), nullptr);
+    CrossingGate gate;
+    CrossingGateSettings gate_settings;
+    gate_settings.enabled = true;
+    gate_settings.escape = escape;
+    double x = 1.9;
+    double y = 1.0;
+    double heading = 0.5 * kPi;
+    double closest = 1e9;
+    VelocityCommand command{};
+    for (int step = 265; step <= 340; ++step) {
+      const double time = 0.1 * step;
+      w.world.disc = w.patroller.disc(time);
+      closest = std::fmin(closest, std::hypot(x - 1.5, y - w.patroller.y_at(time)));
+      const NavigationObservation o = w.world.scan(x, y, heading, time);
+      w.tracker.update(o, w.settings);
+      if (step % 5 == 0) {
+        const double way_x = x - 4.0 * std::sin(50.0 * kPi / 180.0);
+        const double way_y = y + 4.0 * std::cos(50.0 * kPi / 180.0);
+        const GateChoice choice =
+            gate.decide(o, way_x, way_y, w.tracker, w.settings, kAll, 0.5, 2.0, 0.5, gate_settings);
+        engaged = engaged || choice.engaged;
+        command = choice.engaged ? choice.command : VelocityCommand{};  // else: standing
+      }
+      heading += command.omega * 0.1;
+      x += command.v * 0.1 * std::cos(heading);
+      y += command.v * 0.1 * std::sin(heading);
+    }
+    return closest;
+  };
+  bool engaged = false;
+  const double standing = run(false, engaged);
+  EXPECT_FALSE(engaged);  // left to the learner at every decision
+  EXPECT_LT(standing, 0.2 + 0.3 + 0.1);
+  engaged = false;
+  const double escaping = run(true, engaged);
+  EXPECT_TRUE(engaged);
+  EXPECT_GT(escaping, 0.2 + 0.3 + 0.1);
+}
+
+// Beside a patroller going along the way (at y = 0.5 between x = 0 and 2,
+// 0.3 m/s), on the side line below it: the gate drives the robot along.
+// A way point that wavers towards the lane (56 degrees off it, as a way
+// along the middle of a channel does next to the robot) does not make the
+// gate take the lane for one to cross while the robot is beside it; a gate
+// that was not beside it takes it for one.
+TEST(CrossingGate, BesideALaneAWaveringWayDoesNotMakeItCrossTheLane) {
+  TestWorld world;
+  world.wall_x = 20.0;
+  MoverTracker tracker;
+  const MoverTrackerSettings settings = patrol_settings();
+  const auto disc_x = [](double time) {
+    const double phase = std::fmod(0.3 * time, 4.0);
+    return phase <= 2.0 ? phase : 4.0 - phase;
+  };
+  const double x = 0.4;
+  const double y = 0.5 - (0.2 + 0.3 + 0.1 + 0.05);  // on the side line
+  NavigationObservation o;
+  for (int step = 0; step <= 300; ++step) {
+    const double time = 0.1 * step;
+    world.disc = std::array<double, 3>{disc_x(time), 0.5, 0.25};
+    o = world.scan(x, y, 0.0, time);
+    tracker.update(o, settings);
+  }
+  bool patrolled = false;
+  for (const auto& t : tracker.tracks())
+    patrolled = patrolled || MoverTracker::patrols(t, settings);
+  ASSERT_TRUE(patrolled);
+  CrossingGateSettings gate_settings;
+  gate_settings.enabled = true;
+  const double waver_x = x + 0.3;
+  const double waver_y = y + 0.3 * std::tan(56.0 * kPi / 180.0);
+  CrossingGate beside;
+  const GateChoice along =
+      beside.decide(o, x + 3.0, y, tracker, settings, kAll, 0.5, 2.0, 0.5, gate_settings);
+  ASSERT_TRUE(along.engaged);
+  const GateChoice kept =
+      beside.decide(o, waver_x, waver_y, tracker, settings, kAll, 0.5, 2.0, 0.5, gate_settings);
+  CrossingGate fresh;
+  const GateChoice crossing =
+      fresh.decide(o, waver_x, waver_y, tracker, settings, kAll, 0.5, 2.0, 0.5, gate_settings);
+  EXPECT_TRUE(kept.engaged);
+  EXPECT_EQ(kept.hold, along.hold);
+  EXPECT_EQ(kept.command.v, along.command.v);
+  EXPECT_EQ(kept.command.omega, along.command.omega);
+  EXPECT_FALSE(crossing.engaged && crossing.command.v == along.command.v &&
+               crossing.command.omega == along.command.omega);
+}
+
 TEST(CrossingGate, SettingsAreChecked) {
   EXPECT_EQ(validate_crossing_gate(CrossingGateSettings{}), std::nullopt);
   CrossingGateSettings s;
@@ -372,6 +473,12 @@ TEST(CrossingGate, SettingsAreChecked) {
   EXPECT_NE(validate_crossing_gate(s), std::nullopt);
   s = CrossingGateSettings{};
   s.watch_time = std::nan("");
+  EXPECT_NE(validate_crossing_gate(s), std::nullopt);
+  s = CrossingGateSettings{};
+  s.escape_stand = 11.0;
+  EXPECT_NE(validate_crossing_gate(s), std::nullopt);
+  s = CrossingGateSettings{};
+  s.escape_near = -0.5;
   EXPECT_NE(validate_crossing_gate(s), std::nullopt);
 
   // The navigator needs what the gate builds on.

@@ -28,7 +28,8 @@
 // across the lane: no turn on the spot in the lane), whichever is clear
 // (when none is, the one with the most room). Without a feasible plan it
 // holds still when standing is clear of every mover over the tracker's
-// horizon, and otherwise leaves the choice to the shield and the learner.
+// horizon, and otherwise escapes (below) or leaves the choice to the
+// shield and the learner.
 //
 // Watching. A mover that may become a patroller (MoverTracker::
 // patrol_candidate: seen turning back at one end of a short line), moving
@@ -43,7 +44,22 @@
 // margin, on the side that keeps the static clearance, its own side first)
 // and along it until past the lane's far turn; moving onto it is timed
 // like a crossing, and without a clear move it holds (standing clear) or
-// the learner chooses.
+// the learner chooses. The way runs along a lane within 45 degrees of it,
+// and within 60 degrees of the lane the robot was beside at the last
+// decision: a way along the middle of a channel wavers next to the robot
+// (its point is near), and a lane along the channel is not one to cross
+// towards the wall.
+//
+// Escape. When none of the above chooses, a patroller or a patrol
+// candidate is within `escape_near` and standing is not clear of the
+// movers over the tracker's horizon (the learner's primitives look 2 s
+// ahead and turn on the spot there, in a pocket between a lane's end and
+// the next lane, until the patroller comes), the gate drives to a place
+// nearby (kEscapeDirections directions, kEscapeReach and twice that away,
+// or straight back in reverse) whose drive and a stand of `escape_stand` s
+// there keep clear of every mover; the most margin (up to kEscapeEnough),
+// then the nearest to the way's point. None clear: the shield and the
+// learner.
 #pragma once
 
 #include <array>
@@ -78,17 +94,26 @@ struct CrossingGateSettings {
   double watch_time = 12.0;   // s
   double watch_step = 1.0;    // m
   double watch_travel = 4.0;  // s
+  // Escape: within `escape_near` m of a patroller (or a patrol candidate),
+  // with no plan and standing not clear of the movers, the gate drives to
+  // the nearby place whose drive and a stand of `escape_stand` s there keep
+  // clear of them (file comment). Off: the shield and the learner.
+  bool escape = true;
+  double escape_near = 1.5;   // m from the robot to the mover's centre
+  double escape_stand = 2.0;  // s standing at the place after the drive
 };
 
 inline std::optional<std::string> validate_crossing_gate(const CrossingGateSettings& s) {
   for (const double v :
        {s.engage_distance, s.static_clearance, s.margin, s.longest_wait, s.entry_tolerance,
-        s.clearance, s.watch_time, s.watch_step, s.watch_travel}) {
+        s.clearance, s.watch_time, s.watch_step, s.watch_travel, s.escape_near, s.escape_stand}) {
     if (!std::isfinite(v) || !(v >= 0.0))
       return std::string("crossing_gate: every distance and time must be a finite number >= 0");
   }
   if (s.longest_wait > 60.0)
     return std::string("crossing_gate.longest_wait must be at most 60 s");
+  if (s.escape_stand > 10.0)
+    return std::string("crossing_gate.escape_stand must be at most 10 s");
   return std::nullopt;
 }
 
@@ -105,6 +130,7 @@ class CrossingGate {
   void reset() noexcept {
     crossing_ = false;
     chosen_ = false;
+    beside_ = false;
   }
 
   // The gate's choice for a robot at `o` whose way leads to (way_x, way_y);
@@ -113,8 +139,29 @@ class CrossingGate {
                     const MoverTracker& tracker, const MoverTrackerSettings& ms, std::uint64_t safe,
                     double max_speed, double max_turn_rate, double decision_period,
                     const CrossingGateSettings& s) noexcept {
+    const GateChoice choice =
+        choose(o, way_x, way_y, tracker, ms, safe, max_speed, max_turn_rate, decision_period, s);
+    if (choice.engaged || !s.escape || !near_patroller(o, tracker, ms, s) ||
+        standing_clear(o, tracker, ms))
+      return choice;
+    // Next to a patroller's lane, not clear where it stands, and no plan:
+    // away to a place clear of the movers (file comment).
+    collect_static_points(o, tracker, ms);
+    return escape(o, way_x, way_y, tracker, ms,
+                  Steering{safe, max_speed, 0.75 * max_turn_rate, decision_period}, s);
+  }
+
+  bool crossing() const noexcept { return crossing_; }
+
+ private:
+  GateChoice choose(const NavigationObservation& o, double way_x, double way_y,
+                    const MoverTracker& tracker, const MoverTrackerSettings& ms, std::uint64_t safe,
+                    double max_speed, double max_turn_rate, double decision_period,
+                    const CrossingGateSettings& s) noexcept {
     GateChoice out;
     const Lane lane = lane_ahead(o, way_x, way_y, tracker, ms, s);
+    if (lane.found)
+      beside_ = false;
     if (!lane.found) {
       crossing_ = false;
       chosen_ = false;
@@ -126,8 +173,13 @@ class CrossingGate {
         return out;
       }
       const Lane along = lane_along(o, way_x, way_y, tracker, ms, s);
+      beside_ = along.found;
       if (!along.found)
         return out;
+      beside_ax_ = along.ax;
+      beside_ay_ = along.ay;
+      beside_ox_ = along.ox;
+      beside_oy_ = along.oy;
       collect_static_points(o, tracker, ms);
       return beside(o, along, tracker, ms,
                     Steering{safe, max_speed, 0.75 * max_turn_rate, decision_period}, s);
@@ -293,9 +345,6 @@ class CrossingGate {
     return steer(o, best_xx, best_xy, steering);
   }
 
-  bool crossing() const noexcept { return crossing_; }
-
- private:
   struct Steering {
     std::uint64_t safe;  // the static shield's primitives
     double max_speed;
@@ -331,9 +380,9 @@ class CrossingGate {
   }
 
   // The nearest patroller's lane that the way crosses ahead (file comment).
-  static Lane lane_ahead(const NavigationObservation& o, double way_x, double way_y,
-                         const MoverTracker& tracker, const MoverTrackerSettings& ms,
-                         const CrossingGateSettings& s) noexcept {
+  Lane lane_ahead(const NavigationObservation& o, double way_x, double way_y,
+                  const MoverTracker& tracker, const MoverTrackerSettings& ms,
+                  const CrossingGateSettings& s) const noexcept {
     Lane best;
     double gx = 0.0;
     double gy = 0.0;
@@ -347,7 +396,7 @@ class CrossingGate {
       lane.ax = t.axis_x;
       lane.ay = t.axis_y;
       const double cross = gx * lane.ax + gy * lane.ay;
-      if (std::fabs(cross) > std::sqrt(0.5))
+      if (std::fabs(cross) > along_share(t))
         continue;  // along the lane, not across it
       lane.nx = -lane.ay;
       lane.ny = lane.ax;
@@ -383,9 +432,9 @@ class CrossingGate {
   // The nearest patroller's lane that runs along the way (within 45
   // degrees of it) next to the robot: `along` oriented with the way, lo and
   // hi its turns in that orientation (file comment, beside()).
-  static Lane lane_along(const NavigationObservation& o, double way_x, double way_y,
-                         const MoverTracker& tracker, const MoverTrackerSettings& ms,
-                         const CrossingGateSettings& s) noexcept {
+  Lane lane_along(const NavigationObservation& o, double way_x, double way_y,
+                  const MoverTracker& tracker, const MoverTrackerSettings& ms,
+                  const CrossingGateSettings& s) const noexcept {
     Lane best;
     double gx = 0.0;
     double gy = 0.0;
@@ -395,7 +444,7 @@ class CrossingGate {
     for (const MoverTracker::Track& t : tracker.tracks()) {
       if (!MoverTracker::patrols(t, ms))
         continue;
-      Lane lane = oriented(t, gx, gy, o.robot_radius, ms);
+      Lane lane = oriented(t, gx, gy, o.robot_radius, ms, along_share(t));
       if (!lane.found)
         continue;
       const double along = (o.x - lane.ox) * lane.ax + (o.y - lane.oy) * lane.ay;
@@ -411,13 +460,26 @@ class CrossingGate {
     return best;
   }
 
+  // The share of the way's direction along a patroller's lane above which
+  // the way runs along it (below: across it): cos 45 degrees, and cos 60
+  // degrees for the lane the robot was beside at the last decision (a way
+  // that wavers next to a lane along a channel does not make the robot
+  // cross it towards the wall).
+  double along_share(const MoverTracker::Track& t) const noexcept {
+    if (beside_ && std::fabs(beside_ax_ * t.axis_x + beside_ay_ * t.axis_y) > std::cos(0.25) &&
+        std::fabs(-(t.anchor_x - beside_ox_) * beside_ay_ +
+                  (t.anchor_y - beside_oy_) * beside_ax_) < kSameLine)
+      return 0.5;
+    return std::sqrt(0.5);
+  }
+
   // A patroller's lane oriented with the way's direction (gx, gy); not
   // found when the lane does not run along it.
   static Lane oriented(const MoverTracker::Track& t, double gx, double gy, double robot_radius,
-                       const MoverTrackerSettings& ms) noexcept {
+                       const MoverTrackerSettings& ms, double share = std::sqrt(0.5)) noexcept {
     Lane lane;
     const double dot = gx * t.axis_x + gy * t.axis_y;
-    if (std::fabs(dot) <= std::sqrt(0.5))
+    if (std::fabs(dot) <= share)
       return lane;
     const double sign = dot > 0.0 ? 1.0 : -1.0;
     lane.ax = sign * t.axis_x;
@@ -691,6 +753,77 @@ class CrossingGate {
     return least >= 0.0;
   }
 
+  // Whether a patroller or a patrol candidate is within escape_near.
+  static bool near_patroller(const NavigationObservation& o, const MoverTracker& tracker,
+                             const MoverTrackerSettings& ms,
+                             const CrossingGateSettings& s) noexcept {
+    for (const MoverTracker::Track& t : tracker.tracks()) {
+      if ((MoverTracker::patrols(t, ms) || MoverTracker::patrol_candidate(t, ms)) &&
+          std::hypot(t.x - o.x, t.y - o.y) <= s.escape_near)
+        return true;
+    }
+    return false;
+  }
+
+  // The escape (CrossingGateSettings::escape): of the places kEscapeReach
+  // and twice that away in kEscapeDirections directions (whose straight
+  // leg keeps static_clearance), and straight back in reverse, the one
+  // whose drive (a turn on the spot onto it, then full speed) and a stand
+  // of escape_stand s there keep the most margin to the movers, up to
+  // kEscapeEnough; among those as good, the one nearest the way's point.
+  // Not engaged when none keeps clear.
+  GateChoice escape(const NavigationObservation& o, double way_x, double way_y,
+                    const MoverTracker& tracker, const MoverTrackerSettings& ms, const Steering& g,
+                    const CrossingGateSettings& s) const noexcept {
+    double best = -std::numeric_limits<double>::infinity();
+    double best_to_way = std::numeric_limits<double>::infinity();
+    double best_x = o.x;
+    double best_y = o.y;
+    bool best_reverse = false;
+    const auto consider = [&](double tx, double ty, double heading, double speed,
+                              bool reverse) noexcept {
+      if (!feasible_leg(o, o.x, o.y, tx, ty, s))
+        return;
+      double score = timed_least(o, tracker, ms, heading, tx, ty, speed, g.turn_rate, s.clearance);
+      if (!(score >= 0.0))
+        return;
+      const double arrive =
+          (reverse ? 0.0 : turn_time(o.heading, std::atan2(ty - o.y, tx - o.x), g.turn_rate)) +
+          std::hypot(tx - o.x, ty - o.y) / speed;
+      const int steps = static_cast<int>(std::ceil(s.escape_stand / 0.1));
+      for (int i = 1; i <= steps && score >= 0.0; ++i) {
+        score = std::fmin(score, tracker.margin_at(tx, ty, arrive + s.escape_stand * i / steps,
+                                                   o.robot_radius, ms, s.clearance));
+      }
+      if (!(score >= 0.0))
+        return;
+      score = std::fmin(score, kEscapeEnough);
+      const double to_way = std::hypot(way_x - tx, way_y - ty);
+      if (score > best || (score == best && to_way < best_to_way)) {
+        best = score;
+        best_to_way = to_way;
+        best_x = tx;
+        best_y = ty;
+        best_reverse = reverse;
+      }
+    };
+    for (int d = 0; d < kEscapeDirections; ++d) {
+      const double angle = 2.0 * std::numbers::pi * d / kEscapeDirections;
+      for (const double reach : {kEscapeReach, 2.0 * kEscapeReach}) {
+        consider(o.x + reach * std::cos(angle), o.y + reach * std::sin(angle), o.heading,
+                 g.max_speed, false);
+      }
+    }
+    const double reverse_speed = kReverseShare * g.max_speed;
+    consider(o.x - kEscapeReach * std::cos(o.heading), o.y - kEscapeReach * std::sin(o.heading),
+             o.heading + std::numbers::pi, reverse_speed, true);
+    if (!std::isfinite(best))
+      return GateChoice{};
+    if (best_reverse)
+      return reversing(reverse_speed);
+    return steer(o, best_x, best_y, g);
+  }
+
   static bool standing_clear(const NavigationObservation& o, const MoverTracker& tracker,
                              const MoverTrackerSettings& ms) noexcept {
     const int steps = static_cast<int>(std::ceil(ms.horizon / 0.1));
@@ -739,8 +872,17 @@ class CrossingGate {
   static constexpr double kBandPenalty = 10.0;  // s added to a plan that enters or leaves in a lane
   static constexpr double kBesideReach = 0.4;   // m beyond the widened lane that beside() acts
   static constexpr double kBesideLead = 0.8;    // m ahead on the side line
+  static constexpr double kSameLine = 0.25;     // m between two fits of one lane's line
+  static constexpr int kEscapeDirections = 16;  // escape places around the robot
+  static constexpr double kEscapeReach = 0.35;  // m to the nearer escape places
+  static constexpr double kEscapeEnough = 0.15;  // m of margin beyond which escapes are as good
   bool crossing_ = false;
   bool chosen_ = false;  // an entry was chosen at the last decision
+  bool beside_ = false;  // beside a lane along the way at the last decision: its line
+  double beside_ax_ = 1.0;
+  double beside_ay_ = 0.0;
+  double beside_ox_ = 0.0;
+  double beside_oy_ = 0.0;
   double chosen_x_ = 0.0;
   double chosen_y_ = 0.0;
   std::array<double, kMaxNavigationRays> px_{};

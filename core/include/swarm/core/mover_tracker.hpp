@@ -133,9 +133,11 @@ class MoverTracker {
   static constexpr std::size_t kMaxTracks = 8;
   static constexpr std::size_t kTrail = 16;  // smoothed centres kept per track
   static constexpr std::size_t kPatrolSamples = 64;
-  static constexpr double kPatrolPeriod = 0.25;    // s between patrol samples (16 s kept)
-  static constexpr double kLaneMatch = 0.25;       // m off a known lane's line (or ends)
-  static constexpr double kLaneSpeedMatch = 0.12;  // m/s from a known lane's speed
+  static constexpr std::size_t kMedianReach = 2;  // patrol samples on either side of the median
+  static constexpr double kPatrolPeriod = 0.25;   // s between patrol samples (16 s kept)
+  static constexpr double kLaneMatch = 0.25;      // m off a known lane's line (or ends)
+  static constexpr double kLaneSpeedMatch = 0.2;  // m/s from a known lane's speed
+  static constexpr double kLaneGrow = 0.2;        // of a longer fit's end, per update (learn_lane)
 
   struct Track {
     bool live = false;
@@ -681,15 +683,22 @@ class MoverTracker {
       slot = oldest;
     KnownLane& lane = lanes_[slot];
     if (lane.used && merge) {
-      // The same lane seen again: the union of the extents (a fit of a
-      // partly hidden patroller is short), on the known lane's line.
+      // The same lane seen again, on the known lane's line: an end moves
+      // out towards a longer fit's by kLaneGrow of the difference at each
+      // update, and never in (a fit of a partly hidden patroller is short:
+      // moving in, measured in the README, session 21, cost `dynamic`'s
+      // long lanes more than it gave `narrow_channel`).
       const double sign = lane.axis_x * t.axis_x + lane.axis_y * t.axis_y >= 0.0 ? 1.0 : -1.0;
       const double shift =
           (t.anchor_x - lane.anchor_x) * lane.axis_x + (t.anchor_y - lane.anchor_y) * lane.axis_y;
       const double a = shift + sign * t.along_lo;
       const double b = shift + sign * t.along_hi;
-      lane.along_lo = std::fmin(lane.along_lo, std::fmin(a, b));
-      lane.along_hi = std::fmax(lane.along_hi, std::fmax(a, b));
+      const double lo = std::fmin(a, b);
+      const double hi = std::fmax(a, b);
+      if (lo < lane.along_lo)
+        lane.along_lo += kLaneGrow * (lo - lane.along_lo);
+      if (hi > lane.along_hi)
+        lane.along_hi += kLaneGrow * (hi - lane.along_hi);
     } else {
       lane.used = true;
       lane.anchor_x = t.anchor_x;
@@ -718,7 +727,7 @@ class MoverTracker {
       const double across = -dx * lane.axis_y + dy * lane.axis_x;
       const double v = t.vx * lane.axis_x + t.vy * lane.axis_y;
       if (std::fabs(across) > kLaneMatch || along < lane.along_lo - kLaneMatch ||
-          along > lane.along_hi + kLaneMatch || std::fabs(v) < std::cos(0.5) * speed ||
+          along > lane.along_hi + kLaneMatch || std::fabs(v) < std::cos(0.8) * speed ||
           std::fabs(speed - lane.speed) > kLaneSpeedMatch)
         continue;
       t.axis_x = lane.axis_x;
@@ -780,6 +789,20 @@ class MoverTracker {
     t.axis_y = std::sin(angle);
     t.anchor_x = mx;
     t.anchor_y = my;
+    // Each sample's place along and across the axis; the turns are found
+    // and the width measured on the median of each and its kMedianReach
+    // neighbours on either side: a centre that a wall next to the mover
+    // pulled off for a sample or two (its hits taken for the mover's) makes
+    // no turn and does not widen the line (so the patroller stays one).
+    std::array<double, kPatrolSamples> along_of{};
+    std::array<double, kPatrolSamples> across_of{};
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t at = (first + i) % kPatrolSamples;
+      const double dx = t.patrol_x[at] - mx;
+      const double dy = t.patrol_y[at] - my;
+      along_of[i] = dx * t.axis_x + dy * t.axis_y;
+      across_of[i] = -dx * t.axis_y + dy * t.axis_x;
+    }
     // Turns: reversals of the position along the axis by more than the
     // hysteresis, walked in time order.
     constexpr double kHysteresis = 0.1;
@@ -788,41 +811,66 @@ class MoverTracker {
     int direction = 0;
     double extreme = 0.0;
     double extreme_t = 0.0;
+    std::size_t extreme_i = 0;
     double lo_t = 0.0;
     double hi_t = 0.0;
+    // A turn's place and time: the sample farthest out, as it was (not its
+    // median: where few rays fall on the mover, the centre estimate reaches
+    // an end for a sample or two), from kMedianReach before the medians'
+    // extreme to where the medians came back.
+    const auto turn_at = [&](std::size_t extreme_at, std::size_t back_at, int side,
+                             double& when) noexcept {
+      const std::size_t from = extreme_at >= kMedianReach ? extreme_at - kMedianReach : 0;
+      const std::size_t to = back_at;
+      double out = along_of[extreme_at];
+      when = t.patrol_t[(first + extreme_at) % kPatrolSamples];
+      for (std::size_t j = from; j <= to; ++j) {
+        if (side * (along_of[j] - out) > 0.0) {
+          out = along_of[j];
+          when = t.patrol_t[(first + j) % kPatrolSamples];
+        }
+      }
+      return out;
+    };
     for (std::size_t i = 0; i < n; ++i) {
       const std::size_t at = (first + i) % kPatrolSamples;
-      const double dx = t.patrol_x[at] - mx;
-      const double dy = t.patrol_y[at] - my;
-      const double along = dx * t.axis_x + dy * t.axis_y;
-      const double across = -dx * t.axis_y + dy * t.axis_x;
+      // The last kMedianReach samples as they are: their median would lag
+      // (no later neighbours), and they tell where the mover goes now.
+      const bool latest = i + kMedianReach >= n;
+      const double along = latest ? along_of[i] : median_around(along_of, n, i);
+      const double across = latest ? across_of[i] : median_around(across_of, n, i);
       t.across_lo = std::fmin(t.across_lo, across);
       t.across_hi = std::fmax(t.across_hi, across);
-      t.seen_lo = i == 0 ? along : std::fmin(t.seen_lo, along);
-      t.seen_hi = i == 0 ? along : std::fmax(t.seen_hi, along);
+      t.seen_lo = i == 0 ? along_of[i] : std::fmin(t.seen_lo, along_of[i]);
+      t.seen_hi = i == 0 ? along_of[i] : std::fmax(t.seen_hi, along_of[i]);
       const double when = t.patrol_t[at];
       if (i == 0 || (direction != 0 && direction * (along - extreme) > 0.0)) {
         extreme = along;  // the first, or still going the same way
         extreme_t = when;
+        extreme_i = i;
       } else if (direction == 0) {
         if (std::fabs(along - extreme) > kHysteresis) {
           direction = along > extreme ? 1 : -1;
           extreme = along;
           extreme_t = when;
+          extreme_i = i;
         }
       } else if (direction * (extreme - along) > kHysteresis) {
+        double turn_t = extreme_t;
+        const double turn = turn_at(extreme_i, i, direction, turn_t);
         if (direction > 0) {  // came back from the top end
-          t.along_hi = t.turned_hi ? std::fmax(t.along_hi, extreme) : extreme;
+          t.along_hi = t.turned_hi ? std::fmax(t.along_hi, turn) : turn;
           t.turned_hi = true;
-          hi_t = extreme_t;
+          hi_t = turn_t;
         } else {
-          t.along_lo = t.turned_lo ? std::fmin(t.along_lo, extreme) : extreme;
+          t.along_lo = t.turned_lo ? std::fmin(t.along_lo, turn) : turn;
           t.turned_lo = true;
-          lo_t = extreme_t;
+          lo_t = turn_t;
         }
         direction = -direction;
         extreme = along;
         extreme_t = when;
+        extreme_i = i;
       }
     }
     t.direction = direction >= 0 ? 1 : -1;
@@ -830,6 +878,26 @@ class MoverTracker {
       t.patrol_speed = (t.along_hi - t.along_lo) / std::fabs(hi_t - lo_t);
     else
       t.patrol_speed = std::fabs(t.vx * t.axis_x + t.vy * t.axis_y);
+  }
+
+  // The median of values[i - kMedianReach .. i + kMedianReach] (those of
+  // the first n that exist; of an even count, the mean of the middle two).
+  static double median_around(const std::array<double, kPatrolSamples>& values, std::size_t n,
+                              std::size_t i) noexcept {
+    std::array<double, 2 * kMedianReach + 1> window{};
+    std::size_t count = 0;
+    const std::size_t from = i >= kMedianReach ? i - kMedianReach : 0;
+    const std::size_t to = i + kMedianReach < n ? i + kMedianReach : n - 1;
+    for (std::size_t j = from; j <= to; ++j) {
+      // Insertion into the sorted window.
+      std::size_t k = count++;
+      while (k > 0 && window[k - 1] > values[j]) {
+        window[k] = window[k - 1];
+        --k;
+      }
+      window[k] = values[j];
+    }
+    return count % 2 == 1 ? window[count / 2] : 0.5 * (window[count / 2 - 1] + window[count / 2]);
   }
 
   static void push_trail(Track& t, double time) noexcept {
