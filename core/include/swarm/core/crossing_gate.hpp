@@ -466,9 +466,8 @@ class CrossingGate {
   // that wavers next to a lane along a channel does not make the robot
   // cross it towards the wall).
   double along_share(const MoverTracker::Track& t) const noexcept {
-    if (beside_ && std::fabs(beside_ax_ * t.axis_x + beside_ay_ * t.axis_y) > std::cos(0.25) &&
-        std::fabs(-(t.anchor_x - beside_ox_) * beside_ay_ +
-                  (t.anchor_y - beside_oy_) * beside_ax_) < kSameLine)
+    if (beside_ && MoverTracker::same_line(beside_ax_, beside_ay_, beside_ox_, beside_oy_, t.axis_x,
+                                           t.axis_y, t.anchor_x, t.anchor_y))
       return 0.5;
     return std::sqrt(0.5);
   }
@@ -872,7 +871,6 @@ class CrossingGate {
   static constexpr double kBandPenalty = 10.0;  // s added to a plan that enters or leaves in a lane
   static constexpr double kBesideReach = 0.4;   // m beyond the widened lane that beside() acts
   static constexpr double kBesideLead = 0.8;    // m ahead on the side line
-  static constexpr double kSameLine = 0.25;     // m between two fits of one lane's line
   static constexpr int kEscapeDirections = 16;  // escape places around the robot
   static constexpr double kEscapeReach = 0.35;  // m to the nearer escape places
   static constexpr double kEscapeEnough = 0.15;  // m of margin beyond which escapes are as good

@@ -383,6 +383,16 @@ class MoverTracker {
     return rays;
   }
 
+  // Whether the line through (bx, by) along (bax, bay) is the line through
+  // (ax, ay) along (aax, aay) (unit axes): within 0.25 rad of it and
+  // kLaneMatch off it there (two fits of one lane; learn_lane,
+  // crossing_gate.hpp).
+  static bool same_line(double aax, double aay, double ax, double ay, double bax, double bay,
+                        double bx, double by) noexcept {
+    return std::fabs(aax * bax + aay * bay) > std::cos(0.25) &&
+           std::fabs(-(bx - ax) * aay + (by - ay) * aax) < kLaneMatch;
+  }
+
   // Distance from (x, y) to the segment from (ax, ay) to (bx, by).
   static double segment_distance(double x, double y, double ax, double ay, double bx,
                                  double by) noexcept {
@@ -667,13 +677,11 @@ class MoverTracker {
       }
       if (lanes_[oldest].used && lane.learned < lanes_[oldest].learned)
         oldest = i;
-      const double parallel = std::fabs(lane.axis_x * t.axis_x + lane.axis_y * t.axis_y);
-      const double off = std::fabs(-(t.anchor_x - lane.anchor_x) * lane.axis_y +
-                                   (t.anchor_y - lane.anchor_y) * lane.axis_x);
       const double centre =
           (t.anchor_x - lane.anchor_x) * lane.axis_x + (t.anchor_y - lane.anchor_y) * lane.axis_y;
-      if (parallel > std::cos(0.25) && off < kLaneMatch && centre > lane.along_lo &&
-          centre < lane.along_hi) {
+      if (same_line(lane.axis_x, lane.axis_y, lane.anchor_x, lane.anchor_y, t.axis_x, t.axis_y,
+                    t.anchor_x, t.anchor_y) &&
+          centre > lane.along_lo && centre < lane.along_hi) {
         slot = i;
         merge = true;
         break;
