@@ -286,4 +286,25 @@ void BM_CrossingGateEscape(benchmark::State& state) {
 }
 BENCHMARK(BM_CrossingGateEscape);
 
+// MoverTracker::keep_lanes_off as LearningNavigator calls it with the gate
+// (the robot's map, lane_wall_clearance 0.1 m, half-cell steps), for the
+// gate benchmarks' tracker once it knows the patrol (the patroller's line
+// and its known lane), on a map without a wall near them: every step of
+// both lines is checked, the most it does for them.
+void BM_KeepLanesOff(benchmark::State& state) {
+  std::vector<GateMoment> moments = gate_moments(0.0, 0.0, 0.0, 380, 380, 1);
+  swarm::core::MoverTracker& tracker = moments.front().tracker;
+  auto map = std::make_unique<swarm::core::GuidanceMap<>>();
+  map->reset(0.0, 0.0, 4.0, 0.0, 0.2, swarm::core::GuidanceSettings{});
+  map->integrate(moments.front().observation);
+  const swarm::core::MoverTrackerSettings movers = gate_bench_movers();
+  const swarm::core::GuidanceMap<>& walls = *map;
+  for (auto _ : state) {
+    tracker.keep_lanes_off([&walls](double x, double y) { return walls.lasting_within(x, y, 0.1); },
+                           0.5 * walls.cell_size(), movers);
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_KeepLanesOff);
+
 }  // namespace

@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <tuple>
+#include <utility>
 
 #include "allocation_counter.hpp"
 #include "scan_test_world.hpp"
@@ -98,6 +100,51 @@ TEST(MoverTrackerPatrol, ADiscGoingToAndFroIsAPatrollerPredictedOnItsLine) {
   double by = 0.0;
   MoverTracker::reach_of(*t, 26.0, 4.0, plain, ax, ay, bx, by);
   EXPECT_GT(std::hypot(bx - ax, by - ay), 1.0);
+}
+
+// A wall that a mover's centre cannot pass (blocked beyond y = 0.3): the
+// known lane's and the patroller's line end on that side is pulled in to
+// the last free step before it, the other end stays; a line whose middle is
+// blocked, or one that nothing blocks, is left as it is.
+TEST(MoverTrackerPatrol, AWallAtALanesEndPullsTheEndIn) {
+  Watcher w;
+  w.run(0.0, 26.0);
+  ASSERT_NE(w.patroller_track(), nullptr);
+  // The y of a line's two ends, lowest first.
+  const auto ends = [](double anchor_y, double axis_y, double lo, double hi) {
+    const double a = anchor_y + lo * axis_y;
+    const double b = anchor_y + hi * axis_y;
+    return std::pair{std::fmin(a, b), std::fmax(a, b)};
+  };
+  const auto lane_ends = [&w, &ends] {
+    for (const auto& lane : w.tracker.known_lanes()) {
+      if (lane.used)
+        return ends(lane.anchor_y, lane.axis_y, lane.along_lo, lane.along_hi);
+    }
+    return std::pair{0.0, 0.0};
+  };
+  const auto track_ends = [&w, &ends] {
+    const MoverTracker::Track* t = w.patroller_track();
+    return t == nullptr ? std::pair{0.0, 0.0}
+                        : ends(t->anchor_y, t->axis_y, t->along_lo, t->along_hi);
+  };
+  const auto lane_before = lane_ends();
+  const auto track_before = track_ends();
+  ASSERT_GT(lane_before.second, 0.45);  // the disc turns at 0.6
+  ASSERT_GT(track_before.second, 0.45);
+  w.tracker.keep_lanes_off([](double, double) { return false; }, 0.1, w.settings);
+  EXPECT_EQ(lane_ends(), lane_before) << "nothing blocked: unchanged";
+  w.tracker.keep_lanes_off([](double, double y) { return std::fabs(y) < 0.1; }, 0.1, w.settings);
+  EXPECT_EQ(lane_ends(), lane_before) << "the middle blocked: unchanged";
+  EXPECT_EQ(track_ends(), track_before);
+  w.tracker.keep_lanes_off([](double, double y) { return y > 0.3; }, 0.1, w.settings);
+  for (const auto& [name, now, before] : {std::tuple{"known lane", lane_ends(), lane_before},
+                                          std::tuple{"patroller", track_ends(), track_before}}) {
+    EXPECT_LE(now.second, 0.3) << name;
+    EXPECT_GT(now.second, 0.3 - 0.1 - 1e-9) << name;
+    EXPECT_EQ(now.first, before.first) << name;
+  }
+  EXPECT_NE(w.patroller_track(), nullptr) << "still a patroller on its shorter line";
 }
 
 TEST(MoverTrackerPatrol, ADiscGoingRoundIsNoPatroller) {

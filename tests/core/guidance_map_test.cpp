@@ -172,6 +172,95 @@ TEST(GuidanceMap, SomethingDrivingAheadDoesNotCloseTheCorridor) {
   EXPECT_GT(way_after_driving(1), 6.0 + 1.0) << "settled at once, the robot ahead closes it";
 }
 
+// A bar across a 1.6 m corridor 8 m long, seen at eight decisions. Its hits as the
+// caller's young rays (a mover it tracks that the patrol model does not
+// know) stay young: an obstacle, not settled, not a lasting wall, and the
+// way still leads through the corridor; the same hits otherwise settle and
+// the way leaves the corridor round the walls' ends. A wall that settled
+// before stays settled when a young ray hits it.
+TEST(GuidanceMap, AMoverTheCallerTracksStaysYoungAndDoesNotCloseTheCorridor) {
+  const Segment upper{-3.0, 0.8, 5.0, 0.8};
+  const Segment lower{-3.0, -0.8, 5.0, -0.8};
+  const Segment bar{1.5, -0.8, 1.5, 0.8};
+  // The rays of `o` whose hit is on the bar.
+  const auto bar_rays = [](const NavigationObservation& o) {
+    std::uint32_t rays = 0;
+    for (std::size_t k = 0; k < o.rays; ++k) {
+      const double reach = o.robot_radius + o.range[k];
+      const double x = o.x + reach * std::cos(o.heading + o.angle[k]);
+      if (o.range[k] < o.max_range - 1e-6 && std::fabs(x - 1.5) < 0.05)
+        rays |= std::uint32_t{1} << k;
+    }
+    return rays;
+  };
+  struct Seen {
+    bool obstacle = false;
+    bool settled = false;
+    bool lasting = false;
+    bool wall_settled = false;
+    double way = 0.0;
+  };
+  const auto see = [&](bool young, int sightings) {
+    GuidanceSettings s;
+    s.replan_period = 0.0;
+    s.refresh_period = 0.0;
+    auto map = std::make_unique<GuidanceMap<>>();
+    map->reset(0.0, 0.0, 6.0, 0.0, 0.2, s);
+    for (int i = 0; i <= 28; ++i) {  // the corridor, from along it
+      const double x = -2.5 + 0.25 * static_cast<double>(i);
+      map->integrate(scan_of(x, 0.0, 0.0, Walls{{upper, lower, Segment{}}}));
+      map->integrate(scan_of(x, 0.0, 0.0, Walls{{upper, lower, Segment{}}}));
+    }
+    for (int i = 0; i < sightings; ++i) {
+      const NavigationObservation o = scan_of(0.0, 0.0, 0.0, Walls{{upper, lower, bar}});
+      map->integrate(o, 0, 0, young ? bar_rays(o) : 0U);
+      EXPECT_TRUE(map->guide(0.0, 0.0, 0.5 * static_cast<double>(i)).has_value());
+    }
+    // Every ray young: the walls it hits settled before and stay so.
+    const NavigationObservation o = scan_of(0.5, 0.0, 0.0, Walls{{upper, lower, Segment{}}});
+    map->integrate(o, 0, 0, young ? ~std::uint32_t{0} : 0U);
+    Seen seen;
+    seen.obstacle = map->obstacle_at(1.5, 0.0);
+    seen.settled = map->settled_at(1.5, 0.0);
+    seen.lasting = map->lasting_within(1.5, 0.0, 0.1);
+    seen.wall_settled = map->settled_at(1.0, 0.8);
+    EXPECT_TRUE(map->guide(0.0, 0.0, 10.0).has_value());
+    seen.way = map->way_length();
+    return seen;
+  };
+  const Seen young = see(true, 8);
+  EXPECT_TRUE(young.obstacle);
+  EXPECT_FALSE(young.settled);
+  EXPECT_FALSE(young.lasting) << "a mover's cells are not a lasting wall";
+  EXPECT_TRUE(young.wall_settled);
+  EXPECT_LT(young.way, 6.0 + 0.5) << "the way stays in the corridor";
+  const Seen settled = see(false, 8);
+  EXPECT_TRUE(settled.settled);
+  EXPECT_TRUE(settled.lasting) << "hit at 8 decisions: lasting";
+  EXPECT_GT(settled.way, 6.0 + 1.0) << "settled, the bar closes the corridor";
+}
+
+// lasting_within: a wall hit at lasting_hits decisions or more counts
+// within the reach of the nearest point of its cells, not beyond; one hit
+// fewer, it does not.
+TEST(GuidanceMap, ALastingWallIsWithinReachOfPointsNextToIt) {
+  const Walls wall{{{1.5, -1.0, 1.5, 1.0}}};
+  GuidanceSettings s;
+  auto map = std::make_unique<GuidanceMap<>>();
+  map->reset(0.0, 0.0, 5.0, 0.0, 0.2, s);
+  for (int i = 0; i + 1 < s.lasting_hits; ++i)
+    map->integrate(scan_of(0.0, 0.0, 0.0, wall));
+  EXPECT_FALSE(map->lasting_within(1.5, 0.0, 0.3)) << "hit at one decision too few";
+  map->integrate(scan_of(0.0, 0.0, 0.0, wall));
+  EXPECT_TRUE(map->lasting_within(1.5, 0.0, 0.0 + 1e-3));
+  // The wall's cells hold its line and end at most a cell off it.
+  const double cell = map->cell_size();
+  EXPECT_TRUE(map->lasting_within(1.5 - 0.05, 0.0, 0.1));
+  EXPECT_FALSE(map->lasting_within(1.5 - cell - 0.15, 0.0, 0.1));
+  EXPECT_FALSE(map->lasting_within(1.5, 0.0, -1.0)) << "a negative reach: nothing";
+  EXPECT_FALSE(map->lasting_within(std::nan(""), 0.0, 0.1));
+}
+
 TEST(GuidanceMap, WhatMovedAwayIsClearedByTheRaysThroughIt) {
   auto map = std::make_unique<GuidanceMap<>>();
   const GuidanceSettings s;  // hit_evidence 2

@@ -297,12 +297,15 @@ TEST(XcsNavigator, InEvaluationAMotionIsNotReversedAtTheNextDecision) {
   EXPECT_EQ(committed, 0U) << "learning: the learner's choice stands";
 }
 
-// Evaluation, guided: a robot that came no nearer its goal for stall_time
-// moves towards its guidance point (here straight to the goal across an
-// open field) with the fastest motion the shield allows, whatever the
-// learner prefers, until it makes progress; while learning, or with
-// stall_recovery off, the learner's choice stands.
-TEST(XcsNavigator, InEvaluationAStalledRobotMovesTowardsItsGuidancePoint) {
+// Guided: a robot that came no nearer its goal for stall_time moves towards
+// its guidance point (here straight to the goal across an open field) with
+// the fastest motion the shield allows, whatever the learner prefers, until
+// it makes progress: in evaluation instead of the learner's choice, while
+// learning as the only motion the learner may choose (so its action set is
+// the motion driven). With stall_recovery off, or only in evaluation
+// (stall_recovery_in_training off) while learning, the learner's choice
+// stands.
+TEST(XcsNavigator, AStalledRobotMovesTowardsItsGuidancePoint) {
   using Navigator = XcsNavigator<4096>;
   const NavigatorSettings defaults = default_navigator_settings();
   struct Run {
@@ -310,10 +313,12 @@ TEST(XcsNavigator, InEvaluationAStalledRobotMovesTowardsItsGuidancePoint) {
     std::uint64_t recoveries_when_stalled = 0;
     std::uint64_t recoveries_after_progress = 0;
   };
-  const auto run = [&defaults](bool stall_recovery, XcsMode mode, double heading) {
+  const auto run = [&defaults](bool stall_recovery, bool in_training, XcsMode mode,
+                               double heading) {
     NavigatorSettings settings = defaults;
     settings.xcs.seed = 8;
     settings.stall_recovery = stall_recovery;
+    settings.stall_recovery_in_training = in_training;
     settings.commit_motion = false;
     auto navigator = std::make_unique<Navigator>(settings);
     NavigationObservation o = open_field();
@@ -343,24 +348,39 @@ TEST(XcsNavigator, InEvaluationAStalledRobotMovesTowardsItsGuidancePoint) {
       command_for(MotionPrimitive::kTurnLeft, defaults.max_speed, defaults.max_turn_rate);
   const VelocityCommand right =
       command_for(MotionPrimitive::kTurnRight, defaults.max_speed, defaults.max_turn_rate);
-  std::uint64_t overrides = 0;
-  // The goal ahead: forward. Behind to the left (heading -100 degrees), or
-  // to the right (+100): the turn on the spot to that side.
-  for (const auto& [heading, want] :
-       {std::pair{0.0, forward}, std::pair{-1.75, left}, std::pair{1.75, right}}) {
-    const Run r = run(true, XcsMode::kExploit, heading);
-    ASSERT_EQ(r.stalled.size(), 21U);
-    for (std::size_t k = 0; k < r.stalled.size(); ++k) {
-      EXPECT_EQ(r.stalled[k].v, want.v) << "heading " << heading << ", decision " << k;
-      EXPECT_EQ(r.stalled[k].omega, want.omega) << "heading " << heading << ", decision " << k;
+  for (const XcsMode mode : {XcsMode::kExploit, XcsMode::kExplore}) {
+    const char* name = mode == XcsMode::kExploit ? "evaluation" : "training";
+    std::uint64_t overrides = 0;
+    // The goal ahead: forward. Behind to the left (heading -100 degrees),
+    // or to the right (+100): the turn on the spot to that side.
+    for (const auto& [heading, want] :
+         {std::pair{0.0, forward}, std::pair{-1.75, left}, std::pair{1.75, right}}) {
+      const Run r = run(true, true, mode, heading);
+      ASSERT_EQ(r.stalled.size(), 21U);
+      for (std::size_t k = 0; k < r.stalled.size(); ++k) {
+        EXPECT_EQ(r.stalled[k].v, want.v) << name << ", heading " << heading << ", decision " << k;
+        EXPECT_EQ(r.stalled[k].omega, want.omega)
+            << name << ", heading " << heading << ", decision " << k;
+      }
+      EXPECT_EQ(r.recoveries_after_progress, 0U) << name << ", heading " << heading;
+      overrides += r.recoveries_when_stalled;
     }
-    EXPECT_EQ(r.recoveries_after_progress, 0U) << "heading " << heading;
-    overrides += r.recoveries_when_stalled;
+    // (While learning every stalled decision counts; the learner's own
+    // choices are shown below to differ.)
+    EXPECT_GT(overrides, 0U) << name
+                             << ": the learner never chose otherwise: the test shows nothing";
   }
-  EXPECT_GT(overrides, 0U) << "the learner never chose otherwise: the test shows nothing";
   for (const double heading : {0.0, -1.75, 1.75}) {
-    EXPECT_EQ(run(false, XcsMode::kExploit, heading).recoveries_when_stalled, 0U);
-    EXPECT_EQ(run(true, XcsMode::kExplore, heading).recoveries_when_stalled, 0U);
+    EXPECT_EQ(run(false, true, XcsMode::kExploit, heading).recoveries_when_stalled, 0U);
+    EXPECT_EQ(run(false, true, XcsMode::kExplore, heading).recoveries_when_stalled, 0U);
+    const Run learning = run(true, false, XcsMode::kExplore, heading);
+    EXPECT_EQ(learning.recoveries_when_stalled, 0U);
+    // Left to itself, the learner explores: not the one motion throughout.
+    const VelocityCommand first = learning.stalled.front();
+    EXPECT_TRUE(std::any_of(
+        learning.stalled.begin(), learning.stalled.end(),
+        [&first](const VelocityCommand& c) { return c.v != first.v || c.omega != first.omega; }))
+        << "heading " << heading;
   }
 }
 

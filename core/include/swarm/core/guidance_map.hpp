@@ -323,9 +323,11 @@ class GuidanceMap {
   // `mover_rays` (bit k: ray k): hits of moving things that the caller
   // tracks (mover_tracker.hpp); their rays clear the cells they pass, their
   // hits are not obstacles (only traffic: a passage once a ray finds the
-  // cell free again).
+  // cell free again). `young_rays` (bit k: ray k): hits of moving things
+  // that stay obstacles but do not settle (young: dear, not walls), unless
+  // their cell settled before (a wall next to the mover).
   void integrate(const NavigationObservation& o, std::uint32_t moving_sectors = 0,
-                 std::uint32_t mover_rays = 0) noexcept {
+                 std::uint32_t mover_rays = 0, std::uint32_t young_rays = 0) noexcept {
     if (!std::isfinite(o.x) || !std::isfinite(o.y) || !std::isfinite(o.heading) ||
         !std::isfinite(o.robot_radius) || !std::isfinite(o.max_range) || !(o.max_range > 0.0))
       return;
@@ -387,7 +389,8 @@ class GuidanceMap {
     for (std::size_t k = 0; k < rays; ++k) {
       if (hit_cell[k] < 0)
         continue;
-      record_hit(hit_cell[k]);
+      const bool young = ((young_rays >> k) & 1U) != 0;
+      record_hit(hit_cell[k], young);
       if (((moving_sectors >> sector_of(o.angle[k])) & 1U) != 0)
         mover_[static_cast<std::size_t>(hit_cell[k])] = 1;
     }
@@ -400,12 +403,14 @@ class GuidanceMap {
       const double gap = std::hypot(dx, dy);
       if (!(gap < settings_.surface_join))
         continue;
+      // Between a mover's young hit and its neighbour the surface is young too.
+      const bool young = (((young_rays >> k) | (young_rays >> next)) & 1U) != 0;
       const int steps = static_cast<int>(gap / (0.5 * cell_));
       for (int i = 1; i < steps; ++i) {
         const double t = static_cast<double>(i) / static_cast<double>(steps);
         const int cell = cell_index(hit_x[k] + t * dx, hit_y[k] + t * dy);
         if (cell >= 0)
-          record_hit(cell);
+          record_hit(cell, young);
       }
     }
   }
@@ -500,6 +505,37 @@ class GuidanceMap {
     return rays;
   }
 
+  // Whether a wall comes within `reach` m of (x, y): a lasting obstacle cell
+  // (settled, hit at `lasting_hits` decisions or more since it was last
+  // free, not marked as a mover's), measured to the nearest point of its
+  // square. Where a mover's centre cannot be (the lanes of
+  // mover_tracker.hpp's keep_lanes_off).
+  bool lasting_within(double x, double y, double reach) const noexcept {
+    if (!laid_ || !std::isfinite(x) || !std::isfinite(y) || !(reach >= 0.0))
+      return false;
+    const double span = std::fmin(reach, static_cast<double>(kMaxInflation) * cell_);
+    const int lo_x = static_cast<int>(std::floor((x - span - origin_x_) / cell_));
+    const int hi_x = static_cast<int>(std::floor((x + span - origin_x_) / cell_));
+    const int lo_y = static_cast<int>(std::floor((y - span - origin_y_) / cell_));
+    const int hi_y = static_cast<int>(std::floor((y + span - origin_y_) / cell_));
+    const int side = static_cast<int>(Side);
+    for (int cy = std::max(lo_y, 0); cy <= std::min(hi_y, side - 1); ++cy) {
+      for (int cx = std::max(lo_x, 0); cx <= std::min(hi_x, side - 1); ++cx) {
+        const std::size_t c = static_cast<std::size_t>(cy) * Side + static_cast<std::size_t>(cx);
+        if (evidence_[c] == 0 || hits_[c] < settings_.lasting_hits || inflated_[c] != kSettled ||
+            mover_[c] != 0)
+          continue;
+        const double x0 = origin_x_ + static_cast<double>(cx) * cell_;
+        const double y0 = origin_y_ + static_cast<double>(cy) * cell_;
+        const double dx = x - std::clamp(x, x0, x0 + cell_);
+        const double dy = y - std::clamp(y, y0, y0 + cell_);
+        if (dx * dx + dy * dy < span * span)
+          return true;
+      }
+    }
+    return false;
+  }
+
   // For tests and figures.
   bool obstacle_at(double x, double y) const noexcept {
     const int cell = cell_index(x, y);
@@ -570,7 +606,7 @@ class GuidanceMap {
     return ny * side + nx;
   }
 
-  void record_hit(int cell) noexcept {
+  void record_hit(int cell, bool young = false) noexcept {
     const auto c = static_cast<std::size_t>(cell);
     set_evidence(cell, settings_.hit_evidence);
     if (hit_scan_[c] != scan_) {
@@ -580,7 +616,7 @@ class GuidanceMap {
     }
     // A cell that settled before settles again at once (a wall's edge that
     // a grazing ray cleared).
-    const bool settles = hits_[c] >= settings_.settled_hits || settled_[c] != 0;
+    const bool settles = settled_[c] != 0 || (!young && hits_[c] >= settings_.settled_hits);
     if (inflated_[c] != kSettled)
       inflate(cell, settles ? kSettled : kYoung);
   }

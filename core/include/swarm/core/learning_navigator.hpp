@@ -94,6 +94,13 @@ struct NavigatorSettings {
   // forward may drive; measured in the README, session 15). Off: the
   // learner's choice.
   bool stall_recovery = true;
+  // The same while learning (explore mode): the learner is asked with that
+  // motion alone allowed, so its action set is the motion driven. A
+  // population otherwise may keep a robot turning left and right on the
+  // spot before a way it does not face for the rest of a training episode
+  // (seen in narrow_channel). Off: measured in sessions 16 (without the
+  // crossing gate) and 22 (with it), it costs contacts (README).
+  bool stall_recovery_in_training = false;
   double stall_time = 10.0;     // s
   double stall_progress = 0.1;  // m
 };
@@ -141,11 +148,12 @@ inline NavigatorSettings default_navigator_settings() {
 
 // The crossing gate with what it builds on: the movers' patrol model, their
 // readings kept out of the map, the map's lasting walls kept out of the
-// tracker (the movers themselves stay as `s` has them: the gate needs them
-// on, validate says so).
+// tracker and the patrollers' lanes kept off them (the movers themselves
+// stay as `s` has them: the gate needs them on, validate says so).
 inline void enable_crossing_gate(NavigatorSettings& s) noexcept {
   s.movers.patrol = true;
   s.movers.map_out = true;
+  s.movers.lane_wall_clearance = 0.1;
   s.movers.wall_filter = true;
   s.crossing_gate.enabled = true;
 }
@@ -234,11 +242,14 @@ class LearningNavigator {
       // at the same time changes nothing) marks the lanes of movers.
       const std::uint32_t moving = settings_.evade ? motion_.update(now, settings_.motion) : 0U;
       std::uint32_t tracked = 0;
+      std::uint32_t young = 0;
       if (settings_.shield && settings_.movers.enabled && settings_.movers.map_out) {
         update_movers(now);
         tracked = movers_.mover_rays(now, settings_.movers, settings_.movers.patrol) & ~lasting_;
+        if (settings_.movers.patrol && settings_.movers.map_young)
+          young = movers_.mover_rays(now, settings_.movers) & ~lasting_ & ~tracked;
       }
-      map_.integrate(now, moving, tracked);
+      map_.integrate(now, moving, tracked, young);
       way = map_.guide(now.x, now.y, now.time);
       // Guided, the escape bits are 0; the memory starts afresh should the
       // robot leave the map (then it seeks the goal's bearing).
@@ -300,7 +311,19 @@ class LearningNavigator {
         return gate.command;
       }
     }
-    learner_.set_action_mask(allowed);
+    const bool stalled =
+        way && settings_.stall_recovery && now.time - stall_since_ >= settings_.stall_time;
+    std::uint64_t choosable = allowed;
+    if (stalled && mode == XcsMode::kExplore && settings_.stall_recovery_in_training) {
+      // Learning, the learner takes the motion towards the guidance point
+      // itself (its action set is that motion's, so it learns what it did).
+      const int toward = toward_guidance(situation.goal_sector, *way, now, allowed);
+      if (toward >= 0) {
+        choosable = std::uint64_t{1} << static_cast<unsigned>(toward);
+        ++stall_recoveries_;
+      }
+    }
+    learner_.set_action_mask(choosable);
     int action = learner_.decide(situation.input, mode);
     bool committed = false;
     if (mode == XcsMode::kExploit && !learns_in_exploit() && settings_.commit_motion &&
@@ -313,8 +336,7 @@ class LearningNavigator {
     } else {
       commits_in_a_row_ = 0;
     }
-    if (way && mode == XcsMode::kExploit && !learns_in_exploit() && settings_.stall_recovery &&
-        now.time - stall_since_ >= settings_.stall_time) {
+    if (stalled && mode == XcsMode::kExploit && !learns_in_exploit()) {
       const int toward = toward_guidance(situation.goal_sector, *way, now, allowed);
       if (toward >= 0 && toward != action) {
         action = toward;
@@ -383,8 +405,9 @@ class LearningNavigator {
   // Decisions at which commit_motion kept a motion the learner would have
   // reversed (and stall_recovery did not move the robot otherwise).
   std::uint64_t committed_motions() const noexcept { return committed_motions_; }
-  // Decisions at which stall_recovery moved the robot towards its guidance point instead of the
-  // learner's choice.
+  // Decisions at which stall_recovery moved the robot towards its guidance
+  // point: in evaluation, instead of a different choice of the learner;
+  // while learning, every decision at which it was the one motion allowed.
   std::uint64_t stall_recoveries() const noexcept { return stall_recoveries_; }
   // Decisions at which the crossing gate chose instead of the learner.
   std::uint64_t gated_decisions() const noexcept { return gated_decisions_; }
@@ -455,6 +478,12 @@ class LearningNavigator {
     lasting_ =
         settings_.guidance.enabled && settings_.movers.wall_filter ? map_.lasting_rays(now) : 0U;
     movers_.update(now, settings_.movers, lasting_);
+    const double clearance = settings_.movers.lane_wall_clearance;
+    if (settings_.guidance.enabled && settings_.movers.patrol && clearance > 0.0) {
+      movers_.keep_lanes_off(
+          [this, clearance](double x, double y) { return map_.lasting_within(x, y, clearance); },
+          0.5 * map_.cell_size(), settings_.movers);
+    }
   }
   static bool reverses(MotionPrimitive before, MotionPrimitive now) noexcept {
     using enum MotionPrimitive;

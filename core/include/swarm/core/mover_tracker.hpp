@@ -94,6 +94,13 @@ struct MoverTrackerSettings {
   // hits stay in (kept out, they cost the scenes without patrollers
   // longer paths and slower learning; README, session 20).
   bool map_out = false;
+  // Guided, with map_out and the patrol model: the hits of the other moving
+  // tracks (not patrollers or candidates) stay in the map but never settle
+  // there (guidance_map.hpp's young cells: dear, not walls), so a mover
+  // the patrol model does not know yet does not close a passage in the
+  // plan. Off: with the crossing gate it turned narrow_channel's time-outs
+  // into contacts (README, session 22).
+  bool map_young = false;
   // Guided: hits on the map's lasting walls are not the tracker's (a wall
   // next to a mover otherwise pulls its track along the wall).
   bool wall_filter = false;
@@ -111,14 +118,22 @@ struct MoverTrackerSettings {
   // a line, its samples within patrol_width across it and within this
   // along it. Other robots and movers on long lanes or loops seldom are.
   double patrol_candidate_extent = 2.0;  // m
+  // Guided, with the patrol model: the ends of the known lanes and of the
+  // patrollers' lines are pulled in to where a mover's centre is more than
+  // this (m) from the map's lasting walls (LearningNavigator, via
+  // keep_lanes_off). A centre pulled towards a wall next to it otherwise
+  // makes the line's end a turn beyond the wall, which the known lane then
+  // keeps (in narrow_channel the lanes across the channel were 1.9 m long
+  // for 1.0 m; README, session 22). 0: off.
+  double lane_wall_clearance = 0.0;
 };
 
 // nullopt when the settings are usable; otherwise what is wrong.
 inline std::optional<std::string> validate_movers(const MoverTrackerSettings& s) {
-  for (const double v :
-       {s.free_margin, s.join, s.assumed_radius, s.gate, s.max_mover_speed, s.velocity_window,
-        s.forget_after, s.min_speed, s.horizon, s.clearance, s.near_distance, s.patrol_margin,
-        s.patrol_growth, s.patrol_width, s.patrol_min_extent, s.patrol_candidate_extent}) {
+  for (const double v : {s.free_margin, s.join, s.assumed_radius, s.gate, s.max_mover_speed,
+                         s.velocity_window, s.forget_after, s.min_speed, s.horizon, s.clearance,
+                         s.near_distance, s.patrol_margin, s.patrol_growth, s.patrol_width,
+                         s.patrol_min_extent, s.patrol_candidate_extent, s.lane_wall_clearance}) {
     if (!std::isfinite(v) || !(v >= 0.0))
       return std::string("movers: every distance, speed and time must be a finite number >= 0");
   }
@@ -273,6 +288,51 @@ class MoverTracker {
   void forget_lanes() noexcept {
     for (KnownLane& lane : lanes_)
       lane.used = false;
+  }
+
+  // Pulls the ends of the known lanes and of the patrollers' lines in to
+  // where a mover's centre can be: `blocked(x, y)` says a wall is too near a
+  // centre at (x, y). Each end is walked to from the line's middle in steps
+  // of `step` m and set at the last free point before a blocked one; a line
+  // whose middle is blocked (or whose ends are not numbers) is left as it
+  // is. No allocation.
+  template <class Blocked>
+  void keep_lanes_off(const Blocked& blocked, double step, const MoverTrackerSettings& s) noexcept {
+    if (!(step > 0.0))
+      return;
+    const auto pull_in = [&blocked, step](double ax, double ay, double ux, double uy, double& lo,
+                                          double& hi) {
+      const double middle = 0.5 * (lo + hi);
+      if (!std::isfinite(lo) || !std::isfinite(hi) || blocked(ax + middle * ux, ay + middle * uy))
+        return;
+      // The farthest point from the middle towards `end` before a blocked one.
+      const auto free_to = [&](double end) {
+        const double length = std::fabs(end - middle);
+        const double sign = end >= middle ? 1.0 : -1.0;
+        double last = middle;
+        for (double walked = step;; walked += step) {
+          const double d = walked >= length ? end : middle + sign * walked;
+          if (blocked(ax + d * ux, ay + d * uy))
+            return last;
+          if (walked >= length)
+            return end;
+          last = d;
+        }
+      };
+      const double new_lo = free_to(lo);
+      const double new_hi = free_to(hi);
+      lo = new_lo;
+      hi = new_hi;
+    };
+    for (KnownLane& lane : lanes_) {
+      if (lane.used)
+        pull_in(lane.anchor_x, lane.anchor_y, lane.axis_x, lane.axis_y, lane.along_lo,
+                lane.along_hi);
+    }
+    for (Track& t : tracks_) {
+      if (patrols(t, s))
+        pull_in(t.anchor_x, t.anchor_y, t.axis_x, t.axis_y, t.along_lo, t.along_hi);
+    }
   }
 
   // A new episode: the tracks end (the known lanes stay).
