@@ -244,7 +244,7 @@ class GuidanceMap {
     out.robot_radius = laid_ ? robot_radius_ : 0.0;
     for (std::size_t c = 0; c < kCells; ++c) {
       const bool obstacle = laid_ && evidence_[c] > 0;
-      const bool lasting = obstacle && hits_[c] >= settings_.lasting_hits;
+      const bool lasting = laid_ && lasting_cell(c);
       out.evidence[c] = lasting ? evidence_[c] : 0;
       out.hit_count[c] = lasting ? hits_[c] : 0;
       out.mover[c] = lasting ? mover_[c] : 0;
@@ -495,8 +495,7 @@ class GuidanceMap {
       for (const double beyond : {0.0, 0.5 * cell_}) {  // the hit's cell, or the next one
         const double reach = o.robot_radius + std::fmax(0.0, o.range[k]) + beyond;
         const int cell = cell_index(o.x + reach * c, o.y + reach * sn);
-        if (cell >= 0 && evidence_[static_cast<std::size_t>(cell)] > 0 &&
-            hits_[static_cast<std::size_t>(cell)] >= settings_.lasting_hits) {
+        if (cell >= 0 && lasting_cell(static_cast<std::size_t>(cell))) {
           rays |= std::uint32_t{1} << k;
           break;
         }
@@ -522,8 +521,7 @@ class GuidanceMap {
     for (int cy = std::max(lo_y, 0); cy <= std::min(hi_y, side - 1); ++cy) {
       for (int cx = std::max(lo_x, 0); cx <= std::min(hi_x, side - 1); ++cx) {
         const std::size_t c = static_cast<std::size_t>(cy) * Side + static_cast<std::size_t>(cx);
-        if (evidence_[c] == 0 || hits_[c] < settings_.lasting_hits || inflated_[c] != kSettled ||
-            mover_[c] != 0)
+        if (!lasting_cell(c) || inflated_[c] != kSettled || mover_[c] != 0)
           continue;
         const double x0 = origin_x_ + static_cast<double>(cx) * cell_;
         const double y0 = origin_y_ + static_cast<double>(cy) * cell_;
@@ -604,6 +602,12 @@ class GuidanceMap {
     if (nx < 0 || ny < 0 || nx >= side || ny >= side)
       return -1;
     return ny * side + nx;
+  }
+
+  // An obstacle cell hit at lasting_hits decisions or more since it was
+  // last free: what a new episode keeps.
+  bool lasting_cell(std::size_t c) const noexcept {
+    return evidence_[c] > 0 && hits_[c] >= settings_.lasting_hits;
   }
 
   void record_hit(int cell, bool young = false) noexcept {
