@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -147,6 +148,47 @@ TEST(MoverTrackerPatrol, AWallAtALanesEndPullsTheEndIn) {
   EXPECT_NE(w.patroller_track(), nullptr) << "still a patroller on its shorter line";
 }
 
+// patrol_coast: a patroller hidden for 4 s (out of sight) is kept where
+// its patrol brings it, and the hits there when it shows again are its: the
+// same track, a patroller at once, near its true place. Off (forget_after
+// 1.5 s), the track ends and the disc is no patroller at once.
+TEST(MoverTrackerPatrol, AHiddenPatrollerIsKeptOnItsPatrolForPatrolCoast) {
+  for (const double coast : {6.0, 0.0}) {
+    Watcher w;
+    w.settings.patrol_coast = coast;
+    w.run(0.0, 26.0);
+    const MoverTracker::Track* before = w.patroller_track();
+    ASSERT_NE(before, nullptr);
+    const auto slot = before - w.tracker.tracks().data();
+    for (int step = 261; step <= 300; ++step) {  // hidden from 26.1 s to 30 s
+      const double time = 0.1 * step;
+      w.world.disc = {50.0, 50.0, 0.25};
+      w.tracker.update(w.world.scan(0.0, 0.0, 0.0, time), w.settings);
+    }
+    const MoverTracker::Track* hidden = w.patroller_track();
+    if (coast > 0.0) {
+      ASSERT_NE(hidden, nullptr) << "kept for " << coast << " s";
+      double ax = 0.0;
+      double ay = 0.0;
+      double bx = 0.0;
+      double by = 0.0;
+      MoverTracker::reach_of(*hidden, 30.0, 0.0, w.settings, ax, ay, bx, by);
+      EXPECT_NEAR(0.5 * (ay + by), w.patroller.y_at(30.0), 0.2) << "where its patrol brings it";
+      EXPECT_LT(w.tracker.margin_at(1.5, w.patroller.y_at(30.0), 0.0, 0.2, w.settings, 0.0), 0.0)
+          << "the robot there would meet it";
+    } else {
+      EXPECT_EQ(hidden, nullptr) << "off: forgotten after forget_after";
+    }
+    if (coast > 0.0) {
+      w.run(30.1, 30.6);  // seen again
+      const MoverTracker::Track* again = w.patroller_track();
+      ASSERT_NE(again, nullptr);
+      EXPECT_EQ(again - w.tracker.tracks().data(), slot) << "the same track";
+      EXPECT_NEAR(again->y, w.patroller.y_at(30.6), 0.15);
+    }
+  }
+}
+
 TEST(MoverTrackerPatrol, ADiscGoingRoundIsNoPatroller) {
   TestWorld world;
   world.wall_x = 20.0;
@@ -272,6 +314,9 @@ TEST(MoverTrackerPatrol, SettingsAreChecked) {
   s = patrol_settings();
   s.patrol_candidate_extent = -0.5;
   EXPECT_NE(validate_movers(s), std::nullopt);
+  s = patrol_settings();
+  s.patrol_coast = -1.0;
+  EXPECT_NE(validate_movers(s), std::nullopt);
 }
 
 // A robot 1.5 m before the patroller's lane, heading for (4, 0) across it
@@ -335,7 +380,8 @@ TEST(CrossingGate, WaitsForThePatrollerAndCrossesItsLaneWithoutContact) {
   EXPECT_GT(run.x, run.patroller.lane_x);  // and went on
 }
 
-// Just inside the widened lane, facing across it, with the patroller
+// Just inside the widened lane (0.35 m before the lane's line; widened
+// by the robot's and the assumed mover's radii, 0.5 m), facing across it, with the patroller
 // coming down towards the robot's way (0.5 m up, 2.5 s away): driving
 // through would meet it, so the gate backs out in reverse, without a turn
 // on the spot in the lane.
@@ -346,7 +392,7 @@ TEST(CrossingGate, InTheLaneItBacksOutInReverseWhenThroughIsNotClear) {
   const double time = 30.5;  // the patroller at y = 0.5, going down
   ASSERT_NEAR(w.patroller.y_at(time), 0.5, 1e-9);
   w.world.disc = w.patroller.disc(time);
-  const NavigationObservation o = w.world.scan(1.05, 0.0, 0.0, time);
+  const NavigationObservation o = w.world.scan(1.15, 0.0, 0.0, time);
   w.tracker.update(o, w.settings);
   CrossingGate gate;
   CrossingGateSettings gate_settings;
@@ -510,6 +556,55 @@ TEST(CrossingGate, BesideALaneAWaveringWayDoesNotMakeItCrossTheLane) {
                crossing.command.omega == along.command.omega);
 }
 
+// unseen_wait: in a new episode the patroller's lane is known (seen in
+// unseen_episodes episodes) but the patroller is out of sight. Just before
+// the widened lane the gate holds the robot for unseen_wait s, then leaves
+// the choice to the learner until the robot leaves that place; farther
+// back, in the lane, with unseen_wait 0, or with a lane seen in fewer
+// episodes, it leaves it to the learner at once.
+TEST(CrossingGate, BeforeAKnownLaneWhosePatrollerIsNotSeenItWaitsUnseenWait) {
+  Watcher w;
+  w.run(0.0, 26.0);
+  ASSERT_NE(w.patroller_track(), nullptr);
+  for (int episode = 1; episode < 3; ++episode) {  // two more episodes that see it
+    w.tracker.reset();
+    w.run(30.0 * episode, 30.0 * episode + 3.0);
+  }
+  std::uint32_t episodes = 0;
+  for (const auto& lane : w.tracker.known_lanes())
+    episodes = lane.used ? std::max(episodes, lane.episodes) : episodes;
+  ASSERT_EQ(episodes, 3U);
+  w.tracker.reset();  // a new episode: the lane stays known
+  w.world.disc = {50.0, 50.0, 0.25};
+  // The widened lane begins 0.2 + 0.3 + 0.1 m before x = 1.5.
+  const auto holds_at = [&w](double x, double unseen_wait, double from, double to,
+                             std::uint32_t unseen_episodes = 3) {
+    CrossingGate gate;
+    CrossingGateSettings gate_settings;
+    gate_settings.enabled = true;
+    gate_settings.unseen_wait = unseen_wait;
+    gate_settings.unseen_episodes = unseen_episodes;
+    int holds = 0;
+    int decisions = 0;
+    for (double time = from; time <= to + 1e-9; time += 0.5) {
+      const NavigationObservation o = w.world.scan(x, 0.0, 0.0, time);
+      w.tracker.update(o, w.settings);
+      const GateChoice choice =
+          gate.decide(o, 4.0, 0.0, w.tracker, w.settings, kAll, 0.5, 2.0, 0.5, gate_settings);
+      EXPECT_TRUE(!choice.engaged || choice.hold) << "x " << x << " time " << time;
+      holds += choice.engaged ? 1 : 0;
+      ++decisions;
+    }
+    return std::pair{holds, decisions};
+  };
+  const auto [held, decisions] = holds_at(0.7, 6.0, 100.0, 110.0);
+  EXPECT_EQ(held, 13) << "held from 100 s to 106 s of " << decisions;
+  EXPECT_EQ(holds_at(0.7, 0.0, 120.0, 122.0).first, 0) << "off";
+  EXPECT_EQ(holds_at(0.7, 6.0, 125.0, 127.0, 4).first, 0) << "seen in too few episodes";
+  EXPECT_EQ(holds_at(0.2, 6.0, 130.0, 132.0).first, 0) << "not yet near the lane";
+  EXPECT_EQ(holds_at(1.2, 6.0, 140.0, 142.0).first, 0) << "in the lane: the shield's";
+}
+
 TEST(CrossingGate, SettingsAreChecked) {
   EXPECT_EQ(validate_crossing_gate(CrossingGateSettings{}), std::nullopt);
   CrossingGateSettings s;
@@ -523,6 +618,9 @@ TEST(CrossingGate, SettingsAreChecked) {
   EXPECT_NE(validate_crossing_gate(s), std::nullopt);
   s = CrossingGateSettings{};
   s.escape_stand = 11.0;
+  EXPECT_NE(validate_crossing_gate(s), std::nullopt);
+  s = CrossingGateSettings{};
+  s.unseen_wait = -1.0;
   EXPECT_NE(validate_crossing_gate(s), std::nullopt);
   s = CrossingGateSettings{};
   s.escape_near = -0.5;

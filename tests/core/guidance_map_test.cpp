@@ -172,6 +172,19 @@ TEST(GuidanceMap, SomethingDrivingAheadDoesNotCloseTheCorridor) {
   EXPECT_GT(way_after_driving(1), 6.0 + 1.0) << "settled at once, the robot ahead closes it";
 }
 
+// The rays of `o` (bit k: ray k) whose hit lies on the line x = `x` (a bar
+// across a corridor).
+std::uint32_t rays_hitting_x(const NavigationObservation& o, double x) {
+  std::uint32_t rays = 0;
+  for (std::size_t k = 0; k < o.rays; ++k) {
+    const double reach = o.robot_radius + o.range[k];
+    const double hit_x = o.x + reach * std::cos(o.heading + o.angle[k]);
+    if (o.range[k] < o.max_range - 1e-6 && std::fabs(hit_x - x) < 0.05)
+      rays |= std::uint32_t{1} << k;
+  }
+  return rays;
+}
+
 // A bar across a 1.6 m corridor 8 m long, seen at eight decisions. Its hits as the
 // caller's young rays (a mover it tracks that the patrol model does not
 // know) stay young: an obstacle, not settled, not a lasting wall, and the
@@ -182,17 +195,7 @@ TEST(GuidanceMap, AMoverTheCallerTracksStaysYoungAndDoesNotCloseTheCorridor) {
   const Segment upper{-3.0, 0.8, 5.0, 0.8};
   const Segment lower{-3.0, -0.8, 5.0, -0.8};
   const Segment bar{1.5, -0.8, 1.5, 0.8};
-  // The rays of `o` whose hit is on the bar.
-  const auto bar_rays = [](const NavigationObservation& o) {
-    std::uint32_t rays = 0;
-    for (std::size_t k = 0; k < o.rays; ++k) {
-      const double reach = o.robot_radius + o.range[k];
-      const double x = o.x + reach * std::cos(o.heading + o.angle[k]);
-      if (o.range[k] < o.max_range - 1e-6 && std::fabs(x - 1.5) < 0.05)
-        rays |= std::uint32_t{1} << k;
-    }
-    return rays;
-  };
+  const auto bar_rays = [](const NavigationObservation& o) { return rays_hitting_x(o, 1.5); };
   struct Seen {
     bool obstacle = false;
     bool settled = false;
@@ -238,6 +241,65 @@ TEST(GuidanceMap, AMoverTheCallerTracksStaysYoungAndDoesNotCloseTheCorridor) {
   EXPECT_TRUE(settled.settled);
   EXPECT_TRUE(settled.lasting) << "hit at 8 decisions: lasting";
   EXPECT_GT(settled.way, 6.0 + 1.0) << "settled, the bar closes the corridor";
+}
+
+// lane_settled_hits: where a mover the caller tracks (its rays given as
+// integrate's mover_rays) passed three times, a thing seen there settles
+// only once hit at that many decisions since the cell was last free (young
+// until then: dear, not blocking; see the test above), and not at once
+// when seen again after it left. Off, or where the passages were of
+// something only the scan's motion detector saw (moving_sectors: other
+// robots), it settles at its second sighting and closes the corridor.
+TEST(GuidanceMap, OnATrackedMoversLaneAThingSettlesOnlyAfterLaneSettledHits) {
+  const Segment upper{-3.0, 0.8, 5.0, 0.8};
+  const Segment lower{-3.0, -0.8, 5.0, -0.8};
+  const Segment bar{1.5, -0.8, 1.5, 0.8};
+  const Walls corridor{{upper, lower, Segment{}}};
+  const Walls barred{{upper, lower, bar}};
+  const auto bar_rays = [](const NavigationObservation& o) { return rays_hitting_x(o, 1.5); };
+  enum class Passed { kNothing, kTracked, kDetected };
+  const auto settles_after = [&](std::uint8_t lane_settled_hits, Passed passed) {
+    GuidanceSettings s;
+    s.replan_period = 0.0;
+    s.refresh_period = 0.0;
+    s.lane_settled_hits = lane_settled_hits;
+    auto map = std::make_unique<GuidanceMap<>>();
+    map->reset(0.0, 0.0, 6.0, 0.0, 0.2, s);
+    for (int i = 0; i <= 28; ++i) {
+      const double x = -2.5 + 0.25 * static_cast<double>(i);
+      map->integrate(scan_of(x, 0.0, 0.0, corridor));
+      map->integrate(scan_of(x, 0.0, 0.0, corridor));
+    }
+    for (int pass = 0; passed != Passed::kNothing && pass < 3; ++pass) {
+      const NavigationObservation o = scan_of(0.0, 0.0, 0.0, barred);
+      if (passed == Passed::kTracked)
+        map->integrate(o, 0, bar_rays(o));
+      else
+        map->integrate(o, 0xFFU);
+      for (int i = 0; i < 3; ++i)
+        map->integrate(scan_of(0.0, 0.0, 0.0, corridor));
+    }
+    EXPECT_EQ(map->traffic_at(1.5, 0.0), passed == Passed::kNothing ? 0U : 3U);
+    EXPECT_EQ(map->lane_traffic_at(1.5, 0.0), passed == Passed::kTracked ? 3U : 0U);
+    EXPECT_FALSE(map->obstacle_at(1.5, 0.0));
+    int sightings = 0;
+    while (sightings < 20 && !map->settled_at(1.5, 0.0)) {
+      map->integrate(scan_of(0.0, 0.0, 0.0, barred));
+      ++sightings;
+      EXPECT_TRUE(map->obstacle_at(1.5, 0.0));
+    }
+    // Free again and seen again: on the lane it does not settle at once.
+    for (int i = 0; i < 3; ++i)
+      map->integrate(scan_of(0.0, 0.0, 0.0, corridor));
+    map->integrate(scan_of(0.0, 0.0, 0.0, barred));
+    EXPECT_EQ(map->settled_at(1.5, 0.0), passed != Passed::kTracked || lane_settled_hits == 0);
+    return sightings;
+  };
+  EXPECT_EQ(settles_after(0, Passed::kTracked), 2) << "off: the second sighting";
+  EXPECT_EQ(settles_after(6, Passed::kNothing), 2) << "nothing passed: the second sighting";
+  EXPECT_EQ(settles_after(6, Passed::kDetected), 2) << "other robots' passages: the second";
+  EXPECT_EQ(settles_after(6, Passed::kTracked), 6) << "a tracked mover's lane: the sixth";
+  EXPECT_EQ(settles_after(4, Passed::kTracked), 4);
 }
 
 // lasting_within: a wall hit at lasting_hits decisions or more counts

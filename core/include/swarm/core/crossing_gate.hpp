@@ -8,21 +8,19 @@
 //
 // Crossing. Engaged when the line from the robot towards its guidance
 // point meets a patroller's lane at more than 45 degrees (the segment
-// between its turns, widened by both radii and the tracker's clearance:
-// `reach`), the robot is at most `engage_distance` before the widened lane
-// and has not passed it. Plans: for crossing places c every kPlaceStep m
-// along the lane (and 0.3 m beyond its ends), an entry E(c) and an exit
-// X(c), `margin` outside the widened lane on either side; the robot turns
-// to E, drives to it at full speed, waits w (0 to `longest_wait` s by
-// kWaitStep), turns to X and drives through. A plan is feasible when its
-// straight legs keep the robot's centre `static_clearance` beyond its
-// radius from every reading that is not a mover's, and the tracker's
-// prediction (MoverTracker::margin_at, with the gate's `clearance`) keeps
-// it clear of every mover at every tenth of a second, also kSlack s early
-// or late. An entry or exit in the lane of a patroller going along the way
-// costs kBandPenalty s. The gate follows the feasible plan that leaves
-// first, keeping the place it chose before unless another leaves kKeepPlan
-// s sooner (replanning that flips between places never gets there): it
+// between its turns, widened by both radii and the gate's `clearance`:
+// `reach`, the distance its timing keeps; session 22's lanes were widened
+// by the tracker's clearance, 0.1 m more than the timing asked for), the robot is at most
+// `engage_distance` before the widened lane and has not passed it. Plans: for crossing places c
+// every kPlaceStep m along the lane (and 0.3 m beyond its ends), an entry E(c) and an exit X(c),
+// `margin` outside the widened lane on either side; the robot turns to E, drives to it at full
+// speed, waits w (0 to `longest_wait` s by kWaitStep), turns to X and drives through. A plan is
+// feasible when its straight legs keep the robot's centre `static_clearance` beyond its radius from
+// every reading that is not a mover's, and the tracker's prediction (MoverTracker::margin_at, with
+// the gate's `clearance`) keeps it clear of every mover at every tenth of a second, also kSlack s
+// early or late. An entry or exit in the lane of a patroller going along the way costs kBandPenalty
+// s. The gate follows the feasible plan that leaves first, keeping the place it chose before unless
+// another leaves kKeepPlan s sooner (replanning that flips between places never gets there): it
 // drives to E, waits there facing X, or drives through. In the widened
 // lane it drives straight through, or backs out (in reverse when it faces
 // across the lane: no turn on the spot in the lane), whichever is clear
@@ -30,6 +28,14 @@
 // holds still when standing is clear of every mover over the tracker's
 // horizon, and otherwise escapes (below) or leaves the choice to the
 // shield and the learner.
+//
+// Unseen. The way crosses a known lane (MoverTracker::known_lanes, kept
+// from earlier episodes, its patroller seen in `unseen_episodes` of them)
+// ahead, and no patroller of it is tracked now (at a
+// lane's end by a wall, hidden by another robot, or a new track not yet a
+// mover): the robot holds (standing clear) within `unseen_approach` of the
+// widened lane for up to `unseen_wait` s, time for the tracker to find the
+// patroller, then the choice is the learner's until it leaves that place.
 //
 // Watching. A mover that may become a patroller (MoverTracker::
 // patrol_candidate: seen turning back at one end of a short line), moving
@@ -101,12 +107,25 @@ struct CrossingGateSettings {
   bool escape = true;
   double escape_near = 1.5;   // m from the robot to the mover's centre
   double escape_stand = 2.0;  // s standing at the place after the drive
+  // Unseen: the way crosses a known lane (MoverTracker::known_lanes) ahead
+  // and no patroller of it is tracked now (hidden by a wall or another
+  // robot, or not yet a mover again): the robot holds (standing clear)
+  // within `unseen_approach` m before the widened lane for up to
+  // `unseen_wait` s, time for the tracker to find the patroller, then
+  // the learner chooses until it leaves. 0: off.
+  double unseen_wait = 6.0;      // s
+  double unseen_approach = 0.4;  // m before the widened lane
+  // Only lanes whose patroller was seen in this many episodes (KnownLane::
+  // episodes): a lane that another robot going to and fro made once does
+  // not hold the robots (it cost `static`, which has no movers, 30 steps an
+  // episode; README, session 23).
+  std::uint32_t unseen_episodes = 3;
 };
 
 inline std::optional<std::string> validate_crossing_gate(const CrossingGateSettings& s) {
-  for (const double v :
-       {s.engage_distance, s.static_clearance, s.margin, s.longest_wait, s.entry_tolerance,
-        s.clearance, s.watch_time, s.watch_step, s.watch_travel, s.escape_near, s.escape_stand}) {
+  for (const double v : {s.engage_distance, s.static_clearance, s.margin, s.longest_wait,
+                         s.entry_tolerance, s.clearance, s.watch_time, s.watch_step, s.watch_travel,
+                         s.escape_near, s.escape_stand, s.unseen_wait, s.unseen_approach}) {
     if (!std::isfinite(v) || !(v >= 0.0))
       return std::string("crossing_gate: every distance and time must be a finite number >= 0");
   }
@@ -131,6 +150,8 @@ class CrossingGate {
     crossing_ = false;
     chosen_ = false;
     beside_ = false;
+    unseen_ = false;
+    unseen_spent_ = false;
   }
 
   // The gate's choice for a robot at `o` whose way leads to (way_x, way_y);
@@ -171,6 +192,23 @@ class CrossingGate {
         out.engaged = true;
         out.hold = true;
         return out;
+      }
+      // A known lane ahead whose patroller is not seen now: wait for it.
+      if (unseen_lane_ahead(o, way_x, way_y, tracker, ms, s)) {
+        if (!unseen_) {
+          unseen_ = true;
+          unseen_since_ = o.time;
+        }
+        if (!unseen_spent_ && o.time - unseen_since_ > s.unseen_wait)
+          unseen_spent_ = true;
+        if (!unseen_spent_ && standing_clear(o, tracker, ms)) {
+          out.engaged = true;
+          out.hold = true;
+          return out;
+        }
+      } else {
+        unseen_ = false;
+        unseen_spent_ = false;
       }
       const Lane along = lane_along(o, way_x, way_y, tracker, ms, s);
       beside_ = along.found;
@@ -361,7 +399,7 @@ class CrossingGate {
     double ny = 1.0;
     double lo = 0.0;  // the turns, along the lane
     double hi = 0.0;
-    double reach = 0.0;  // both radii and the clearance
+    double reach = 0.0;  // both radii and the gate's clearance
   };
 
   static double bearing_to(const NavigationObservation& o, double x, double y) noexcept {
@@ -410,7 +448,7 @@ class CrossingGate {
       lane.oy = t.anchor_y + across * t.axis_x;
       lane.lo = t.along_lo;
       lane.hi = t.along_hi;
-      lane.reach = o.robot_radius + ms.assumed_radius + ms.clearance;
+      lane.reach = o.robot_radius + ms.assumed_radius + s.clearance;
       const double depth = (o.x - lane.ox) * lane.nx + (o.y - lane.oy) * lane.ny;
       if (depth > lane.reach + s.margin || depth < -(s.engage_distance + lane.reach))
         continue;  // passed, or too far
@@ -444,7 +482,7 @@ class CrossingGate {
     for (const MoverTracker::Track& t : tracker.tracks()) {
       if (!MoverTracker::patrols(t, ms))
         continue;
-      Lane lane = oriented(t, gx, gy, o.robot_radius, ms, along_share(t));
+      Lane lane = oriented(t, gx, gy, o.robot_radius, ms, s.clearance, along_share(t));
       if (!lane.found)
         continue;
       const double along = (o.x - lane.ox) * lane.ax + (o.y - lane.oy) * lane.ay;
@@ -475,7 +513,8 @@ class CrossingGate {
   // A patroller's lane oriented with the way's direction (gx, gy); not
   // found when the lane does not run along it.
   static Lane oriented(const MoverTracker::Track& t, double gx, double gy, double robot_radius,
-                       const MoverTrackerSettings& ms, double share = std::sqrt(0.5)) noexcept {
+                       const MoverTrackerSettings& ms, double clearance,
+                       double share = std::sqrt(0.5)) noexcept {
     Lane lane;
     const double dot = gx * t.axis_x + gy * t.axis_y;
     if (std::fabs(dot) <= share)
@@ -490,7 +529,7 @@ class CrossingGate {
     lane.oy = t.anchor_y + across * t.axis_x;
     lane.lo = sign > 0.0 ? t.along_lo : -t.along_hi;
     lane.hi = sign > 0.0 ? t.along_hi : -t.along_lo;
-    lane.reach = robot_radius + ms.assumed_radius + ms.clearance;
+    lane.reach = robot_radius + ms.assumed_radius + clearance;
     lane.found = true;
     return lane;
   }
@@ -508,7 +547,7 @@ class CrossingGate {
     for (const MoverTracker::Track& t : tracker.tracks()) {
       if (!MoverTracker::patrols(t, ms))
         continue;
-      const Lane lane = oriented(t, gx, gy, o.robot_radius, ms);
+      const Lane lane = oriented(t, gx, gy, o.robot_radius, ms, s.clearance);
       if (!lane.found)
         continue;
       const double along = (x - lane.ox) * lane.ax + (y - lane.oy) * lane.ay;
@@ -562,6 +601,52 @@ class CrossingGate {
       return out;
     }
     return out;
+  }
+
+  // Whether the way crosses a known lane ahead, the robot is within
+  // unseen_approach before its widened lane, and no patroller of it is
+  // tracked now (CrossingGateSettings::unseen_wait).
+  static bool unseen_lane_ahead(const NavigationObservation& o, double way_x, double way_y,
+                                const MoverTracker& tracker, const MoverTrackerSettings& ms,
+                                const CrossingGateSettings& s) noexcept {
+    double gx = 0.0;
+    double gy = 0.0;
+    if (!(s.unseen_wait > 0.0) || !ms.patrol || !direction_to(o, way_x, way_y, gx, gy))
+      return false;
+    const double reach = o.robot_radius + ms.assumed_radius + ms.clearance;
+    for (const MoverTracker::KnownLane& known : tracker.known_lanes()) {
+      if (!known.used || known.episodes < s.unseen_episodes)
+        continue;
+      const double cross = gx * known.axis_x + gy * known.axis_y;
+      if (std::fabs(cross) > std::sqrt(0.5))
+        continue;  // along the lane: beside()'s
+      double nx = -known.axis_y;
+      double ny = known.axis_x;
+      if (gx * nx + gy * ny < 0.0) {
+        nx = -nx;
+        ny = -ny;
+      }
+      const double depth = (o.x - known.anchor_x) * nx + (o.y - known.anchor_y) * ny;
+      if (depth >= -reach || depth < -(reach + s.margin + s.unseen_approach))
+        continue;  // in the lane, passed, or not yet near
+      const double along =
+          (o.x - known.anchor_x) * known.axis_x + (o.y - known.anchor_y) * known.axis_y;
+      const double meet = along - depth / (gx * nx + gy * ny) * cross;
+      if (meet < known.along_lo - reach || meet > known.along_hi + reach)
+        continue;
+      bool seen = false;
+      for (const MoverTracker::Track& t : tracker.tracks()) {
+        if (MoverTracker::patrols(t, ms) &&
+            MoverTracker::same_line(known.axis_x, known.axis_y, known.anchor_x, known.anchor_y,
+                                    t.axis_x, t.axis_y, t.anchor_x, t.anchor_y)) {
+          seen = true;
+          break;
+        }
+      }
+      if (!seen)
+        return true;
+    }
+    return false;
   }
 
   // Whether a mover that may become a patroller crosses the robot's way
@@ -875,6 +960,9 @@ class CrossingGate {
   static constexpr double kEscapeReach = 0.35;  // m to the nearer escape places
   static constexpr double kEscapeEnough = 0.15;  // m of margin beyond which escapes are as good
   bool crossing_ = false;
+  bool unseen_ = false;        // before a known lane without its patroller: since unseen_since_
+  bool unseen_spent_ = false;  // waited unseen_wait there: the learner's until it leaves
+  double unseen_since_ = 0.0;
   bool chosen_ = false;  // an entry was chosen at the last decision
   bool beside_ = false;  // beside a lane along the way at the last decision: its line
   double beside_ax_ = 1.0;

@@ -45,7 +45,7 @@
 // straight line through no obstacle cell and no cell as dear as
 // blocked_cost (so it drives the way's chords).
 //
-// Fixed memory (about 35 bytes a cell, 324 kB for 96 x 96), allocation-free.
+// Fixed memory (about 36 bytes a cell, 333 kB for 96 x 96), allocation-free.
 #pragma once
 
 #include <algorithm>
@@ -94,6 +94,17 @@ struct GuidanceSettings {
   // instead of driving along them. Off: traffic_cost or passages 0.
   double traffic_cost = 4.0;
   std::uint8_t traffic_passages = 3;
+  // A hit on a lane cell (one that the marks of a mover the caller tracks,
+  // integrate's `mover_rays`, left free traffic_passages times or more)
+  // settles only once it has been hit at `lane_settled_hits` decisions
+  // since the cell was last free, and never at once for having settled
+  // before: on a patroller's lane a face seen at two decisions (the
+  // patroller while the tracker has lost it, a robot driving through) is
+  // not a wall, and one cell settled in a channel four robot radii wide
+  // closes it in the plan. Lane passages are counted from episode to
+  // episode in memory but are not part of the kept map (KeptMap, the map
+  // file): a loaded map starts without them. 0: off (settled_hits).
+  std::uint8_t lane_settled_hits = 0;
 
   // The last plan's way is followed until the robot is off it (then a new
   // plan at once), or an obstacle appeared on or next to it (a new plan at
@@ -247,7 +258,7 @@ class GuidanceMap {
       const bool lasting = laid_ && lasting_cell(c);
       out.evidence[c] = lasting ? evidence_[c] : 0;
       out.hit_count[c] = lasting ? hits_[c] : 0;
-      out.mover[c] = lasting ? mover_[c] : 0;
+      out.mover[c] = lasting && mover_[c] != 0 ? 1 : 0;
       // A forgotten cell that a mover's hit made counts its passage
       // (set_evidence), as start_episode would.
       const bool passage = obstacle && !lasting && mover_[c] != 0 && traffic_[c] < 255;
@@ -290,6 +301,7 @@ class GuidanceMap {
     evidence_.fill(0);
     hits_.fill(0);
     traffic_.fill(0);
+    lane_traffic_.fill(0);
     mover_.fill(0);
     hit_scan_.fill(0);
     scan_ = 0;
@@ -374,12 +386,14 @@ class GuidanceMap {
         } else if (mover_[at] != 0) {  // a tracked mover was here: it passed
           if (traffic_[at] < 255)
             ++traffic_[at];
+          if (mover_[at] == kTrackedMark && lane_traffic_[at] < 255)
+            ++lane_traffic_[at];
           mover_[at] = 0;
         }
       }
       if (hit && ((mover_rays >> k) & 1U) != 0) {
         if (hit_cell[k] >= 0 && evidence_[static_cast<std::size_t>(hit_cell[k])] == 0)
-          mover_[static_cast<std::size_t>(hit_cell[k])] = 1;
+          mover_[static_cast<std::size_t>(hit_cell[k])] = kTrackedMark;
         hit_cell[k] = -1;
         hit_of[k] = false;
       }
@@ -551,6 +565,11 @@ class GuidanceMap {
     return cell >= 0 ? hits_[static_cast<std::size_t>(cell)] : std::uint8_t{0};
   }
   // Passages of movers through the cell at (x, y) (traffic).
+  // Passages of movers the caller tracked at (x, y) (lane_settled_hits).
+  std::uint8_t lane_traffic_at(double x, double y) const noexcept {
+    const int cell = cell_index(x, y);
+    return cell >= 0 ? lane_traffic_[static_cast<std::size_t>(cell)] : std::uint8_t{0};
+  }
   std::uint8_t traffic_at(double x, double y) const noexcept {
     const int cell = cell_index(x, y);
     return cell >= 0 ? traffic_[static_cast<std::size_t>(cell)] : std::uint8_t{0};
@@ -620,7 +639,10 @@ class GuidanceMap {
     }
     // A cell that settled before settles again at once (a wall's edge that
     // a grazing ray cleared).
-    const bool settles = settled_[c] != 0 || (!young && hits_[c] >= settings_.settled_hits);
+    const bool lane = settings_.lane_settled_hits > 0 && settings_.traffic_passages > 0 &&
+                      lane_traffic_[c] >= settings_.traffic_passages;
+    const bool settles = lane ? !young && hits_[c] >= settings_.lane_settled_hits
+                              : settled_[c] != 0 || (!young && hits_[c] >= settings_.settled_hits);
     if (inflated_[c] != kSettled)
       inflate(cell, settles ? kSettled : kYoung);
   }
@@ -639,9 +661,13 @@ class GuidanceMap {
     hits_[c] = 0;  // a cell free again starts its count anew
     if (mover_[c] != 0 && traffic_[c] < 255)
       ++traffic_[c];
+    if (mover_[c] == kTrackedMark && lane_traffic_[c] < 255)
+      ++lane_traffic_[c];
     mover_[c] = 0;
     inflate(cell, kFree);
   }
+
+  static constexpr std::uint8_t kTrackedMark = 2;  // mover_: a tracked mover's mark
 
   // Inflation levels of a cell: free, a young obstacle, a settled one.
   static constexpr std::uint8_t kFree = 0;
@@ -878,7 +904,10 @@ class GuidanceMap {
   std::array<std::uint8_t, kCells> hits_{};
   std::array<std::uint16_t, kCells> hit_scan_{};
   std::array<std::uint8_t, kCells> traffic_{};  // passages (cleared mover cells), saturating
-  std::array<std::uint8_t, kCells> mover_{};    // 1: the cell's hit was of something moving
+  // 1: the cell's hit was of something moving; kTrackedMark: a free cell
+  // where a mover the caller tracks was seen (integrate's mover_rays).
+  std::array<std::uint8_t, kCells> mover_{};
+  std::array<std::uint8_t, kCells> lane_traffic_{};  // passages of tracked movers (mover_rays)
   std::uint16_t scan_ = 0;
   std::array<std::uint16_t, kCells> near_{};
   std::array<std::uint16_t, kCells> blocked_{};

@@ -148,13 +148,16 @@ inline NavigatorSettings default_navigator_settings() {
 
 // The crossing gate with what it builds on: the movers' patrol model, their
 // readings kept out of the map, the map's lasting walls kept out of the
-// tracker and the patrollers' lanes kept off them (the movers themselves
-// stay as `s` has them: the gate needs them on, validate says so).
+// tracker and the patrollers' lanes kept off them, and what is seen on a
+// patroller's lane slow to settle in the map (GuidanceSettings::
+// lane_settled_hits; the movers themselves stay as `s` has them: the gate
+// needs them on, validate says so).
 inline void enable_crossing_gate(NavigatorSettings& s) noexcept {
   s.movers.patrol = true;
   s.movers.map_out = true;
   s.movers.lane_wall_clearance = 0.1;
   s.movers.wall_filter = true;
+  s.guidance.lane_settled_hits = 6;
   s.crossing_gate.enabled = true;
 }
 

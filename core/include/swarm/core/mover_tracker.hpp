@@ -126,14 +126,23 @@ struct MoverTrackerSettings {
   // keeps (in narrow_channel the lanes across the channel were 1.9 m long
   // for 1.0 m; README, session 22). 0: off.
   double lane_wall_clearance = 0.0;
+  // With the patrol model: a patroller not seen is kept this long (s), at
+  // the place its patrol brings it (reach_of), instead of forget_after; the
+  // hits near that place are its again. A patroller at a lane's end next to
+  // a wall, or hidden by another robot, is otherwise lost, and a new track
+  // there (slow at the turn) takes seconds to become a mover and find its
+  // known lane: in narrow_channel the patrollers within 1.5 m of a robot
+  // were tracked at half of its decisions (README, session 23). 0: off.
+  double patrol_coast = 0.0;
 };
 
 // nullopt when the settings are usable; otherwise what is wrong.
 inline std::optional<std::string> validate_movers(const MoverTrackerSettings& s) {
-  for (const double v : {s.free_margin, s.join, s.assumed_radius, s.gate, s.max_mover_speed,
-                         s.velocity_window, s.forget_after, s.min_speed, s.horizon, s.clearance,
-                         s.near_distance, s.patrol_margin, s.patrol_growth, s.patrol_width,
-                         s.patrol_min_extent, s.patrol_candidate_extent, s.lane_wall_clearance}) {
+  for (const double v :
+       {s.free_margin, s.join, s.assumed_radius, s.gate, s.max_mover_speed, s.velocity_window,
+        s.forget_after, s.min_speed, s.horizon, s.clearance, s.near_distance, s.patrol_margin,
+        s.patrol_growth, s.patrol_width, s.patrol_min_extent, s.patrol_candidate_extent,
+        s.lane_wall_clearance, s.patrol_coast}) {
     if (!std::isfinite(v) || !(v >= 0.0))
       return std::string("movers: every distance, speed and time must be a finite number >= 0");
   }
@@ -282,6 +291,11 @@ class MoverTracker {
     double along_hi = 0.0;
     double speed = 0.0;
     double learned = 0.0;  // s (the tracker's time) of the last sighting
+    // Episodes (reset() to reset()) in which its patroller was seen: a
+    // lane of a true patroller is seen in every episode that passes it;
+    // one that another robot's to and fro made, seldom again.
+    std::uint32_t episodes = 0;
+    std::uint64_t last_episode = 0;  // the tracker's episode of the last count
   };
   static constexpr std::size_t kMaxLanes = 8;
   const std::array<KnownLane, kMaxLanes>& known_lanes() const noexcept { return lanes_; }
@@ -337,6 +351,7 @@ class MoverTracker {
 
   // A new episode: the tracks end (the known lanes stay).
   void reset() noexcept {
+    ++episode_;
     count_ = 0;
     next_ = 0;
     moved_in_rays_ = 0;
@@ -543,9 +558,9 @@ class MoverTracker {
     for (Track& t : tracks_) {
       if (!t.live)
         continue;
-      const double elapsed = time - t.last_seen;
-      const double px = t.x + t.vx * elapsed;
-      const double py = t.y + t.vy * elapsed;
+      double px = 0.0;
+      double py = 0.0;
+      predicted_centre(t, time, s, px, py);
       std::uint32_t hits = 0;
       for (std::size_t k = 0; k < now.rays; ++k) {
         if (now.hit[k] && std::hypot(now.x[k] - px, now.y[k] - py) <= surface)
@@ -605,7 +620,10 @@ class MoverTracker {
     for (Track& t : tracks_) {
       // Ended: not seen for forget_after, or seen but never moving (a
       // corner that showed once).
-      if (t.live && (time - t.last_seen > s.forget_after ||
+      const double keep = s.patrol && s.patrol_coast > s.forget_after && patrols(t, s)
+                              ? s.patrol_coast
+                              : s.forget_after;
+      if (t.live && (time - t.last_seen > keep ||
                      (!t.mover && time - t.first_seen > 2.0 * s.velocity_window)))
         t.live = false;
     }
@@ -664,11 +682,32 @@ class MoverTracker {
     push_trail(t, time);
   }
 
+  // Where track `t` is at `time`: a patroller (with the patrol model) where
+  // its patrol brings it (reach_of's middle), any other on at its velocity.
+  static void predicted_centre(const Track& t, double time, const MoverTrackerSettings& s,
+                               double& px, double& py) noexcept {
+    if (s.patrol && patrols(t, s)) {
+      double ax = 0.0;
+      double ay = 0.0;
+      double bx = 0.0;
+      double by = 0.0;
+      reach_of(t, time, 0.0, s, ax, ay, bx, by);
+      px = 0.5 * (ax + bx);
+      py = 0.5 * (ay + by);
+      return;
+    }
+    const double elapsed = time - t.last_seen;
+    px = t.x + t.vx * elapsed;
+    py = t.y + t.vy * elapsed;
+  }
+
   void update_track(Track& t, double cx, double cy, double time,
                     const MoverTrackerSettings& s) noexcept {
-    const double elapsed = time - t.last_seen;
-    t.x = 0.5 * (t.x + t.vx * elapsed) + 0.5 * cx;
-    t.y = 0.5 * (t.y + t.vy * elapsed) + 0.5 * cy;
+    double px = 0.0;
+    double py = 0.0;
+    predicted_centre(t, time, s, px, py);
+    t.x = 0.5 * px + 0.5 * cx;
+    t.y = 0.5 * py + 0.5 * cy;
     t.last_seen = time;
     push_trail(t, time);
     // Velocity: the least-squares slope of the centres within the window.
@@ -778,6 +817,13 @@ class MoverTracker {
     }
     lane.speed = t.patrol_speed;
     lane.learned = time;
+    if (!merge) {
+      lane.episodes = 1;
+      lane.last_episode = episode_;
+    } else if (lane.last_episode != episode_) {
+      ++lane.episodes;
+      lane.last_episode = episode_;
+    }
   }
 
   // A mover not (yet) seen turning at both ends, on a known lane at its
@@ -1029,6 +1075,7 @@ class MoverTracker {
   std::size_t next_ = 0;
   std::array<Track, kMaxTracks> tracks_{};
   std::array<KnownLane, kMaxLanes> lanes_{};
+  std::uint64_t episode_ = 0;  // reset() calls: KnownLane::episodes
   std::uint32_t moved_in_rays_ = 0;
   double last_time_ = -1e300;
 };
