@@ -9,13 +9,15 @@ set_tests_properties(hil_cli PROPERTIES LABELS "hil:dds:multiprocess:host-only" 
                      ENVIRONMENT "${SWARM_DDS_TEST_ENVIRONMENT}")
 
 # swarm_sim hil --security: the firmware and the plant's monitor with
-# identities from scripts/make-swarm-security.sh; refused folders.
+# identities from scripts/make-swarm-security.sh; refused folders. Run
+# alone: beside hil_fault_kill on a 2-core CI machine the plant's monitor
+# once heard nothing of one of the three robots (session 23).
 add_test(NAME hil_security
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hil_security_test.sh $<TARGET_FILE:swarm_sim_cli>
                  $<TARGET_FILE:firmware_app> ${PROJECT_SOURCE_DIR}/sim/scenarios
                  ${PROJECT_SOURCE_DIR}/scripts/make-swarm-security.sh)
 set_tests_properties(hil_security PROPERTIES LABELS "hil:dds:security:multiprocess:host-only"
-                     TIMEOUT 300 ENVIRONMENT "${SWARM_DDS_TEST_ENVIRONMENT}")
+                     TIMEOUT 300 RUN_SERIAL TRUE ENVIRONMENT "${SWARM_DDS_TEST_ENVIRONMENT}")
 
 # The fault tests (hil_faults_test.sh says what each checks); one test per
 # fault so that a failure names it.
