@@ -344,6 +344,7 @@ void ControlLoop::step(std::int64_t now_ns) noexcept {
     if (finished_) {
       status_ = LoopStatus::kAtGoal;
       last_command_ = {};
+      controller_->wait_at_goal(o);  // takes in the swarm's rules meanwhile
     } else {
       const std::uint64_t before = controller_->decisions();
       last_command_ = controller_->step(o).command;

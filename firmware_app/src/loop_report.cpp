@@ -92,6 +92,7 @@ std::string loop_statistics_json(const ControlLoop& loop, const RunFacts& facts)
         {"rules_written", facts.dds_rules_written},
         {"rules_received", facts.dds_rules_received},
         {"rules_rejected", facts.dds_rules_rejected},
+        {"peers_unauthorized", facts.dds_peers_unauthorized},
         {"rules_lost_in_transit", facts.dds_rules_lost_in_transit},
         {"rules_dropped_incoming", facts.dds_rules_dropped_incoming},
         {"rules_dropped_outgoing", facts.dds_rules_dropped_outgoing},

@@ -474,6 +474,7 @@ int run(const CommandLine& command_line) {
     facts.dds_rules_received = c.rules_received;
     facts.dds_rules_rejected = c.rules_rejected_total();
     facts.dds_rules_lost_in_transit = c.rules_lost_in_transit;
+    facts.dds_peers_unauthorized = c.peers_unauthorized;
     facts.dds_rules_dropped_incoming = c.rules_dropped_incoming;
     facts.dds_rules_dropped_outgoing = c.rules_dropped_outgoing;
     facts.dds_write_failures = c.write_failures;

@@ -566,7 +566,34 @@ int hil_command(HilOptions h) {
 #ifdef SWARM_SIM_WITH_DDS
     // Heard before the robots stop (they leave the swarm as they do).
     if (session.monitor) {
+      // The run is over, but the rules the robots wrote in its last moments
+      // (an episode's end writes several at once) are still on their way:
+      // stopping the processes now loses them at their peers, and a HIL
+      // run's rules_delivery then counts them missing. Wait until the
+      // monitor, which reads the same topic, has heard no new rule for
+      // kDrainQuiet, at most kDrainLimit.
+      constexpr auto kDrainQuiet = std::chrono::milliseconds(500);
+      constexpr auto kDrainLimit = std::chrono::seconds(3);
+      const auto total_heard = [&session] {
+        std::uint64_t total = 0;
+        for (const auto& [id, r] : session.monitor->robots())
+          total += r.rules;
+        return total;
+      };
+      const auto draining = std::chrono::steady_clock::now();
+      auto last_change = draining;
       session.monitor->poll();
+      for (std::uint64_t before = total_heard();;) {
+        const auto now = std::chrono::steady_clock::now();
+        if (now - last_change >= kDrainQuiet || now - draining >= kDrainLimit)
+          break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        session.monitor->poll();
+        if (const std::uint64_t heard_now = total_heard(); heard_now != before) {
+          before = heard_now;
+          last_change = std::chrono::steady_clock::now();
+        }
+      }
       const swarm::transport::MembershipSnapshot members = session.monitor->members();
       heard = {{"file", (hil_dir / "swarm.jsonl").string()},
                {"members_at_end",

@@ -228,6 +228,33 @@ TEST(MoverTrackerPatrol, AKnownLaneMakesTheNextEpisodesMoverAPatrollerAtOnce) {
   EXPECT_EQ(w.patroller_track(), nullptr);
 }
 
+// With every lane slot taken, a new lane replaces the one last seen in the
+// earliest episode, though the tracker's time of that sighting (it restarts
+// with each episode) is the latest of all.
+TEST(MoverTrackerPatrol, ANewLaneReplacesTheLaneLastSeenInTheEarliestEpisode) {
+  Watcher w;
+  const auto lane_at = [&w](double lane_x) {
+    for (const auto& lane : w.tracker.known_lanes()) {
+      if (lane.used && std::fabs(std::fabs(lane.axis_y) - 1.0) < 0.05 &&
+          std::fabs(lane.anchor_x - lane_x) < 0.2)
+        return true;
+    }
+    return false;
+  };
+  // Lane k at x = 1.5 + 0.5 k, watched from x = 0.5 k; lane 0 for 60 s,
+  // the others for 26 s each, one episode each.
+  for (std::size_t k = 0; k <= MoverTracker::kMaxLanes; ++k) {
+    w.tracker.reset();
+    w.x = 0.5 * static_cast<double>(k);
+    w.patroller.lane_x = 1.5 + w.x;
+    w.run(0.0, k == 0 ? 60.0 : 26.0);
+    ASSERT_TRUE(lane_at(w.patroller.lane_x)) << "lane " << k;
+  }
+  EXPECT_FALSE(lane_at(1.5)) << "lane 0, seen first, is kept";
+  for (std::size_t k = 1; k <= MoverTracker::kMaxLanes; ++k)
+    EXPECT_TRUE(lane_at(1.5 + 0.5 * static_cast<double>(k))) << "lane " << k << " was replaced";
+}
+
 // The first track in `tracker` that is a live mover, or nullptr.
 const MoverTracker::Track* mover_track(const MoverTracker& tracker) {
   for (const auto& t : tracker.tracks()) {
@@ -561,7 +588,8 @@ TEST(CrossingGate, BesideALaneAWaveringWayDoesNotMakeItCrossTheLane) {
 // the widened lane the gate holds the robot for unseen_wait s, then leaves
 // the choice to the learner until the robot leaves that place; farther
 // back, in the lane, with unseen_wait 0, or with a lane seen in fewer
-// episodes, it leaves it to the learner at once.
+// episodes or not in the last unseen_recent, it leaves it to the learner at
+// once.
 TEST(CrossingGate, BeforeAKnownLaneWhosePatrollerIsNotSeenItWaitsUnseenWait) {
   Watcher w;
   w.run(0.0, 26.0);
@@ -578,12 +606,13 @@ TEST(CrossingGate, BeforeAKnownLaneWhosePatrollerIsNotSeenItWaitsUnseenWait) {
   w.world.disc = {50.0, 50.0, 0.25};
   // The widened lane begins 0.2 + 0.3 + 0.1 m before x = 1.5.
   const auto holds_at = [&w](double x, double unseen_wait, double from, double to,
-                             std::uint32_t unseen_episodes = 3) {
+                             std::uint32_t unseen_episodes = 3, std::uint32_t unseen_recent = 0) {
     CrossingGate gate;
     CrossingGateSettings gate_settings;
     gate_settings.enabled = true;
     gate_settings.unseen_wait = unseen_wait;
     gate_settings.unseen_episodes = unseen_episodes;
+    gate_settings.unseen_recent = unseen_recent;
     int holds = 0;
     int decisions = 0;
     for (double time = from; time <= to + 1e-9; time += 0.5) {
@@ -603,6 +632,12 @@ TEST(CrossingGate, BeforeAKnownLaneWhosePatrollerIsNotSeenItWaitsUnseenWait) {
   EXPECT_EQ(holds_at(0.7, 6.0, 125.0, 127.0, 4).first, 0) << "seen in too few episodes";
   EXPECT_EQ(holds_at(0.2, 6.0, 130.0, 132.0).first, 0) << "not yet near the lane";
   EXPECT_EQ(holds_at(1.2, 6.0, 140.0, 142.0).first, 0) << "in the lane: the shield's";
+  // unseen_recent: last seen in episode 2, this is episode 3, then 5.
+  EXPECT_GT(holds_at(0.7, 6.0, 150.0, 152.0, 3, 1).first, 0) << "seen in the last episode";
+  w.tracker.reset();
+  w.tracker.reset();
+  EXPECT_EQ(holds_at(0.7, 6.0, 160.0, 162.0, 3, 2).first, 0) << "not seen in the last 2";
+  EXPECT_GT(holds_at(0.7, 6.0, 170.0, 172.0, 3, 3).first, 0) << "seen in the last 3";
 }
 
 TEST(CrossingGate, SettingsAreChecked) {

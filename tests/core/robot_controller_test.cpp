@@ -20,8 +20,10 @@ class RecordingLink final : public RobotSwarmLink {
   }
   std::size_t take_rules(std::span<SharedRuleRecord> out) noexcept override {
     ++rule_reads;
-    (void)out;
-    return 0;
+    std::size_t n = 0;
+    for (; n < out.size() && next_rule < incoming.size(); ++n)
+      out[n] = incoming[next_rule++];
+    return n;
   }
   void publish_estimate(const SwarmEstimate& mine) noexcept override {
     last_estimate = mine;
@@ -37,6 +39,8 @@ class RecordingLink final : public RobotSwarmLink {
   std::size_t estimates = 0;
   std::size_t published_rules = 0;
   std::size_t rule_reads = 0;
+  std::vector<SharedRuleRecord> incoming;  // what the others published
+  std::size_t next_rule = 0;
   double last_now = -1.0;
   std::array<ArrivalEstimate, 1> others{};
 };
@@ -115,6 +119,51 @@ TEST(RobotController, AnInfeasibleSwarmTurnsFit3Down) {
   EXPECT_LT(controller.feasibility(), 1.0);      // eq. (15): below the 0.65 threshold
 }
 
+// An experienced, accurate rule of another robot (condition k, action 0).
+SharedRuleRecord others_rule(std::uint64_t k) {
+  SharedRuleRecord r;
+  r.condition.value[0] = k;
+  r.condition.care[0] = 0xffU;
+  r.action = 0;
+  r.prediction = 500.0;
+  r.error = 1.0;
+  r.fitness = 0.5;
+  r.experience = 100;
+  return r;
+}
+
+TEST(RobotController, AtItsGoalItTakesInTheSwarmsRulesAtEachDecisionPeriod) {
+  RecordingLink link;
+  for (std::uint64_t k = 1; k <= 40; ++k)
+    link.incoming.push_back(others_rule(k));
+  NavigatorSettings settings = default_navigator_settings();
+  settings.decision_period = 0.5;
+  Controller controller(settings, {}, &link);
+  controller.start_episode(open_field(0.0, 0.0));
+  controller.step(open_field(0.0, 0.0));
+  ASSERT_EQ(link.rule_reads, 1U);
+  NavigationObservation goal = open_field(0.1, 9.9);
+  goal.at_goal = true;
+  controller.finish_episode(goal);
+  const std::uint64_t taken = controller.rules_taken();
+  const std::uint64_t decisions = controller.decisions();
+  for (int k = 2; k <= 31; ++k)  // 0.2 .. 3.1 s at 10 Hz: reads at 0.5, 1.0, .. 3.0
+    controller.wait_at_goal(open_field(0.1 * k, 9.9));
+  EXPECT_EQ(link.rule_reads, 7U);
+  EXPECT_EQ(controller.decisions(), decisions);  // no decision
+  EXPECT_GT(controller.rules_taken(), taken);
+  // Evaluation runs take nothing in, waiting or not.
+  RecordingLink quiet;
+  quiet.incoming = link.incoming;
+  RobotControllerOptions evaluation;
+  evaluation.evaluation = true;
+  Controller evaluated(settings, evaluation, &quiet);
+  evaluated.start_episode(open_field(0.0, 0.0));
+  for (int k = 1; k <= 30; ++k)
+    evaluated.wait_at_goal(open_field(0.1 * k, 9.9));
+  EXPECT_EQ(quiet.rule_reads, 0U);
+}
+
 TEST(RobotController, StepsAllocateNothing) {
   RecordingLink link;
   Controller controller(default_navigator_settings(), {}, &link);
@@ -123,6 +172,8 @@ TEST(RobotController, StepsAllocateNothing) {
   for (int k = 0; k < 2000; ++k)
     controller.step(open_field(0.05 * k, 0.01 * k));
   controller.finish_episode(open_field(100.0, 2.0));
+  for (int k = 0; k < 100; ++k)
+    controller.wait_at_goal(open_field(100.0 + 0.1 * k, 2.0));
   EXPECT_EQ(swarm::testing::heap_operations(), before);
 }
 

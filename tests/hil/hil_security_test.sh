@@ -20,9 +20,33 @@ domain=71
   fail "make-swarm-security.sh init failed"
 hil_bus_prefix="hilsec$$" # hil NAME FLAGS...: cli_test_helpers.sh's run into $tmp/NAME
 
-hil a --robots 3 --episodes 6 --seed 4 --dds-domain "$domain" \
-  --security "$tmp/keys" || fail "secure run exited $?: $(tail -5 "$tmp/a.stderr")"
-/usr/bin/python3 - "$tmp/a/summary.json" "$swarm" << 'PY' || fail "secure run's summary"
+secure_run() { # secure_run NAME: the secure run into $tmp/NAME
+  hil "$1" --robots 3 --episodes 6 --seed 4 --dds-domain "$domain" \
+    --security "$tmp/keys" || fail "secure run $1 exited $?: $(tail -5 "$tmp/$1.stderr")"
+}
+# Every robot heard both others, or the robots (pairs) that did not, their
+# failed handshakes (dds.peers_unauthorized) in brackets.
+unheard() {
+  /usr/bin/python3 - "$1" << 'PY'
+import json, sys
+robots = json.load(open(sys.argv[1]))["hil"]["robots"]
+print(" ".join("%s(%s)" % (r["id"], r["loop"]["dds"].get("peers_unauthorized"))
+               for r in robots if r["loop"]["dds"]["members"] != 2))
+PY
+}
+run=a
+secure_run a
+missing=$(unheard "$tmp/a/summary.json")
+if [ -n "$missing" ]; then
+  # Fast DDS 2.9.1 now and then leaves a pair of secure participants
+  # unauthenticated for good (README, "DDS Security": 2 in 84 runs before
+  # session 18, 2 in about 90 in session 24): said, and run once more;
+  # twice fails below.
+  echo "note: robots $missing did not hear both others; the secure run once more"
+  run=b
+  secure_run b
+fi
+/usr/bin/python3 - "$tmp/$run/summary.json" "$swarm" << 'PY' || fail "secure run's summary"
 import json, sys
 hil = json.load(open(sys.argv[1]))["hil"]
 assert hil["dds"]["security"] is True and hil["dds"]["partition"] == sys.argv[2], hil["dds"]
@@ -32,14 +56,18 @@ rejected = [robot["loop"]["dds"]["rules_rejected"] for robot in hil["robots"]]
 assert rejected == [0, 0, 0], ("rules rejected", rejected, delivery)
 for robot in hil["robots"]:
     assert robot["loop"]["dds"]["members"] == 2, (robot["id"], robot["loop"]["dds"])
-# Lock-step HIL delivers 97-100 % of the receptions with or without
-# security, sanitizer builds included; what is missing is rules in flight
-# when the processes stop (README, "Rule sharing over DDS", session 18):
-# at least 95 % here. The gaps inside each origin's sequence, rules DDS
-# lost on the way, are named when it fails.
+# Lock-step HIL delivers all the receptions with or without security,
+# sanitizer builds included, since a robot at its goal takes in the
+# swarm's rules while it waits (its DDS queue of 256 overflowed before) and
+# the plant lets the last rules arrive before it stops the robots (README,
+# "Rule sharing over DDS", session 24): at least 95 % here. The gaps inside
+# each origin's sequence, rules DDS lost on the way, and the rules each
+# robot's full queue dropped are named when it fails.
 gaps = [robot["loop"]["dds"]["rules_lost_in_transit"] for robot in hil["robots"]]
+drops = [robot["loop"]["dds"]["rules_dropped_incoming"] for robot in hil["robots"]]
 assert delivery["written"] > 0, delivery
-assert delivery["received"] >= 0.95 * delivery["expected_receptions"], (delivery, "gaps", gaps)
+assert delivery["received"] >= 0.95 * delivery["expected_receptions"], \
+    (delivery, "gaps", gaps, "queue drops", drops)
 # The plant's monitor (its own identity) hears every robot's estimates and
 # the rules the robots wrote (a robot whose sharing gate stayed shut writes
 # none). The membership at the end is one liveliness sample (lease 2 s): a
@@ -53,13 +81,13 @@ for robot, r in by_robot.items():
 assert sum(r["rules"] for r in by_robot.values()) > 0, heard
 assert heard["members_at_end"] and set(heard["members_at_end"]) <= {1, 2, 3}, heard
 assert heard["rules_rejected"] == 0, heard
-print("ok: secure HIL: %d rules written, %d of %d receptions, gaps %s" %
-      (delivery["written"], delivery["received"], delivery["expected_receptions"], gaps))
+print("ok: secure HIL: %d rules written, %d of %d receptions, gaps %s, queue drops %s" %
+      (delivery["written"], delivery["received"], delivery["expected_receptions"], gaps, drops))
 PY
-grep -q "directory: \"$tmp/keys/robot-2\"" "$tmp/a/hil/robot-2.yaml" ||
-  fail "robot-2.yaml has no dds.security.directory: $(grep -A3 security "$tmp/a/hil/robot-2.yaml")"
-grep -q "security on (PKI-DH, Access-Permissions, AES-GCM-GMAC" "$tmp/a/hil/robot-3.log" ||
-  fail "robot 3's log does not say security is on: $(head -5 "$tmp/a/hil/robot-3.log")"
+grep -q "directory: \"$tmp/keys/robot-2\"" "$tmp/$run/hil/robot-2.yaml" ||
+  fail "robot-2.yaml has no dds.security.directory: $(grep -A3 security "$tmp/$run/hil/robot-2.yaml")"
+grep -q "security on (PKI-DH, Access-Permissions, AES-GCM-GMAC" "$tmp/$run/hil/robot-3.log" ||
+  fail "robot 3's log does not say security is on: $(head -5 "$tmp/$run/hil/robot-3.log")"
 
 expect_hil_refused "a robot without an identity" "robot-4: security.identity_ca: no such file" \
   --robots 4 --episodes 1 --dds-domain "$domain" --security "$tmp/keys"

@@ -139,6 +139,20 @@ class WriterIdentities final : public dds::DomainParticipantListener {
     robots_[writer] = identities == 1 ? robot : 0;
   }
 
+  // Participants whose authentication (DDS Security's handshake) failed:
+  // Fast DDS 2.9.1 does not try them again while they stay discovered, so
+  // a robot and such a peer never hear each other.
+  void onParticipantAuthentication(
+      dds::DomainParticipant* /*participant*/,
+      eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {
+    if (info.status ==
+        eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::UNAUTHORIZED_PARTICIPANT)
+      unauthorized_.fetch_add(1, std::memory_order_relaxed);
+  }
+  [[nodiscard]] std::uint64_t unauthorized() const noexcept {
+    return unauthorized_.load(std::memory_order_relaxed);
+  }
+
   // The robot that writer `writer` speaks for; 0 if none or not yet discovered.
   [[nodiscard]] std::uint16_t robot_of(const dds::InstanceHandle_t& writer) const {
     const std::lock_guard<std::mutex> lock(mutex_);
@@ -148,6 +162,7 @@ class WriterIdentities final : public dds::DomainParticipantListener {
 
  private:
   const std::string prefix_;
+  std::atomic<std::uint64_t> unauthorized_{0};
   mutable std::mutex mutex_;
   std::map<dds::InstanceHandle_t, std::uint16_t> robots_;
 };
@@ -1013,6 +1028,7 @@ SwarmNodeCounters SwarmNode::counters() const noexcept {
   out.members_joined = c.members_joined.load();
   out.members_left = c.members_left.load();
   out.rules_lost_in_transit = c.rules_lost_in_transit.load();
+  out.peers_unauthorized = impl_->identities ? impl_->identities->unauthorized() : 0;
   out.communication_passes = impl_->communication_passes.load();
   out.revocation_list_reloads = c.revocation_list_reloads.load();
   out.revocation_list_refusals = c.revocation_list_refusals.load();

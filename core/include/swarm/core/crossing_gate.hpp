@@ -6,66 +6,65 @@
 // static shield allows only the slow forward) steering onto a target within
 // one decision period. Fixed memory, allocation-free. In order:
 //
-// Crossing. Engaged when the line from the robot towards its guidance
-// point meets a patroller's lane at more than 45 degrees (the segment
-// between its turns, widened by both radii and the gate's `clearance`:
-// `reach`, the distance its timing keeps; session 22's lanes were widened
-// by the tracker's clearance, 0.1 m more than the timing asked for), the robot is at most
-// `engage_distance` before the widened lane and has not passed it. Plans: for crossing places c
-// every kPlaceStep m along the lane (and 0.3 m beyond its ends), an entry E(c) and an exit X(c),
-// `margin` outside the widened lane on either side; the robot turns to E, drives to it at full
-// speed, waits w (0 to `longest_wait` s by kWaitStep), turns to X and drives through. A plan is
-// feasible when its straight legs keep the robot's centre `static_clearance` beyond its radius from
-// every reading that is not a mover's, and the tracker's prediction (MoverTracker::margin_at, with
-// the gate's `clearance`) keeps it clear of every mover at every tenth of a second, also kSlack s
-// early or late. An entry or exit in the lane of a patroller going along the way costs kBandPenalty
-// s. The gate follows the feasible plan that leaves first, keeping the place it chose before unless
-// another leaves kKeepPlan s sooner (replanning that flips between places never gets there): it
-// drives to E, waits there facing X, or drives through. In the widened
-// lane it drives straight through, or backs out (in reverse when it faces
-// across the lane: no turn on the spot in the lane), whichever is clear
-// (when none is, the one with the most room). Without a feasible plan it
-// holds still when standing is clear of every mover over the tracker's
-// horizon, and otherwise escapes (below) or leaves the choice to the
-// shield and the learner.
+// Crossing. Engaged when the line from the robot towards its guidance point
+// meets a patroller's lane at more than 45 degrees (the segment between its
+// turns, widened by both radii and the gate's `clearance`: `reach`, the
+// distance its timing keeps; session 22's lanes were widened by the tracker's
+// clearance, 0.1 m more than the timing asked for), the robot is at most
+// `engage_distance` before the widened lane and has not passed it. Plans: for
+// crossing places c every kPlaceStep m along the lane (and 0.3 m beyond its
+// ends), an entry E(c) and an exit X(c), `margin` outside the widened lane on
+// either side; the robot turns to E, drives to it at full speed, waits w (0 to
+// `longest_wait` s by kWaitStep), turns to X and drives through. A plan is
+// feasible when its straight legs keep the robot's centre `static_clearance`
+// beyond its radius from every reading that is not a mover's, and the tracker's
+// prediction (MoverTracker::margin_at, with the gate's `clearance`) keeps it
+// clear of every mover at every tenth of a second, also kSlack s early or late.
+// An entry or exit in the lane of a patroller going along the way costs
+// kBandPenalty s. The gate follows the feasible plan that leaves first, keeping
+// the place it chose before unless another leaves kKeepPlan s sooner
+// (replanning that flips between places never gets there): it drives to E,
+// waits there facing X, or drives through. In the widened lane it drives
+// straight through, or backs out (in reverse when it faces across the lane: no
+// turn on the spot in the lane), whichever is clear (when none is, the one with
+// the most room). Without a feasible plan it holds still when standing is clear
+// of every mover over the tracker's horizon, and otherwise escapes (below) or
+// leaves the choice to the shield and the learner.
 //
-// Unseen. The way crosses a known lane (MoverTracker::known_lanes, kept
-// from earlier episodes, its patroller seen in `unseen_episodes` of them)
-// ahead, and no patroller of it is tracked now (at a
-// lane's end by a wall, hidden by another robot, or a new track not yet a
+// Unseen. The way crosses a known lane (MoverTracker::known_lanes, kept from
+// earlier episodes, its patroller seen in `unseen_episodes` of them and in one
+// of the last `unseen_recent`) ahead, and no patroller of it is tracked now (at
+// a lane's end by a wall, hidden by another robot, or a new track not yet a
 // mover): the robot holds (standing clear) within `unseen_approach` of the
 // widened lane for up to `unseen_wait` s, time for the tracker to find the
 // patroller, then the choice is the learner's until it leaves that place.
 //
 // Watching. A mover that may become a patroller (MoverTracker::
 // patrol_candidate: seen turning back at one end of a short line), moving
-// across the way, whose line of motion the
-// robot's next `watch_step` m would come within `reach` of, holds the robot
-// (standing clear) for up to `watch_time` s after it became a mover: time
-// to see it turn at the other end. Other robots and movers on long lanes
-// or loops are left to the shield.
+// across the way, whose line of motion the robot's next `watch_step` m would
+// come within `reach` of, holds the robot (standing clear) for up to
+// `watch_time` s after it became a mover: time to see it turn at the other end.
+// Other robots and movers on long lanes or loops are left to the shield.
 //
-// Beside. A patroller's lane that runs along the way next to the robot:
-// the robot drives onto the side line (the lane's line offset by reach +
-// margin, on the side that keeps the static clearance, its own side first)
-// and along it until past the lane's far turn; moving onto it is timed
-// like a crossing, and without a clear move it holds (standing clear) or
-// the learner chooses. The way runs along a lane within 45 degrees of it,
-// and within 60 degrees of the lane the robot was beside at the last
-// decision: a way along the middle of a channel wavers next to the robot
-// (its point is near), and a lane along the channel is not one to cross
-// towards the wall.
+// Beside. A patroller's lane that runs along the way next to the robot: the
+// robot drives onto the side line (the lane's line offset by reach + margin, on
+// the side that keeps the static clearance, its own side first) and along it
+// until past the lane's far turn; moving onto it is timed like a crossing, and
+// without a clear move it holds (standing clear) or the learner chooses. The
+// way runs along a lane within 45 degrees of it, and within 60 degrees of the
+// lane the robot was beside at the last decision: a way along the middle of a
+// channel wavers next to the robot (its point is near), and a lane along the
+// channel is not one to cross towards the wall.
 //
-// Escape. When none of the above chooses, a patroller or a patrol
-// candidate is within `escape_near` and standing is not clear of the
-// movers over the tracker's horizon (the learner's primitives look 2 s
-// ahead and turn on the spot there, in a pocket between a lane's end and
-// the next lane, until the patroller comes), the gate drives to a place
-// nearby (kEscapeDirections directions, kEscapeReach and twice that away,
-// or straight back in reverse) whose drive and a stand of `escape_stand` s
-// there keep clear of every mover; the most margin (up to kEscapeEnough),
-// then the nearest to the way's point. None clear: the shield and the
-// learner.
+// Escape. When none of the above chooses, a patroller or a patrol candidate is
+// within `escape_near` and standing is not clear of the movers over the
+// tracker's horizon (the learner's primitives look 2 s ahead and turn on the
+// spot there, in a pocket between a lane's end and the next lane, until the
+// patroller comes), the gate drives to a place nearby (kEscapeDirections
+// directions, kEscapeReach and twice that away, or straight back in reverse)
+// whose drive and a stand of `escape_stand` s there keep clear of every mover;
+// the most margin (up to kEscapeEnough), then the nearest to the way's point.
+// None clear: the shield and the learner.
 #pragma once
 
 #include <array>
@@ -120,6 +119,11 @@ struct CrossingGateSettings {
   // not hold the robots (it cost `static`, which has no movers, 30 steps an
   // episode; README, session 23).
   std::uint32_t unseen_episodes = 3;
+  // And only lanes whose patroller was seen in one of the last
+  // `unseen_recent` episodes before this one (KnownLane::last_episode): a
+  // true patroller's lane near the way is seen in nearly every episode, one
+  // that other robots made now and then, seldom. 0: any.
+  std::uint32_t unseen_recent = 0;
 };
 
 inline std::optional<std::string> validate_crossing_gate(const CrossingGateSettings& s) {
@@ -430,41 +434,65 @@ class CrossingGate {
     for (const MoverTracker::Track& t : tracker.tracks()) {
       if (!MoverTracker::patrols(t, ms))
         continue;
-      Lane lane;
-      lane.ax = t.axis_x;
-      lane.ay = t.axis_y;
-      const double cross = gx * lane.ax + gy * lane.ay;
-      if (std::fabs(cross) > along_share(t))
-        continue;  // along the lane, not across it
-      lane.nx = -lane.ay;
-      lane.ny = lane.ax;
-      if (gx * lane.nx + gy * lane.ny < 0.0) {
-        lane.nx = -lane.nx;
-        lane.ny = -lane.ny;
-      }
       // The line through the track's place across its axis.
       const double across = -(t.x - t.anchor_x) * t.axis_y + (t.y - t.anchor_y) * t.axis_x;
-      lane.ox = t.anchor_x - across * t.axis_y;
-      lane.oy = t.anchor_y + across * t.axis_x;
+      const double ox = t.anchor_x - across * t.axis_y;
+      const double oy = t.anchor_y + across * t.axis_x;
+      const Meeting m = meeting(o, gx, gy, ox, oy, t.axis_x, t.axis_y, along_share(t));
+      if (!m.across)
+        continue;  // along the lane, not across it
+      Lane lane;
+      lane.ox = ox;
+      lane.oy = oy;
+      lane.ax = t.axis_x;
+      lane.ay = t.axis_y;
+      lane.nx = m.nx;
+      lane.ny = m.ny;
       lane.lo = t.along_lo;
       lane.hi = t.along_hi;
       lane.reach = o.robot_radius + ms.assumed_radius + s.clearance;
-      const double depth = (o.x - lane.ox) * lane.nx + (o.y - lane.oy) * lane.ny;
-      if (depth > lane.reach + s.margin || depth < -(s.engage_distance + lane.reach))
+      if (m.depth > lane.reach + s.margin || m.depth < -(s.engage_distance + lane.reach))
         continue;  // passed, or too far
-      // Where the way's line meets the lane's.
-      const double along = (o.x - lane.ox) * lane.ax + (o.y - lane.oy) * lane.ay;
-      const double towards = gx * lane.nx + gy * lane.ny;
-      const double meet = along + (depth < 0.0 ? -depth / towards : 0.0) * cross;
-      if (meet < lane.lo - lane.reach || meet > lane.hi + lane.reach)
+      if (m.meet < lane.lo - lane.reach || m.meet > lane.hi + lane.reach)
         continue;
-      if (std::fabs(depth) < nearest) {
-        nearest = std::fabs(depth);
+      if (std::fabs(m.depth) < nearest) {
+        nearest = std::fabs(m.depth);
         best = lane;
         best.found = true;
       }
     }
     return best;
+  }
+
+  // Where the way from the robot (unit direction gx, gy) meets the line
+  // through (ox, oy) along the unit axis (ax, ay), when it runs across it
+  // (its share along the axis at most `share`).
+  struct Meeting {
+    bool across = false;
+    double nx = 0.0;  // across the line, towards the way
+    double ny = 1.0;
+    double depth = 0.0;  // the robot's place along (nx, ny): < 0 before the line
+    double meet = 0.0;   // along the axis from (ox, oy): where the way reaches the
+                         // line (the robot's own place once on or past it)
+  };
+  static Meeting meeting(const NavigationObservation& o, double gx, double gy, double ox, double oy,
+                         double ax, double ay, double share) noexcept {
+    Meeting m;
+    const double cross = gx * ax + gy * ay;
+    if (std::fabs(cross) > share)
+      return m;
+    m.across = true;
+    m.nx = -ay;
+    m.ny = ax;
+    if (gx * m.nx + gy * m.ny < 0.0) {
+      m.nx = -m.nx;
+      m.ny = -m.ny;
+    }
+    m.depth = (o.x - ox) * m.nx + (o.y - oy) * m.ny;
+    const double along = (o.x - ox) * ax + (o.y - oy) * ay;
+    const double towards = gx * m.nx + gy * m.ny;
+    m.meet = along + (m.depth < 0.0 ? -m.depth / towards : 0.0) * cross;
+    return m;
   }
 
   // The nearest patroller's lane that runs along the way (within 45
@@ -615,24 +643,16 @@ class CrossingGate {
       return false;
     const double reach = o.robot_radius + ms.assumed_radius + ms.clearance;
     for (const MoverTracker::KnownLane& known : tracker.known_lanes()) {
-      if (!known.used || known.episodes < s.unseen_episodes)
+      if (!known.used || known.episodes < s.unseen_episodes ||
+          (s.unseen_recent > 0 && tracker.episode() - known.last_episode > s.unseen_recent))
         continue;
-      const double cross = gx * known.axis_x + gy * known.axis_y;
-      if (std::fabs(cross) > std::sqrt(0.5))
+      const Meeting m = meeting(o, gx, gy, known.anchor_x, known.anchor_y, known.axis_x,
+                                known.axis_y, std::sqrt(0.5));
+      if (!m.across)
         continue;  // along the lane: beside()'s
-      double nx = -known.axis_y;
-      double ny = known.axis_x;
-      if (gx * nx + gy * ny < 0.0) {
-        nx = -nx;
-        ny = -ny;
-      }
-      const double depth = (o.x - known.anchor_x) * nx + (o.y - known.anchor_y) * ny;
-      if (depth >= -reach || depth < -(reach + s.margin + s.unseen_approach))
+      if (m.depth >= -reach || m.depth < -(reach + s.margin + s.unseen_approach))
         continue;  // in the lane, passed, or not yet near
-      const double along =
-          (o.x - known.anchor_x) * known.axis_x + (o.y - known.anchor_y) * known.axis_y;
-      const double meet = along - depth / (gx * nx + gy * ny) * cross;
-      if (meet < known.along_lo - reach || meet > known.along_hi + reach)
+      if (m.meet < known.along_lo - reach || m.meet > known.along_hi + reach)
         continue;
       bool seen = false;
       for (const MoverTracker::Track& t : tracker.tracks()) {

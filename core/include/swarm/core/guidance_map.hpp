@@ -384,11 +384,7 @@ class GuidanceMap {
         if (evidence_[at] > 0) {
           set_evidence(cell, static_cast<std::uint8_t>(evidence_[at] - 1));
         } else if (mover_[at] != 0) {  // a tracked mover was here: it passed
-          if (traffic_[at] < 255)
-            ++traffic_[at];
-          if (mover_[at] == kTrackedMark && lane_traffic_[at] < 255)
-            ++lane_traffic_[at];
-          mover_[at] = 0;
+          count_passage(at);
         }
       }
       if (hit && ((mover_rays >> k) & 1U) != 0) {
@@ -659,12 +655,19 @@ class GuidanceMap {
     if (is)
       return;      // record_hit inflates it
     hits_[c] = 0;  // a cell free again starts its count anew
-    if (mover_[c] != 0 && traffic_[c] < 255)
+    if (mover_[c] != 0)
+      count_passage(c);
+    inflate(cell, kFree);
+  }
+
+  // A mover's mark on cell c cleared: one more passage (traffic_), and one
+  // more of a tracked mover's (lane_traffic_) for its mark kTrackedMark.
+  void count_passage(std::size_t c) noexcept {
+    if (traffic_[c] < 255)
       ++traffic_[c];
     if (mover_[c] == kTrackedMark && lane_traffic_[c] < 255)
       ++lane_traffic_[c];
     mover_[c] = 0;
-    inflate(cell, kFree);
   }
 
   static constexpr std::uint8_t kTrackedMark = 2;  // mover_: a tracked mover's mark

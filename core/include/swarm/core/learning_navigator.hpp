@@ -150,8 +150,10 @@ inline NavigatorSettings default_navigator_settings() {
 // readings kept out of the map, the map's lasting walls kept out of the
 // tracker and the patrollers' lanes kept off them, and what is seen on a
 // patroller's lane slow to settle in the map (GuidanceSettings::
-// lane_settled_hits; the movers themselves stay as `s` has them: the gate
-// needs them on, validate says so).
+// lane_settled_hits), and the unseen lanes' hold only for lanes seen in one
+// of the last 2 episodes (CrossingGateSettings::unseen_recent; the movers
+// themselves stay as `s` has them: the gate needs them on, validate says
+// so).
 inline void enable_crossing_gate(NavigatorSettings& s) noexcept {
   s.movers.patrol = true;
   s.movers.map_out = true;
@@ -159,6 +161,7 @@ inline void enable_crossing_gate(NavigatorSettings& s) noexcept {
   s.movers.wall_filter = true;
   s.guidance.lane_settled_hits = 6;
   s.crossing_gate.enabled = true;
+  s.crossing_gate.unseen_recent = 2;
 }
 
 // The parameters in `s` of a learner type.

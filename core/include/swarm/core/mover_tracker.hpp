@@ -290,7 +290,7 @@ class MoverTracker {
     double along_lo = 0.0;
     double along_hi = 0.0;
     double speed = 0.0;
-    double learned = 0.0;  // s (the tracker's time) of the last sighting
+    double learned = 0.0;  // s (the tracker's time in last_episode) of the last sighting
     // Episodes (reset() to reset()) in which its patroller was seen: a
     // lane of a true patroller is seen in every episode that passes it;
     // one that another robot's to and fro made, seldom again.
@@ -299,6 +299,8 @@ class MoverTracker {
   };
   static constexpr std::size_t kMaxLanes = 8;
   const std::array<KnownLane, kMaxLanes>& known_lanes() const noexcept { return lanes_; }
+  // Episodes so far (reset() calls): KnownLane::last_episode's clock.
+  std::uint64_t episode() const noexcept { return episode_; }
   void forget_lanes() noexcept {
     for (KnownLane& lane : lanes_)
       lane.used = false;
@@ -762,7 +764,15 @@ class MoverTracker {
     }
   }
 
-  // Records a patroller's lane (merged with a known one on the same line).
+  // Whether lane `a` was last seen before lane `b`: the tracker's time
+  // restarts with each episode (reset()), so the episode comes first.
+  static bool last_seen_before(const KnownLane& a, const KnownLane& b) noexcept {
+    return a.last_episode != b.last_episode ? a.last_episode < b.last_episode
+                                            : a.learned < b.learned;
+  }
+
+  // Records a patroller's lane (merged with a known one on the same line);
+  // with every slot taken, the lane last seen longest ago gives way.
   void learn_lane(const Track& t, double time) noexcept {
     std::size_t slot = kMaxLanes;
     std::size_t oldest = 0;
@@ -774,7 +784,7 @@ class MoverTracker {
           slot = i;
         continue;
       }
-      if (lanes_[oldest].used && lane.learned < lanes_[oldest].learned)
+      if (!lanes_[oldest].used || last_seen_before(lane, lanes_[oldest]))
         oldest = i;
       const double centre =
           (t.anchor_x - lane.anchor_x) * lane.axis_x + (t.anchor_y - lane.anchor_y) * lane.axis_y;

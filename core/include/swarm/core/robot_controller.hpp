@@ -105,6 +105,19 @@ class RobotController {
     navigator_->end_episode();
   }
 
+  // At its goal, waiting for the next episode while the others drive: at
+  // each decision period it takes in the rules they published, as a
+  // decision would (RuleSharer::take's bound per decision holds). Without
+  // it a bounded link drops what arrives meanwhile: the firmware's DDS
+  // queue holds 256 rules, and a robot that waited a whole episode at its
+  // goal in HIL lost a third of the swarm's rules that way.
+  void wait_at_goal(const NavigationObservation& now) noexcept {
+    if (now.time + 1e-9 < next_decision_)
+      return;
+    next_decision_ = now.time + navigator_->settings().decision_period;
+    take_shared_rules();
+  }
+
   // Forces a new decision at the next step (e.g. after a safe stop: the
   // held command is stale).
   void decide_at_next_step() noexcept { next_decision_ = -std::numeric_limits<double>::infinity(); }
@@ -192,7 +205,16 @@ class RobotController {
       auto& buffer = rules_.buffer;
       const std::size_t picked = rules_.sharer.pick(navigator_->learner(), o.time, gate, buffer);
       link_->publish_rules({buffer.data(), picked});
-      // Take in what the others published since the last look.
+      take_shared_rules();
+    }
+  }
+
+  // Takes in what the others published since the last look.
+  void take_shared_rules() noexcept {
+    if constexpr (kSharesRules) {
+      if (link_ == nullptr || !options_.share_rules || options_.evaluation)
+        return;
+      auto& buffer = rules_.buffer;
       const std::size_t received = link_->take_rules(buffer);
       rules_.sharer.take(navigator_->learner(), {buffer.data(), received});
     }

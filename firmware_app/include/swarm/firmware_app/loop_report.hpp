@@ -25,6 +25,7 @@ struct RunFacts {
   std::uint64_t dds_rules_received = 0;
   std::uint64_t dds_rules_rejected = 0;
   std::uint64_t dds_rules_lost_in_transit = 0;
+  std::uint64_t dds_peers_unauthorized = 0;      // DDS Security handshakes that failed
   std::uint64_t dds_rules_dropped_incoming = 0;  // the loop did not take them in time
   std::uint64_t dds_rules_dropped_outgoing = 0;  // the loop's outgoing queue was full
   std::uint64_t dds_write_failures = 0;
