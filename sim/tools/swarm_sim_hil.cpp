@@ -567,9 +567,9 @@ int hil_command(HilOptions h) {
     // Heard before the robots stop (they leave the swarm as they do).
     if (session.monitor) {
       // The run is over, but the rules the robots wrote in its last moments
-      // (an episode's end writes several at once) are still on their way:
-      // stopping the processes now loses them at their peers, and a HIL
-      // run's rules_delivery then counts them missing. Wait until the
+      // are still on their way (3-12 per origin were lost so, README "Rule
+      // sharing over DDS"): stopping the processes now loses them at their
+      // peers, and rules_delivery counts them missing. Wait until the
       // monitor, which reads the same topic, has heard no new rule for
       // kDrainQuiet, at most kDrainLimit.
       constexpr auto kDrainQuiet = std::chrono::milliseconds(500);

@@ -139,9 +139,10 @@ class WriterIdentities final : public dds::DomainParticipantListener {
     robots_[writer] = identities == 1 ? robot : 0;
   }
 
-  // Participants whose authentication (DDS Security's handshake) failed:
-  // Fast DDS 2.9.1 does not try them again while they stay discovered, so
-  // a robot and such a peer never hear each other.
+  // Participants whose authentication (DDS Security's handshake) Fast DDS
+  // reports failed: a robot and such a peer do not hear each other. Counted
+  // to tell a failed handshake from one that never finished (README, "DDS
+  // Security": a pair that never authenticated, cause not yet known).
   void onParticipantAuthentication(
       dds::DomainParticipant* /*participant*/,
       eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {

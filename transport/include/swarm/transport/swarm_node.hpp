@@ -105,8 +105,8 @@ struct SwarmNodeCounters {
   // robot (its reader's history of 32 per origin overwritten while the
   // communication thread stalled, or lost on the way).
   std::uint64_t rules_lost_in_transit = 0;
-  // With DDS Security: participants whose authentication failed (each one
-  // never heard; `swarm_sim hil` names them, README "DDS Security").
+  // With DDS Security: participants whose authentication Fast DDS reported
+  // failed (firmware_app's dds.peers_unauthorized; README "DDS Security").
   std::uint64_t peers_unauthorized = 0;
   std::uint64_t estimates_published = 0;
   std::uint64_t estimates_received = 0;
