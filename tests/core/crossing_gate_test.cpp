@@ -228,6 +228,23 @@ TEST(MoverTrackerPatrol, AKnownLaneMakesTheNextEpisodesMoverAPatrollerAtOnce) {
   EXPECT_EQ(w.patroller_track(), nullptr);
 }
 
+// adopt_episodes: a lane seen in one episode makes the next episode's
+// mover a patroller at once only from the lane's second episode on.
+TEST(MoverTrackerPatrol, AdoptEpisodesWaitsForALaneSeenInThatManyEpisodes) {
+  Watcher w;
+  w.settings.adopt_episodes = 2;
+  w.run(0.0, 26.0);  // episode 1: seen turning at both ends, learnt
+  ASSERT_NE(w.patroller_track(), nullptr);
+  w.tracker.reset();
+  w.run(30.0, 33.0);  // episode 2: the lane has 1 episode, no adoption
+  EXPECT_EQ(w.patroller_track(), nullptr);
+  w.run(33.1, 56.0);  // turned at both ends again: its lane's 2nd episode
+  ASSERT_NE(w.patroller_track(), nullptr);
+  w.tracker.reset();
+  w.run(60.0, 63.0);  // episode 3: a patroller at once
+  EXPECT_NE(w.patroller_track(), nullptr);
+}
+
 // With every lane slot taken, a new lane replaces the one last seen in the
 // earliest episode, though the tracker's time of that sighting (it restarts
 // with each episode) is the latest of all.
@@ -253,6 +270,45 @@ TEST(MoverTrackerPatrol, ANewLaneReplacesTheLaneLastSeenInTheEarliestEpisode) {
   EXPECT_FALSE(lane_at(1.5)) << "lane 0, seen first, is kept";
   for (std::size_t k = 1; k <= MoverTracker::kMaxLanes; ++k)
     EXPECT_TRUE(lane_at(1.5 + 0.5 * static_cast<double>(k))) << "lane " << k << " was replaced";
+}
+
+// A known lane whose ends a wall pulled in (keep_lanes_off) so that the
+// patroller's fit has its middle beyond them is still the same lane: the
+// fit merges into it and takes no slot of its own at each update (copies
+// of one lane filled all eight slots in narrow_channel, README session
+// 25). A lane pulled in to less than patrol_min_extent is forgotten.
+TEST(MoverTrackerPatrol, ALanePulledInOffAWallKeepsOneSlot) {
+  Watcher w;
+  w.run(0.0, 26.0);
+  ASSERT_NE(w.patroller_track(), nullptr);
+  const auto used_lanes = [&w] {
+    return std::count_if(w.tracker.known_lanes().begin(), w.tracker.known_lanes().end(),
+                         [](const MoverTracker::KnownLane& lane) { return lane.used; });
+  };
+  ASSERT_EQ(used_lanes(), 1);
+  // A wall above y = 0.3, then (more of it seen) above y = -0.1: the
+  // lane's upper end comes down to about -0.2, below the fit's middle (0).
+  w.tracker.keep_lanes_off([](double, double y) { return y > 0.3; }, 0.05, w.settings);
+  for (int step = 261; step <= 600; ++step) {
+    const double time = 0.1 * step;
+    w.world.disc = w.patroller.disc(time);
+    w.tracker.update(w.world.scan(w.x, 0.0, 0.0, time), w.settings);
+    w.tracker.keep_lanes_off([](double, double y) { return y > -0.1; }, 0.05, w.settings);
+  }
+  EXPECT_EQ(used_lanes(), 1);
+  const MoverTracker::KnownLane* lane = nullptr;
+  for (const auto& known : w.tracker.known_lanes()) {
+    if (known.used)
+      lane = &known;
+  }
+  ASSERT_NE(lane, nullptr);
+  const double top = std::fmax(lane->anchor_y + lane->along_lo * lane->axis_y,
+                               lane->anchor_y + lane->along_hi * lane->axis_y);
+  EXPECT_LT(top, -0.1);
+  // Above y = -0.35 too: about 0.2 m of lane is left, less than
+  // patrol_min_extent.
+  w.tracker.keep_lanes_off([](double, double y) { return y > -0.35; }, 0.05, w.settings);
+  EXPECT_EQ(used_lanes(), 0);
 }
 
 // The first track in `tracker` that is a live mover, or nullptr.
@@ -689,6 +745,8 @@ TEST(CrossingGate, ANavigatorsDecisionWithTheGateAllocatesNothing) {
   double y = 0.0;
   double heading = 0.0;
   double time = 0.0;
+  int banded_episodes = 0;
+  int wide_bands = 0;
   const auto observe = [&] {
     world.disc = patroller.disc(time);
     NavigationObservation o = world.scan(x, y, heading, time);
@@ -710,6 +768,15 @@ TEST(CrossingGate, ANavigatorsDecisionWithTheGateAllocatesNothing) {
         y = 0.0;
         heading = 0.0;
         navigator->start_episode(observe());
+        // The patroller's lane, seen in several episodes, lately: a band
+        // of the robot's map (GuidanceSettings::lane_cost), its line
+        // x = 1.5 from y = -0.6 to 0.6 widened by the robot's radius and
+        // the assumed mover's (0.5 m).
+        const auto& map = navigator->guidance_map();
+        if (map.in_lane_band(1.5, 0.0))
+          ++banded_episodes;
+        if (map.in_lane_band(2.3, 0.0) || map.in_lane_band(1.5, 1.5))
+          ++wide_bands;
       }
     }
   };
@@ -719,6 +786,8 @@ TEST(CrossingGate, ANavigatorsDecisionWithTheGateAllocatesNothing) {
   drive(2000);
   EXPECT_EQ(swarm::testing::heap_operations() - before, 0);
   EXPECT_GT(navigator->gated_decisions(), gated_before);
+  EXPECT_GT(banded_episodes, 10);
+  EXPECT_EQ(wide_bands, 0);
 }
 
 }  // namespace

@@ -2,9 +2,9 @@
 // goes around what the scans showed, out of a U that is open behind the
 // robot, and is cleared where something moved away; a wall settles at its
 // second sighting, and something driving ahead does not close a corridor;
-// plans are reused while
-// nothing changed; a decision with guidance allocates nothing (the
-// navigator's test in navigation_encoding_test.cpp runs it).
+// the way runs beside a patroller's lane band (set_lanes); plans are
+// reused while nothing changed; a decision with guidance allocates
+// nothing (the navigator's test in navigation_encoding_test.cpp runs it).
 #include "swarm/core/guidance_map.hpp"
 
 #include <gtest/gtest.h>
@@ -477,6 +477,77 @@ TEST(GuidanceMap, ReadingsThatAreNotNumbersOrTooLongAreHarmless) {
   EXPECT_TRUE(map->guide(0.1, 0.1, 0.0).has_value());
 }
 
+// A patroller's lane band (set_lanes, GuidanceSettings::lane_cost) along a
+// corridor: the way runs beside it, not down the corridor's middle where
+// the patroller comes at the robot.
+TEST(GuidanceMap, TheWayRunsBesideALaneBandAlongIt) {
+  // A corridor 1.6 m wide along y = 0, from x = 0 to 7. The map's rows of
+  // cells (0.2 m) are centred at y = 0.1 + 0.2 k: the walls' rows at -0.8
+  // and 0.8, their blocked rows out to -0.4 and 0.4, then the rows -0.2,
+  // 0 and 0.2 between.
+  const Walls corridor{{{0.0, -0.8, 7.0, -0.8}, {0.0, 0.8, 7.0, 0.8}}};
+  const auto guidance_from = [&](double lane_cost, bool band, double x, double y) {
+    auto map = std::make_unique<GuidanceMap<>>();
+    GuidanceSettings s;
+    s.lane_cost = lane_cost;
+    map->reset(0.5, 0.1, 6.5, 0.1, 0.2, s);
+    for (int pass = 0; pass < 2; ++pass) {
+      for (double along = 0.5; along < 7.0; along += 0.5)
+        map->integrate(scan_of(along, 0.0, 0.0, corridor));
+    }
+    // The lane of a patroller of radius 0.3 at y = 0.35 from x = 2.5 to
+    // 4.5: the robot's centre meets it within 0.5 m of that line (the
+    // rows 0 and 0.2; not the row -0.2).
+    const LaneBand lane{2.5, 0.35, 4.5, 0.35, 0.5};
+    map->set_lanes(&lane, band ? 1U : 0U);
+    EXPECT_EQ(map->in_lane_band(3.5, 0.0), band);
+    EXPECT_FALSE(map->in_lane_band(3.5, -0.2));
+    const auto g = map->guide(x, y, 0.0);
+    EXPECT_TRUE(g.has_value());
+    return g.value_or(GuidancePoint{});
+  };
+  // Without the band, or without its cost, the way keeps to the middle.
+  EXPECT_NEAR(guidance_from(4.0, false, 2.0, 0.0).y, 0.0, 0.05);
+  EXPECT_NEAR(guidance_from(0.0, true, 2.0, 0.0).y, 0.0, 0.05);
+  // With it the way runs on the row below the band, from before the lane
+  // and from beside it.
+  const GuidancePoint before = guidance_from(4.0, true, 2.0, 0.0);
+  EXPECT_NEAR(before.y, -0.2, 0.05);
+  EXPECT_GT(before.x, 2.5);
+  const GuidancePoint beside = guidance_from(4.0, true, 3.0, -0.2);
+  EXPECT_GT(beside.x, 4.0) << "along the lane";
+  EXPECT_NEAR(beside.y, -0.2, 0.05);
+}
+
+// set_lanes replaces the bands; bands that are not finite or have no width
+// are left out, as are those past kMaxLaneBands.
+TEST(GuidanceMap, LaneBandsAreReplacedAndBadOnesLeftOut) {
+  auto map = std::make_unique<GuidanceMap<>>();
+  map->reset(0.0, 0.0, 6.0, 0.0, 0.2, GuidanceSettings{});
+  const LaneBand first{1.0, -1.0, 1.0, 1.0, 0.3};
+  map->set_lanes(&first, 1);
+  EXPECT_TRUE(map->in_lane_band(1.0, 0.0));
+  EXPECT_TRUE(map->in_lane_band(1.1, 1.1));
+  EXPECT_FALSE(map->in_lane_band(1.5, 0.0));
+  const std::array<LaneBand, 3> bad{{{3.0, -1.0, 3.0, 1.0, std::nan("")},
+                                     {4.0, -1.0, std::numeric_limits<double>::infinity(), 1.0, 0.3},
+                                     {5.0, -1.0, 5.0, 1.0, 0.0}}};
+  map->set_lanes(bad.data(), bad.size());
+  EXPECT_FALSE(map->in_lane_band(1.0, 0.0)) << "the first band was replaced";
+  EXPECT_FALSE(map->in_lane_band(3.0, 0.0));
+  EXPECT_FALSE(map->in_lane_band(4.0, 0.0));
+  EXPECT_FALSE(map->in_lane_band(5.0, 0.0));
+  std::array<LaneBand, GuidanceMap<>::kMaxLaneBands + 1> many{};
+  for (std::size_t i = 0; i < many.size(); ++i) {
+    const double x = 0.5 + 0.6 * static_cast<double>(i);
+    many[i] = {x, 2.0, x, 3.0, 0.2};
+  }
+  map->set_lanes(many.data(), many.size());
+  EXPECT_TRUE(map->in_lane_band(many[0].ax, 2.5));
+  EXPECT_TRUE(map->in_lane_band(many[GuidanceMap<>::kMaxLaneBands - 1].ax, 2.5));
+  EXPECT_FALSE(map->in_lane_band(many.back().ax, 2.5));
+}
+
 TEST(GuidanceMap, SettingsAreValidated) {
   EXPECT_EQ(validate_guidance(GuidanceSettings{}), std::nullopt);
   const auto rejected = [](auto change, const char* what) {
@@ -499,6 +570,8 @@ TEST(GuidanceMap, SettingsAreValidated) {
   rejected([](GuidanceSettings& s) { s.settled_hits = 0; }, "settled_hits");
   rejected([](GuidanceSettings& s) { s.young_cost = 0.5; }, "young_cost");
   rejected([](GuidanceSettings& s) { s.young_cost = 1000.0; }, "young_cost");
+  rejected([](GuidanceSettings& s) { s.lane_cost = -1.0; }, "lane_cost");
+  rejected([](GuidanceSettings& s) { s.lane_cost = std::nan(""); }, "lane_cost");
   // The navigator refuses them too.
   NavigatorSettings n = default_navigator_settings();
   n.guidance.lookahead = -1.0;

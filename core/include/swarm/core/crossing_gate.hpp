@@ -178,6 +178,16 @@ class CrossingGate {
 
   bool crossing() const noexcept { return crossing_; }
 
+  // Whether a known lane is a patroller's, as far as the unseen hold and
+  // the map's lane bands (GuidanceSettings::lane_cost) go: its patroller
+  // seen in unseen_episodes episodes, the last of them one of the last
+  // unseen_recent.
+  static bool established(const MoverTracker& tracker, const MoverTracker::KnownLane& known,
+                          const CrossingGateSettings& s) noexcept {
+    return known.used && known.episodes >= s.unseen_episodes &&
+           (s.unseen_recent == 0 || tracker.episode() - known.last_episode <= s.unseen_recent);
+  }
+
  private:
   GateChoice choose(const NavigationObservation& o, double way_x, double way_y,
                     const MoverTracker& tracker, const MoverTrackerSettings& ms, std::uint64_t safe,
@@ -643,8 +653,7 @@ class CrossingGate {
       return false;
     const double reach = o.robot_radius + ms.assumed_radius + ms.clearance;
     for (const MoverTracker::KnownLane& known : tracker.known_lanes()) {
-      if (!known.used || known.episodes < s.unseen_episodes ||
-          (s.unseen_recent > 0 && tracker.episode() - known.last_episode > s.unseen_recent))
+      if (!established(tracker, known, s))
         continue;
       const Meeting m = meeting(o, gx, gy, known.anchor_x, known.anchor_y, known.axis_x,
                                 known.axis_y, std::sqrt(0.5));
@@ -692,12 +701,12 @@ class CrossingGate {
       const double ay = cy - t.vy * s.watch_travel;
       const double bx = cx + t.vx * s.watch_travel;
       const double by = cy + t.vy * s.watch_travel;
-      if (MoverTracker::segment_distance(o.x, o.y, ax, ay, bx, by) < reach)
+      if (segment_distance(o.x, o.y, ax, ay, bx, by) < reach)
         continue;  // already in its way: the shield's escape
       const int steps = static_cast<int>(std::ceil(s.watch_step / 0.1));
       for (int i = 1; i <= steps; ++i) {
         const double d = s.watch_step * i / steps;
-        if (MoverTracker::segment_distance(o.x + d * gx, o.y + d * gy, ax, ay, bx, by) < reach)
+        if (segment_distance(o.x + d * gx, o.y + d * gy, ax, ay, bx, by) < reach)
           return true;
       }
     }

@@ -36,14 +36,16 @@
 // heuristic), every cell passable at a cost: settled obstacle cells
 // `obstacle_cost`, young ones `young_cost`, cells whose centre is within
 // the robot's radius plus `clearance` of a settled obstacle
-// `blocked_cost`, within the radius plus `comfort` `near_cost`, else 1
-// (times the step's length). So there is always a way, and it keeps
-// away from walls where there is room. Within kSunkCells of the robot the
-// blocked and near costs are sunk (the robot is already there), never the
-// obstacle cells' cost. The guidance point is the farthest cell of the
-// way, at most `lookahead` metres along it, that the robot sees in a
-// straight line through no obstacle cell and no cell as dear as
-// blocked_cost (so it drives the way's chords).
+// `blocked_cost`, within the radius plus `comfort` `near_cost`, else 1;
+// near and free cells cost `traffic_cost` more on a lane of movers the
+// scans showed, and `lane_cost` more in a patroller's lane band that the
+// caller gives (set_lanes); all times the step's length. So there is
+// always a way, and it keeps away from walls where there is room. Within
+// kSunkCells of the robot the blocked and near costs are sunk (the robot
+// is already there), never the obstacle cells' cost. The guidance point
+// is the farthest cell of the way, at most `lookahead` metres along it,
+// that the robot sees in a straight line through no obstacle cell and no
+// cell as dear as blocked_cost (so it drives the way's chords).
 //
 // Fixed memory (about 36 bytes a cell, 333 kB for 96 x 96), allocation-free.
 #pragma once
@@ -105,6 +107,13 @@ struct GuidanceSettings {
   // episode in memory but are not part of the kept map (KeptMap, the map
   // file): a loaded map starts without them. 0: off (settled_hits).
   std::uint8_t lane_settled_hits = 0;
+  // Lanes: a cell whose centre lies in a band the caller gives (set_lanes:
+  // the lanes of patrollers seen in several episodes, the segment their
+  // centre runs on widened by the robot's and the mover's radii) costs
+  // `lane_cost` more. So the way runs beside a patroller's lane that goes
+  // along it, not in it where the patroller comes at the robot, and
+  // crosses a lane on the short way. 0: off.
+  double lane_cost = 0.0;
 
   // The last plan's way is followed until the robot is off it (then a new
   // plan at once), or an obstacle appeared on or next to it (a new plan at
@@ -147,6 +156,8 @@ inline std::optional<std::string> validate_guidance(const GuidanceSettings& s) {
     return std::string("guidance.replan_period and refresh_period must be finite and >= 0");
   if (!finite(s.traffic_cost) || !(s.traffic_cost >= 0.0))
     return std::string("guidance.traffic_cost must be a finite number >= 0");
+  if (!finite(s.lane_cost) || !(s.lane_cost >= 0.0))
+    return std::string("guidance.lane_cost must be a finite number >= 0");
   if (s.settled_hits < 1 || !finite(s.young_cost) || !(s.young_cost >= 1.0) ||
       !(s.young_cost <= s.obstacle_cost))
     return std::string("guidance.settled_hits must be >= 1 and 1 <= young_cost <= obstacle_cost");
@@ -194,9 +205,20 @@ struct KeptMap {
   }
 };
 
+// A band of cells that cost GuidanceSettings::lane_cost more: the cells
+// whose centre is within `half_width` of the segment (ax, ay)-(bx, by).
+struct LaneBand {
+  double ax = 0.0;  // m, world
+  double ay = 0.0;
+  double bx = 0.0;
+  double by = 0.0;
+  double half_width = 0.0;  // m
+};
+
 template <std::size_t Side = 96>
 class GuidanceMap {
  public:
+  static constexpr std::size_t kMaxLaneBands = 8;
   static constexpr std::size_t kSide = Side;
   static constexpr std::size_t kCells = Side * Side;
   static constexpr int kMaxInflation = 8;  // cells: the comfort disc's radius is capped here
@@ -244,6 +266,46 @@ class GuidanceMap {
   }
 
   bool laid() const noexcept { return laid_; }
+
+  // The lane bands (GuidanceSettings::lane_cost) from now on, in place of
+  // those before; bands past kMaxLaneBands, or not finite, are left out.
+  // The next guide() plans anew. Not part of the kept map.
+  void set_lanes(const LaneBand* bands, std::size_t count) noexcept {
+    lane_.fill(0);
+    planned_ = false;
+    if (!laid_)
+      return;
+    constexpr int side = static_cast<int>(Side);
+    const auto column = [this](double x) {
+      return std::clamp(static_cast<int>(std::floor((x - origin_x_) / cell_)), 0, side - 1);
+    };
+    const auto row = [this](double y) {
+      return std::clamp(static_cast<int>(std::floor((y - origin_y_) / cell_)), 0, side - 1);
+    };
+    for (std::size_t i = 0; i < count && i < kMaxLaneBands; ++i) {
+      const LaneBand& b = bands[i];
+      if (!std::isfinite(b.ax) || !std::isfinite(b.ay) || !std::isfinite(b.bx) ||
+          !std::isfinite(b.by) || !std::isfinite(b.half_width) || !(b.half_width > 0.0))
+        continue;
+      const double w = b.half_width;
+      const int x0 = column(std::fmin(b.ax, b.bx) - w);
+      const int x1 = column(std::fmax(b.ax, b.bx) + w);
+      const int y0 = row(std::fmin(b.ay, b.by) - w);
+      const int y1 = row(std::fmax(b.ay, b.by) + w);
+      for (int cy = y0; cy <= y1; ++cy) {
+        for (int cx = x0; cx <= x1; ++cx) {
+          const int cell = cy * side + cx;
+          if (segment_distance(centre_x(cell), centre_y(cell), b.ax, b.ay, b.bx, b.by) < w)
+            lane_[static_cast<std::size_t>(cell)] = 1;
+        }
+      }
+    }
+  }
+  // Whether the cell at (x, y) lies in a lane band (set_lanes).
+  bool in_lane_band(double x, double y) const noexcept {
+    const int cell = cell_index(x, y);
+    return cell >= 0 && lane_[static_cast<std::size_t>(cell)] != 0;
+  }
 
   // What a new episode would keep of the map (KeptMap), with this map's
   // lasting_hits. No allocation.
@@ -302,6 +364,7 @@ class GuidanceMap {
     hits_.fill(0);
     traffic_.fill(0);
     lane_traffic_.fill(0);
+    lane_.fill(0);
     mover_.fill(0);
     hit_scan_.fill(0);
     scan_ = 0;
@@ -560,12 +623,12 @@ class GuidanceMap {
     const int cell = cell_index(x, y);
     return cell >= 0 ? hits_[static_cast<std::size_t>(cell)] : std::uint8_t{0};
   }
-  // Passages of movers through the cell at (x, y) (traffic).
   // Passages of movers the caller tracked at (x, y) (lane_settled_hits).
   std::uint8_t lane_traffic_at(double x, double y) const noexcept {
     const int cell = cell_index(x, y);
     return cell >= 0 ? lane_traffic_[static_cast<std::size_t>(cell)] : std::uint8_t{0};
   }
+  // Passages of movers through the cell at (x, y) (traffic).
   std::uint8_t traffic_at(double x, double y) const noexcept {
     const int cell = cell_index(x, y);
     return cell >= 0 ? traffic_[static_cast<std::size_t>(cell)] : std::uint8_t{0};
@@ -718,9 +781,10 @@ class GuidanceMap {
     if (blocked_[cell] > 0)
       return static_cast<float>(settings_.blocked_cost);
     const float traffic =
-        traffic_[cell] >= settings_.traffic_passages && settings_.traffic_passages > 0
-            ? static_cast<float>(settings_.traffic_cost)
-            : 0.0F;
+        (traffic_[cell] >= settings_.traffic_passages && settings_.traffic_passages > 0
+             ? static_cast<float>(settings_.traffic_cost)
+             : 0.0F) +
+        (lane_[cell] != 0 ? static_cast<float>(settings_.lane_cost) : 0.0F);
     if (near_[cell] > 0)
       return static_cast<float>(settings_.near_cost) + traffic;
     return 1.0F + traffic;
@@ -911,6 +975,7 @@ class GuidanceMap {
   // where a mover the caller tracks was seen (integrate's mover_rays).
   std::array<std::uint8_t, kCells> mover_{};
   std::array<std::uint8_t, kCells> lane_traffic_{};  // passages of tracked movers (mover_rays)
+  std::array<std::uint8_t, kCells> lane_{};          // 1: in a lane band (set_lanes)
   std::uint16_t scan_ = 0;
   std::array<std::uint16_t, kCells> near_{};
   std::array<std::uint16_t, kCells> blocked_{};

@@ -162,6 +162,8 @@ inline void enable_crossing_gate(NavigatorSettings& s) noexcept {
   s.guidance.lane_settled_hits = 6;
   s.crossing_gate.enabled = true;
   s.crossing_gate.unseen_recent = 2;
+  s.guidance.lane_cost = 4.0;
+  s.movers.adopt_episodes = 2;
 }
 
 // The parameters in `s` of a learner type.
@@ -222,6 +224,8 @@ class LearningNavigator {
       map_.start_episode(first.x, first.y, first.goal_x, first.goal_y, first.robot_radius,
                          settings_.guidance);
     movers_.reset();
+    if (settings_.guidance.enabled && settings_.guidance.lane_cost > 0.0 && settings_.movers.patrol)
+      lay_lane_bands(first.robot_radius);
     gate_.reset();
     gate_holding_ = false;
     gate_moving_ = false;
@@ -423,6 +427,26 @@ class LearningNavigator {
 
  private:
   double reach() const noexcept { return settings_.max_speed * settings_.decision_period; }
+  // The map's lane bands (GuidanceSettings::lane_cost) for this episode:
+  // the known lanes the crossing gate counts as patrollers' (established),
+  // each the segment its patroller's centre runs on, widened by the robot's
+  // and the tracker's assumed mover radius: where the robot's centre would
+  // meet the patroller.
+  void lay_lane_bands(double robot_radius) noexcept {
+    std::array<LaneBand, GuidanceMap<>::kMaxLaneBands> bands{};
+    std::size_t count = 0;
+    for (const MoverTracker::KnownLane& known : movers_.known_lanes()) {
+      if (count == bands.size() ||
+          !CrossingGate::established(movers_, known, settings_.crossing_gate))
+        continue;
+      bands[count++] = {known.anchor_x + known.along_lo * known.axis_x,
+                        known.anchor_y + known.along_lo * known.axis_y,
+                        known.anchor_x + known.along_hi * known.axis_x,
+                        known.anchor_y + known.along_hi * known.axis_y,
+                        robot_radius + settings_.movers.assumed_radius};
+    }
+    map_.set_lanes(bands.data(), count);
+  }
   // The shield's safe primitives, narrowed to the evasive ones while
   // something comes at the robot; all without the shield.
   std::uint64_t allowed_actions(const std::array<double, kNavigationSectors>& ranges,

@@ -134,6 +134,14 @@ struct MoverTrackerSettings {
   // known lane: in narrow_channel the patrollers within 1.5 m of a robot
   // were tracked at half of its decisions (README, session 23). 0: off.
   double patrol_coast = 0.0;
+  // A mover seen on a known lane at its speed is its patroller at once
+  // (adopt_lane) only when the lane's patroller was seen in this many
+  // episodes (KnownLane::episodes): a true patroller's lane is seen again
+  // in the next episode, and one that another robot's to and fro made
+  // once does not make the next robot there a patroller (in `static`,
+  // which has no movers, the crossing gate chose at twice as many
+  // decisions once the lanes were kept one to a slot; README, session 25).
+  std::uint32_t adopt_episodes = 1;
 };
 
 // nullopt when the settings are usable; otherwise what is wrong.
@@ -311,7 +319,8 @@ class MoverTracker {
   // centre at (x, y). Each end is walked to from the line's middle in steps
   // of `step` m and set at the last free point before a blocked one; a line
   // whose middle is blocked (or whose ends are not numbers) is left as it
-  // is. No allocation.
+  // is. A known lane pulled in to less than patrol_min_extent is forgotten.
+  // No allocation.
   template <class Blocked>
   void keep_lanes_off(const Blocked& blocked, double step, const MoverTrackerSettings& s) noexcept {
     if (!(step > 0.0))
@@ -341,9 +350,13 @@ class MoverTracker {
       hi = new_hi;
     };
     for (KnownLane& lane : lanes_) {
-      if (lane.used)
-        pull_in(lane.anchor_x, lane.anchor_y, lane.axis_x, lane.axis_y, lane.along_lo,
-                lane.along_hi);
+      if (!lane.used)
+        continue;
+      pull_in(lane.anchor_x, lane.anchor_y, lane.axis_x, lane.axis_y, lane.along_lo, lane.along_hi);
+      // Between walls closer than a patroller's shortest lane: not one
+      // (the fit of something beside a wall, whose hits were the wall's).
+      if (lane.along_hi - lane.along_lo < s.patrol_min_extent)
+        lane.used = false;
     }
     for (Track& t : tracks_) {
       if (patrols(t, s))
@@ -468,17 +481,6 @@ class MoverTracker {
                         double bx, double by) noexcept {
     return std::fabs(aax * bax + aay * bay) > std::cos(0.25) &&
            std::fabs(-(bx - ax) * aay + (by - ay) * aax) < kLaneMatch;
-  }
-
-  // Distance from (x, y) to the segment from (ax, ay) to (bx, by).
-  static double segment_distance(double x, double y, double ax, double ay, double bx,
-                                 double by) noexcept {
-    const double dx = bx - ax;
-    const double dy = by - ay;
-    const double length2 = dx * dx + dy * dy;
-    double u = length2 > 0.0 ? ((x - ax) * dx + (y - ay) * dy) / length2 : 0.0;
-    u = std::clamp(u, 0.0, 1.0);
-    return std::hypot(x - (ax + u * dx), y - (ay + u * dy));
   }
 
   // The rays whose hit moved in at the last update (bit k: ray k).
@@ -771,6 +773,17 @@ class MoverTracker {
                                             : a.learned < b.learned;
   }
 
+  // The ends of track t's line (its turns) along a known lane's axis.
+  static void along_lane(const KnownLane& lane, const Track& t, double& lo, double& hi) noexcept {
+    const double sign = lane.axis_x * t.axis_x + lane.axis_y * t.axis_y >= 0.0 ? 1.0 : -1.0;
+    const double shift =
+        (t.anchor_x - lane.anchor_x) * lane.axis_x + (t.anchor_y - lane.anchor_y) * lane.axis_y;
+    const double a = shift + sign * t.along_lo;
+    const double b = shift + sign * t.along_hi;
+    lo = std::fmin(a, b);
+    hi = std::fmax(a, b);
+  }
+
   // Records a patroller's lane (merged with a known one on the same line);
   // with every slot taken, the lane last seen longest ago gives way.
   void learn_lane(const Track& t, double time) noexcept {
@@ -786,11 +799,16 @@ class MoverTracker {
       }
       if (!lanes_[oldest].used || last_seen_before(lane, lanes_[oldest]))
         oldest = i;
-      const double centre =
-          (t.anchor_x - lane.anchor_x) * lane.axis_x + (t.anchor_y - lane.anchor_y) * lane.axis_y;
+      // On the same line and overlapping it (not only with the track's
+      // middle on it: the known lane's ends were pulled in off the walls,
+      // keep_lanes_off, and a fit whose middle lies beyond them took a slot
+      // of its own at each update, until copies filled every slot).
+      double lo = 0.0;
+      double hi = 0.0;
+      along_lane(lane, t, lo, hi);
       if (same_line(lane.axis_x, lane.axis_y, lane.anchor_x, lane.anchor_y, t.axis_x, t.axis_y,
                     t.anchor_x, t.anchor_y) &&
-          centre > lane.along_lo && centre < lane.along_hi) {
+          hi > lane.along_lo - kLaneMatch && lo < lane.along_hi + kLaneMatch) {
         slot = i;
         merge = true;
         break;
@@ -805,13 +823,9 @@ class MoverTracker {
       // update, and never in (a fit of a partly hidden patroller is short:
       // moving in, measured in the README, session 21, cost `dynamic`'s
       // long lanes more than it gave `narrow_channel`).
-      const double sign = lane.axis_x * t.axis_x + lane.axis_y * t.axis_y >= 0.0 ? 1.0 : -1.0;
-      const double shift =
-          (t.anchor_x - lane.anchor_x) * lane.axis_x + (t.anchor_y - lane.anchor_y) * lane.axis_y;
-      const double a = shift + sign * t.along_lo;
-      const double b = shift + sign * t.along_hi;
-      const double lo = std::fmin(a, b);
-      const double hi = std::fmax(a, b);
+      double lo = 0.0;
+      double hi = 0.0;
+      along_lane(lane, t, lo, hi);
       if (lo < lane.along_lo)
         lane.along_lo += kLaneGrow * (lo - lane.along_lo);
       if (hi > lane.along_hi)
@@ -843,7 +857,7 @@ class MoverTracker {
     if (!(speed >= s.min_speed))
       return;
     for (const KnownLane& lane : lanes_) {
-      if (!lane.used)
+      if (!lane.used || lane.episodes < s.adopt_episodes)
         continue;
       const double dx = t.x - lane.anchor_x;
       const double dy = t.y - lane.anchor_y;

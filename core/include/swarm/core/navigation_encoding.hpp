@@ -67,6 +67,7 @@
 // sector closer than shield_distance are masked out of action selection.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -155,6 +156,17 @@ struct NavigationEncodingSettings {
 inline double wrap_to_pi(double a) noexcept {
   a = std::remainder(a, 2.0 * std::numbers::pi);
   return a <= -std::numbers::pi ? a + 2.0 * std::numbers::pi : a;
+}
+
+// Distance from (x, y) to the segment from (ax, ay) to (bx, by).
+inline double segment_distance(double x, double y, double ax, double ay, double bx,
+                               double by) noexcept {
+  const double dx = bx - ax;
+  const double dy = by - ay;
+  const double length2 = dx * dx + dy * dy;
+  double u = length2 > 0.0 ? ((x - ax) * dx + (y - ay) * dy) / length2 : 0.0;
+  u = std::clamp(u, 0.0, 1.0);
+  return std::hypot(x - (ax + u * dx), y - (ay + u * dy));
 }
 
 // Sector (0..7) of a relative angle, sector 0 centred straight ahead.
