@@ -47,7 +47,7 @@
 // that the robot sees in a straight line through no obstacle cell and no
 // cell as dear as blocked_cost (so it drives the way's chords).
 //
-// Fixed memory (about 36 bytes a cell, 333 kB for 96 x 96), allocation-free.
+// Fixed memory (about 37 bytes a cell, 342 kB for 96 x 96), allocation-free.
 #pragma once
 
 #include <algorithm>
