@@ -48,10 +48,11 @@
 // distance over the time between the last two turns) brings it, within
 // patrol_margin + patrol_growth * t, instead of anywhere within speed * t
 // of where it was seen. A patroller's lane is kept (KnownLane, merged with a
-// known one on the same line: the union of the extents) from episode to
-// episode, and a mover seen on a known lane (within kLaneMatch of its line
-// and ends, moving along it within kLaneSpeedMatch of its speed) is that
-// lane's patroller at once, its place and direction its own. With 16 s of
+// known one on the same line that it overlaps: the union of the extents)
+// from episode to episode, and a mover seen on a known lane (within
+// kLaneMatch of its line and ends, moving along it within kLaneSpeedMatch
+// of its speed) whose patroller was seen in `adopt_episodes` episodes is
+// that lane's patroller at once, its place and direction its own. With 16 s of
 // samples only movers that turn at both ends within 16 s (a lane of about
 // 2 m at 0.25 m/s) become patrollers; the others keep the "may turn back at
 // any time" prediction.
