@@ -53,12 +53,18 @@ struct Watcher {
 
   Watcher() { world.wall_x = 20.0; }  // out of range
   void run(double from, double to) {
+    run(from, to, [] {});
+  }
+  // `after_step()` after each update.
+  template <class AfterStep>
+  void run(double from, double to, const AfterStep& after_step) {
     for (int step = static_cast<int>(std::lround(from * 10.0));
          step <= static_cast<int>(std::lround(to * 10.0)); ++step) {
       const double time = 0.1 * step;
       world.disc = patroller.disc(time);
       last = world.scan(x, 0.0, 0.0, time);
       tracker.update(last, settings);
+      after_step();
     }
   }
   const MoverTracker::Track* patroller_track() const {
@@ -289,12 +295,9 @@ TEST(MoverTrackerPatrol, ALanePulledInOffAWallKeepsOneSlot) {
   // A wall above y = 0.3, then (more of it seen) above y = -0.1: the
   // lane's upper end comes down to about -0.2, below the fit's middle (0).
   w.tracker.keep_lanes_off([](double, double y) { return y > 0.3; }, 0.05, w.settings);
-  for (int step = 261; step <= 600; ++step) {
-    const double time = 0.1 * step;
-    w.world.disc = w.patroller.disc(time);
-    w.tracker.update(w.world.scan(w.x, 0.0, 0.0, time), w.settings);
+  w.run(26.1, 60.0, [&w] {
     w.tracker.keep_lanes_off([](double, double y) { return y > -0.1; }, 0.05, w.settings);
-  }
+  });
   EXPECT_EQ(used_lanes(), 1);
   const MoverTracker::KnownLane* lane = nullptr;
   for (const auto& known : w.tracker.known_lanes()) {

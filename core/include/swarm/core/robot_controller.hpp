@@ -85,11 +85,11 @@ class RobotController {
   // One control step: decides when a decision is due, else holds.
   ControlStep step(const NavigationObservation& now) noexcept {
     ControlStep out;
-    if (now.time + 1e-9 >= next_decision_ || !navigator_->holds_safe_action(now)) {
+    if (period_due(now.time) || !navigator_->holds_safe_action(now)) {
       update_feasibility(now);
       command_ = navigator_->decide(now, mode(), fit3_);
       share_rules(now);
-      next_decision_ = now.time + navigator_->settings().decision_period;
+      start_period(now.time);
       ++decisions_;
       out.decided = true;
     }
@@ -112,9 +112,9 @@ class RobotController {
   // queue holds 256 rules, and a robot that waited a whole episode at its
   // goal in HIL lost a third of the swarm's rules that way.
   void wait_at_goal(const NavigationObservation& now) noexcept {
-    if (now.time + 1e-9 < next_decision_)
+    if (!period_due(now.time))
       return;
-    next_decision_ = now.time + navigator_->settings().decision_period;
+    start_period(now.time);
     take_shared_rules();
   }
 
@@ -155,6 +155,13 @@ class RobotController {
     RuleSharer<Learner> sharer;
     std::array<SharedRuleRecord, kMaxRulesPerPublication> buffer{};
   };
+
+  // The decision period: due at `time` (step decides, wait_at_goal takes
+  // in rules), and the next one starting at `time`.
+  bool period_due(double time) const noexcept { return time + 1e-9 >= next_decision_; }
+  void start_period(double time) noexcept {
+    next_decision_ = time + navigator_->settings().decision_period;
+  }
 
   XcsMode mode() const noexcept {
     return options_.evaluation ? XcsMode::kExploit : XcsMode::kExplore;
