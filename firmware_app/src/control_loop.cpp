@@ -312,6 +312,9 @@ void ControlLoop::step(std::int64_t now_ns) noexcept {
     last_command_ = {};
     ++counters_.safe_stop_steps;
     write_frame(motor_.safe_stop(now_ns), true);
+    // Stopped, but still a member of the swarm: the rules the others
+    // publish meanwhile are taken in, not left to overflow the link's queue.
+    controller_->listen_between_decisions(seconds(now_ns));
   } else {
     if (new_episode_pending_) {
       // The plant (or a mission planner) starts another episode: the
@@ -344,7 +347,7 @@ void ControlLoop::step(std::int64_t now_ns) noexcept {
     if (finished_) {
       status_ = LoopStatus::kAtGoal;
       last_command_ = {};
-      controller_->wait_at_goal(o);  // takes in the swarm's rules meanwhile
+      controller_->listen_between_decisions(o.time);  // takes in the swarm's rules
     } else {
       const std::uint64_t before = controller_->decisions();
       last_command_ = controller_->step(o).command;

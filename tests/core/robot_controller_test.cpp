@@ -148,7 +148,7 @@ TEST(RobotController, AtItsGoalItTakesInTheSwarmsRulesAtEachDecisionPeriod) {
   const std::uint64_t taken = controller.rules_taken();
   const std::uint64_t decisions = controller.decisions();
   for (int k = 2; k <= 31; ++k)  // 0.2 .. 3.1 s at 10 Hz: reads at 0.5, 1.0, .. 3.0
-    controller.wait_at_goal(open_field(0.1 * k, 9.9));
+    controller.listen_between_decisions(0.1 * k);
   EXPECT_EQ(link.rule_reads, 7U);
   EXPECT_EQ(controller.decisions(), decisions);  // no decision
   EXPECT_GT(controller.rules_taken(), taken);
@@ -160,7 +160,7 @@ TEST(RobotController, AtItsGoalItTakesInTheSwarmsRulesAtEachDecisionPeriod) {
   Controller evaluated(settings, evaluation, &quiet);
   evaluated.start_episode(open_field(0.0, 0.0));
   for (int k = 1; k <= 30; ++k)
-    evaluated.wait_at_goal(open_field(0.1 * k, 9.9));
+    evaluated.listen_between_decisions(0.1 * k);
   EXPECT_EQ(quiet.rule_reads, 0U);
 }
 
@@ -173,7 +173,7 @@ TEST(RobotController, StepsAllocateNothing) {
     controller.step(open_field(0.05 * k, 0.01 * k));
   controller.finish_episode(open_field(100.0, 2.0));
   for (int k = 0; k < 100; ++k)
-    controller.wait_at_goal(open_field(100.0 + 0.1 * k, 2.0));
+    controller.listen_between_decisions(100.0 + 0.1 * k);
   EXPECT_EQ(swarm::testing::heap_operations(), before);
 }
 

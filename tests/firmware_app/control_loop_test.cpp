@@ -38,10 +38,14 @@ class RecordingLink final : public core::RobotSwarmLink {
   void publish_rules(std::span<const core::SharedRuleRecord> rules) noexcept override {
     rules_published += rules.size();
   }
-  std::size_t take_rules(std::span<core::SharedRuleRecord>) noexcept override { return 0; }
+  std::size_t take_rules(std::span<core::SharedRuleRecord>) noexcept override {
+    ++rule_reads;
+    return 0;
+  }
   void publish_estimate(const core::SwarmEstimate&) noexcept override { ++estimates; }
   void hear_estimates(core::SwarmFeasibility&, double) noexcept override {}
   std::size_t rules_published = 0;
+  std::size_t rule_reads = 0;
   std::size_t estimates = 0;
 };
 
@@ -195,8 +199,8 @@ TEST_F(ControlLoopTest, PeriodicLoopWakesOnAbsoluteDeadlinesWithoutAllocating) {
 class SteppedLoop {
  public:
   SteppedLoop(ControlLoopTest&, const FirmwareConfig& config, drivers::CanPort& port,
-              testing::Plant& plant)
-      : plant_(plant), loop(config, port, nullptr, nullptr) {}
+              testing::Plant& plant, core::RobotSwarmLink* link = nullptr)
+      : plant_(plant), loop(config, port, link, nullptr) {}
   // One 10 ms step: the plant sends (unless told not to), the loop steps,
   // and the motor frame it wrote is returned.
   drivers::MotorCommand step(bool send = true, std::uint8_t skip_sensor = 255,
@@ -245,6 +249,29 @@ TEST_F(ControlLoopTest, AStaleSensorSafeStopsAndTheRobotResumesWhenHealthy) {
   EXPECT_LE(resumed_at, 10);
   EXPECT_EQ(s.loop.status(), LoopStatus::kDriving);
   EXPECT_EQ(s.loop.counters().resumes, 1U);
+}
+
+// A robot held in a safe stop is still in the swarm: it takes in the rules
+// the others publish at each decision period (0.5 s), as it does at its
+// goal, so that a bounded link's queue does not overflow meanwhile.
+TEST_F(ControlLoopTest, ASafeStoppedRobotStillTakesInTheSwarmsRules) {
+  const FirmwareConfig config = test_config(bus_, ClockSource::kMonotonic);
+  auto port = open_robot_port(config);
+  testing::Plant plant(bus_);
+  RecordingLink link;
+  SteppedLoop s(*this, config, *port, plant, &link);
+  for (int k = 0; k < 50; ++k)
+    s.step();
+  ASSERT_EQ(s.loop.status(), LoopStatus::kDriving);
+  const std::size_t published = link.rules_published;
+  const std::size_t reads = link.rule_reads;
+  for (int k = 0; k < 250; ++k)  // sensor 5 quiet for 2.5 s: stale after 0.2 s
+    s.step(true, 5);
+  ASSERT_EQ(s.loop.status(), LoopStatus::kFault);
+  // 2.3 s stopped: a read at each of 4-5 decision periods, no publication.
+  EXPECT_GE(link.rule_reads - reads, 4U);
+  EXPECT_LE(link.rule_reads - reads, 6U);
+  EXPECT_EQ(link.rules_published, published);
 }
 
 TEST_F(ControlLoopTest, NothingHeardIsIdleAtStartAndAFaultAfterTheStaleTimeout) {

@@ -65,9 +65,16 @@ for robot in hil["robots"]:
 # robot's full queue dropped are named when it fails.
 gaps = [robot["loop"]["dds"]["rules_lost_in_transit"] for robot in hil["robots"]]
 drops = [robot["loop"]["dds"]["rules_dropped_incoming"] for robot in hil["robots"]]
+# And what each robot's loop did meanwhile: safe stops, lock-step steps it
+# missed, the plant's answer timeouts, the episodes it finished.
+loops = [{"robot": r["id"], "safe_stop_steps": r["loop"]["safe_stop_steps"],
+          "fault_entries": r["loop"]["fault_entries"], "sync_missed": r["loop"]["sync_missed"],
+          "sync_timeouts": r["loop"]["sync_timeouts"], "response_timeouts": r["response_timeouts"],
+          "decisions": r["loop"]["decisions"], "finished": r["loop"]["episodes_finished"]}
+         for r in hil["robots"]]
 assert delivery["written"] > 0, delivery
 assert delivery["received"] >= 0.95 * delivery["expected_receptions"], \
-    (delivery, "gaps", gaps, "queue drops", drops)
+    (delivery, "gaps", gaps, "queue drops", drops, "loops", loops)
 # The plant's monitor (its own identity) hears every robot's estimates and
 # the rules the robots wrote (a robot whose sharing gate stayed shut writes
 # none). The membership at the end is one liveliness sample (lease 2 s): a

@@ -105,16 +105,17 @@ class RobotController {
     navigator_->end_episode();
   }
 
-  // At its goal, waiting for the next episode while the others drive: at
-  // each decision period it takes in the rules they published, as a
-  // decision would (RuleSharer::take's bound per decision holds). Without
-  // it a bounded link drops what arrives meanwhile: the firmware's DDS
-  // queue holds 256 rules, and a robot that waited a whole episode at its
-  // goal in HIL lost a third of the swarm's rules that way.
-  void wait_at_goal(const NavigationObservation& now) noexcept {
-    if (!period_due(now.time))
+  // Not deciding (at its goal waiting for the next episode, or held in a
+  // safe stop by the firmware's loop) while the others drive: at each
+  // decision period it takes in the rules they published, as a decision
+  // would (RuleSharer::take's bound per decision holds). Without it a
+  // bounded link drops what arrives meanwhile: the firmware's DDS queue
+  // holds 256 rules, and a robot that waited a whole episode at its goal in
+  // HIL lost a third of the swarm's rules that way.
+  void listen_between_decisions(double time) noexcept {
+    if (!period_due(time))
       return;
-    start_period(now.time);
+    start_period(time);
     take_shared_rules();
   }
 
@@ -156,7 +157,7 @@ class RobotController {
     std::array<SharedRuleRecord, kMaxRulesPerPublication> buffer{};
   };
 
-  // The decision period: due at `time` (step decides, wait_at_goal takes
+  // The decision period: due at `time` (step decides, listen_between_decisions takes
   // in rules), and the next one starting at `time`.
   bool period_due(double time) const noexcept { return time + 1e-9 >= next_decision_; }
   void start_period(double time) noexcept {
