@@ -254,15 +254,26 @@ void run_gate_choices(benchmark::State& state, const std::vector<GateMoment>& mo
     choices += 1.0;
   }
   state.counters["engaged"] = choices > 0.0 ? engaged / choices : 0.0;
+  // Patrollers the tracker knows at the moments (the patrol model's).
+  double patrollers = 0.0;
+  for (const GateMoment& m : moments) {
+    for (const auto& track : m.tracker.tracks())
+      patrollers += track.live && swarm::core::MoverTracker::patrols(track, movers) ? 1.0 : 0.0;
+  }
+  state.counters["patrollers"] = patrollers / static_cast<double>(moments.size());
 }
 
 // The crossing gate's choice (crossing_gate.hpp) for a robot standing 1.5 m
 // before the patroller's lane at the origin, heading across it for (4, 0),
 // at every 0.5 s of one period after the tracker knows the patrol, so the
 // plan search (12 places x up to 21 waits) meets every phase. Arg 0: the
-// gate as configured; arg 1: with a clearance no plan meets, so every wait
-// of every place is checked (the search's worst case for this lane; a lane
-// of 9 m has 64 places).
+// gate as configured. Arg 1: with a clearance of 1 m (the configured one
+// is 0), which no plan meets, so every wait of every place is checked;
+// since session 23 the gate widens the lane by its clearance too, so each
+// plan's legs are about 2 m longer than the configured gate's: the search's
+// worst case for a far wider lane than the configured one, not the
+// configured gate's (which this file does not measure: a lane of 9 m has
+// 64 places). The "patrollers" counter says the tracker knows the patrol.
 void BM_CrossingGateDecision(benchmark::State& state) {
   swarm::core::CrossingGateSettings gate_settings;
   gate_settings.enabled = true;

@@ -79,6 +79,7 @@ std::string loop_statistics_json(const ControlLoop& loop, const RunFacts& facts)
       {"states_published", c.states_published},
       {"rules_published", loop.controller().rules_published()},
       {"rules_taken", loop.controller().rules_taken()},
+      {"rules_over_bound", loop.controller().rules_over_bound()},
       {"learning_steps", learner.time()},
       {"macro_classifiers", learned.macro_classifiers},
       {"micro_classifiers", learned.micro_classifiers},

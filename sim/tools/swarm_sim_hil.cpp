@@ -108,8 +108,8 @@ nlohmann::ordered_json loop_digest(const nlohmann::ordered_json& stats) {
   for (const char* key :
        {"status", "steps", "overruns", "skipped_deadlines", "decisions", "episodes_finished",
         "episodes_interrupted", "fault_entries", "resumes", "safe_stop_steps", "sync_missed",
-        "sync_timeouts", "rules_published", "rules_taken", "population_loaded", "saves",
-        "startup_to_first_step_s", "dds"}) {
+        "sync_timeouts", "rules_published", "rules_taken", "rules_over_bound", "population_loaded",
+        "saves", "startup_to_first_step_s", "dds"}) {
     if (stats.contains(key))
       digest[key] = stats[key];
   }

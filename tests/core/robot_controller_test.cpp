@@ -152,6 +152,9 @@ TEST(RobotController, AtItsGoalItTakesInTheSwarmsRulesAtEachDecisionPeriod) {
   EXPECT_EQ(link.rule_reads, 7U);
   EXPECT_EQ(controller.decisions(), decisions);  // no decision
   EXPECT_GT(controller.rules_taken(), taken);
+  // Each read brings up to 16, a decision takes in at most 4: the rest are
+  // counted, not lost unseen.
+  EXPECT_GT(controller.rules_over_bound(), 0U);
   // Evaluation runs take nothing in, waiting or not.
   RecordingLink quiet;
   quiet.incoming = link.incoming;

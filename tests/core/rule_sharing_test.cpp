@@ -72,6 +72,7 @@ TEST(RuleSharing, ReceivedRulesEnterBoundedAndDuplicatesChangeNothing) {
                                        rule(8, 3, 600.0, 0.0, 0.8, 500)};  // over the bound
   EXPECT_EQ(sharer.take(*learner, received), 1U);
   EXPECT_EQ(sharer.duplicates(), 1U);
+  EXPECT_EQ(sharer.over_bound(), 1U);  // rule 8: read, not offered
   bool found_new = false;
   learner->for_each_classifier([&](std::uint32_t, const Record& r) {
     if (r.condition.value[0] == 1U) {

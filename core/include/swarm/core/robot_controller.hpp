@@ -140,6 +140,13 @@ class RobotController {
       return rules_.sharer.taken();
     return 0;
   }
+  // Rules received in a decision beyond the bound it takes in (RuleSharer::
+  // over_bound): read from the link and dropped, bounded influence.
+  std::uint64_t rules_over_bound() const noexcept {
+    if constexpr (kSharesRules)
+      return rules_.sharer.over_bound();
+    return 0;
+  }
   const RobotControllerOptions& options() const noexcept { return options_; }
 
  private:

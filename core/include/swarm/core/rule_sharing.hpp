@@ -96,8 +96,8 @@ class RuleSharer {
   }
 
   // Offers received rules to the population, at most max_taken_per_decision
-  // of them (the rest are dropped: bounded influence). Returns how many
-  // were inserted.
+  // of them (the rest are dropped: bounded influence; counted in
+  // over_bound()). Returns how many were inserted.
   std::size_t take(Learner& learner, std::span<const Record> received) noexcept {
     std::size_t inserted = 0;
     const std::size_t n = std::min(received.size(), settings_.max_taken_per_decision);
@@ -113,6 +113,7 @@ class RuleSharer {
       }
     }
     taken_ += inserted;
+    over_bound_ += received.size() - n;
     return inserted;
   }
 
@@ -123,6 +124,8 @@ class RuleSharer {
   std::uint64_t taken() const noexcept { return taken_; }
   std::uint64_t duplicates() const noexcept { return duplicates_; }
   std::uint64_t rejected() const noexcept { return rejected_; }
+  // Received in a decision beyond max_taken_per_decision: not offered.
+  std::uint64_t over_bound() const noexcept { return over_bound_; }
 
  private:
   // Condition and action folded into 64 bits (FNV-1a over the words).
@@ -163,6 +166,7 @@ class RuleSharer {
   std::uint64_t taken_ = 0;
   std::uint64_t duplicates_ = 0;
   std::uint64_t rejected_ = 0;
+  std::uint64_t over_bound_ = 0;
 };
 
 }  // namespace swarm::core
