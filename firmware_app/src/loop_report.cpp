@@ -97,6 +97,8 @@ std::string loop_statistics_json(const ControlLoop& loop, const RunFacts& facts)
         {"rules_lost_in_transit", facts.dds_rules_lost_in_transit},
         {"rules_dropped_incoming", facts.dds_rules_dropped_incoming},
         {"rules_dropped_outgoing", facts.dds_rules_dropped_outgoing},
+        {"rules_incoming_peak", facts.dds_rules_incoming_peak},
+        {"rules_outgoing_peak", facts.dds_rules_outgoing_peak},
         {"write_failures", facts.dds_write_failures},
         {"rule_write_retries", facts.dds_rule_write_retries},
         {"estimates_received", facts.dds_estimates_received},

@@ -477,6 +477,8 @@ int run(const CommandLine& command_line) {
     facts.dds_peers_unauthorized = c.peers_unauthorized;
     facts.dds_rules_dropped_incoming = c.rules_dropped_incoming;
     facts.dds_rules_dropped_outgoing = c.rules_dropped_outgoing;
+    facts.dds_rules_incoming_peak = c.rules_incoming_peak;
+    facts.dds_rules_outgoing_peak = c.rules_outgoing_peak;
     facts.dds_write_failures = c.write_failures;
     facts.dds_rule_write_retries = c.rule_write_retries;
     facts.dds_estimates_received = c.estimates_received;

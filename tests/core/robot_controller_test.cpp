@@ -134,8 +134,6 @@ SharedRuleRecord others_rule(std::uint64_t k) {
 
 TEST(RobotController, AtItsGoalItTakesInTheSwarmsRulesAtEachDecisionPeriod) {
   RecordingLink link;
-  for (std::uint64_t k = 1; k <= 40; ++k)
-    link.incoming.push_back(others_rule(k));
   NavigatorSettings settings = default_navigator_settings();
   settings.decision_period = 0.5;
   Controller controller(settings, {}, &link);
@@ -145,16 +143,23 @@ TEST(RobotController, AtItsGoalItTakesInTheSwarmsRulesAtEachDecisionPeriod) {
   NavigationObservation goal = open_field(0.1, 9.9);
   goal.at_goal = true;
   controller.finish_episode(goal);
-  const std::uint64_t taken = controller.rules_taken();
   const std::uint64_t decisions = controller.decisions();
-  for (int k = 2; k <= 31; ++k)  // 0.2 .. 3.1 s at 10 Hz: reads at 0.5, 1.0, .. 3.0
+  // The others publish 10 rules while it waits, 6 by 0.45 s and 4 more by 2.05 s.
+  for (std::uint64_t k = 1; k <= 6; ++k)
+    link.incoming.push_back(others_rule(k));
+  for (int k = 2; k <= 31; ++k) {  // 0.2 .. 3.1 s at 10 Hz: reads at 0.5, 1.0, .. 3.0
+    if (k == 21) {
+      for (std::uint64_t r = 7; r <= 10; ++r)
+        link.incoming.push_back(others_rule(r));
+    }
     controller.listen_between_decisions(0.1 * k);
+  }
   EXPECT_EQ(link.rule_reads, 7U);
   EXPECT_EQ(controller.decisions(), decisions);  // no decision
-  EXPECT_GT(controller.rules_taken(), taken);
-  // Each read brings up to 16, a decision takes in at most 4: the rest are
-  // counted, not lost unseen.
-  EXPECT_GT(controller.rules_over_bound(), 0U);
+  EXPECT_EQ(link.next_rule, 10U);
+  // 6 at 0.5 s (4 offered, 2 over the bound), 4 at 2.5 s: 8 in, 2 counted.
+  EXPECT_EQ(controller.rules_taken(), 8U);
+  EXPECT_EQ(controller.rules_over_bound(), 2U);
   // Evaluation runs take nothing in, waiting or not.
   RecordingLink quiet;
   quiet.incoming = link.incoming;
@@ -169,6 +174,8 @@ TEST(RobotController, AtItsGoalItTakesInTheSwarmsRulesAtEachDecisionPeriod) {
 
 TEST(RobotController, StepsAllocateNothing) {
   RecordingLink link;
+  for (std::uint64_t k = 1; k <= 200; ++k)  // the others' rules, 16 read per look
+    link.incoming.push_back(others_rule(k));
   Controller controller(default_navigator_settings(), {}, &link);
   controller.start_episode(open_field(0.0, 0.0));
   const auto before = swarm::testing::heap_operations();

@@ -57,20 +57,24 @@ assert rejected == [0, 0, 0], ("rules rejected", rejected, delivery)
 for robot in hil["robots"]:
     assert robot["loop"]["dds"]["members"] == 2, (robot["id"], robot["loop"]["dds"])
 # Lock-step HIL delivers all the receptions with or without security,
-# sanitizer builds included, since a robot at its goal takes in the
-# swarm's rules while it waits (its DDS queue of 256 overflowed before) and
-# the plant lets the last rules arrive before it stops the robots (README,
-# "Rule sharing over DDS", session 24): at least 95 % here. The gaps inside
-# each origin's sequence, rules DDS lost on the way, and the rules each
-# robot's full queue dropped are named when it fails.
+# sanitizer builds included, since a robot takes in the swarm's rules at
+# every decision period whatever it does (at its goal, in a safe stop),
+# its DDS queue holds 1024 rules (256 before session 28), and the plant lets the
+# last rules arrive before it stops the robots (README, "Rule sharing over
+# DDS", sessions 24 and 28): at least 95 % here. The gaps inside each
+# origin's sequence, rules DDS lost on the way, the rules each robot's full
+# queue dropped and each robot's DDS counters (the queues' peaks among them)
+# are named when it fails.
 gaps = [robot["loop"]["dds"]["rules_lost_in_transit"] for robot in hil["robots"]]
 drops = [robot["loop"]["dds"]["rules_dropped_incoming"] for robot in hil["robots"]]
+peaks = [robot["loop"]["dds"]["rules_incoming_peak"] for robot in hil["robots"]]
 # And what each robot's loop did meanwhile: safe stops, lock-step steps it
 # missed, the plant's answer timeouts, the episodes it finished.
 loops = [{"robot": r["id"], "safe_stop_steps": r["loop"]["safe_stop_steps"],
           "fault_entries": r["loop"]["fault_entries"], "sync_missed": r["loop"]["sync_missed"],
           "sync_timeouts": r["loop"]["sync_timeouts"], "response_timeouts": r["response_timeouts"],
-          "decisions": r["loop"]["decisions"], "finished": r["loop"]["episodes_finished"]}
+          "decisions": r["loop"]["decisions"], "finished": r["loop"]["episodes_finished"],
+          "over_bound": r["loop"]["rules_over_bound"], "dds": r["loop"]["dds"]}
          for r in hil["robots"]]
 assert delivery["written"] > 0, delivery
 assert delivery["received"] >= 0.95 * delivery["expected_receptions"], \
@@ -88,8 +92,9 @@ for robot, r in by_robot.items():
 assert sum(r["rules"] for r in by_robot.values()) > 0, heard
 assert heard["members_at_end"] and set(heard["members_at_end"]) <= {1, 2, 3}, heard
 assert heard["rules_rejected"] == 0, heard
-print("ok: secure HIL: %d rules written, %d of %d receptions, gaps %s, queue drops %s" %
-      (delivery["written"], delivery["received"], delivery["expected_receptions"], gaps, drops))
+print("ok: secure HIL: %d rules written, %d of %d receptions, gaps %s, queue drops %s, "
+      "queue peaks %s" % (delivery["written"], delivery["received"],
+                          delivery["expected_receptions"], gaps, drops, peaks))
 PY
 grep -q "directory: \"$tmp/keys/robot-2\"" "$tmp/$run/hil/robot-2.yaml" ||
   fail "robot-2.yaml has no dds.security.directory: $(grep -A3 security "$tmp/$run/hil/robot-2.yaml")"

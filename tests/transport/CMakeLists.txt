@@ -1,5 +1,5 @@
 swarm_add_test(transport_test
-  SOURCES rule_validation_test.cpp sample_validation_test.cpp
+  SOURCES rule_validation_test.cpp sample_validation_test.cpp realtime_queue_test.cpp
   LINKS swarm::transport
   LABELS transport)
 

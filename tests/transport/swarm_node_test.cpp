@@ -103,6 +103,9 @@ TEST(SwarmNode, ConfigErrorsNameTheField) {
   config.discovery_server = "localhost";
   EXPECT_NE(validate(config).find("discovery_server"), std::string::npos);
   config = config_for(1, 0);
+  config.rule_queue_depth = 0;
+  EXPECT_EQ(validate(config), "rule_queue_depth: must be 1..65536");
+  config = config_for(1, 0);
   config.participant_profile = "no.such.profile";
   const auto created = SwarmNode::create(config);
   EXPECT_FALSE(created);
@@ -433,6 +436,8 @@ TEST(SwarmNode, ControlLoopSideAllocatesNothingAndFullQueuesDrop) {
   EXPECT_EQ(after - before, 0) << "heap operations on the control loop's thread";
   EXPECT_EQ(taken, 30U);
   EXPECT_EQ(robot->counters().rules_lost_in_transit, 0U);
+  // The 30 waited together before the first take: the incoming peak.
+  EXPECT_EQ(robot->counters().rules_incoming_peak, 30U);
   EXPECT_GT(seen, 0U);
   // 10,000 rules into a queue of 64 that the communication thread drains
   // when it is woken: most are dropped, and every drop is counted.
@@ -442,6 +447,9 @@ TEST(SwarmNode, ControlLoopSideAllocatesNothingAndFullQueuesDrop) {
   }));
   EXPECT_EQ(published, 10'000 - robot->counters().rules_dropped_outgoing);
   EXPECT_GT(robot->counters().rules_dropped_outgoing, 0U);
+  // Full before the drops: the outgoing peak is about the depth, not more.
+  EXPECT_GT(robot->counters().rules_outgoing_peak, 32U);
+  EXPECT_LE(robot->counters().rules_outgoing_peak, 64U);
 }
 
 // The communication thread sleeps until there is something to do: with a

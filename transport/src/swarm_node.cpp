@@ -87,6 +87,8 @@ std::string validate(const SwarmNodeConfig& config) {
   }
   if (config.queue_depth < 1 || config.queue_depth > 65536)
     return "queue_depth: must be 1..65536";
+  if (config.rule_queue_depth < 1 || config.rule_queue_depth > 65536)
+    return "rule_queue_depth: must be 1..65536";
   if (!(config.member_timeout_s > 0.0 && config.member_timeout_s <= 3600.0))
     return "member_timeout_s: must be in (0, 3600]";
   if (config.poll_period.count() < 100 || config.poll_period.count() > 1'000'000)
@@ -189,7 +191,7 @@ struct SwarmNode::Implementation {
         out_rules(c.queue_depth),
         out_estimates(c.queue_depth),
         out_states(c.queue_depth),
-        in_rules(c.queue_depth),
+        in_rules(c.rule_queue_depth),
         in_estimates(c.queue_depth) {
     config.rule_limits.own_robot = config.robot_id;
   }
@@ -1012,6 +1014,8 @@ SwarmNodeCounters SwarmNode::counters() const noexcept {
     out.rules_rejected[i] = c.rules_rejected[i].load();
   out.rules_dropped_outgoing = impl_->out_rules.dropped();
   out.rules_dropped_incoming = impl_->in_rules.dropped();
+  out.rules_incoming_peak = impl_->in_rules.peak();
+  out.rules_outgoing_peak = impl_->out_rules.peak();
   out.estimates_published = c.estimates_published.load();
   out.estimates_received = c.estimates_received.load();
   for (std::size_t i = 0; i < kSampleRejectionKinds; ++i) {

@@ -28,6 +28,8 @@ struct RunFacts {
   std::uint64_t dds_peers_unauthorized = 0;      // DDS Security handshakes that failed
   std::uint64_t dds_rules_dropped_incoming = 0;  // the loop did not take them in time
   std::uint64_t dds_rules_dropped_outgoing = 0;  // the loop's outgoing queue was full
+  std::size_t dds_rules_incoming_peak = 0;       // the deepest the incoming queue was
+  std::size_t dds_rules_outgoing_peak = 0;       // and the outgoing one
   std::uint64_t dds_write_failures = 0;
   std::uint64_t dds_rule_write_retries = 0;  // refused rule writes tried again
   std::uint64_t dds_estimates_received = 0;

@@ -2,7 +2,8 @@
 // and the communication thread (moodycamel::ReaderWriterQueue, Debian's
 // libreaderwriterqueue-dev). Its storage is allocated once, at construction;
 // try_push and try_pop never allocate, never block, never throw; a push to a
-// full queue drops the item and counts it.
+// full queue drops the item and counts it; the deepest the queue has been
+// (peak) is kept, to size it from a run.
 #pragma once
 
 #include <readerwriterqueue/readerwriterqueue.h>
@@ -21,10 +22,14 @@ class RealtimeQueue {
   // Producer side. False (and counted) when the queue is full.
   bool try_push(const T& item) noexcept {
     // try_enqueue never allocates (enqueue would grow the queue).
-    if (size() >= capacity_ || !queue_.try_enqueue(item)) {
+    const std::size_t before = size();
+    if (before >= capacity_ || !queue_.try_enqueue(item)) {
       dropped_.fetch_add(1, std::memory_order_relaxed);
       return false;
     }
+    // Only the producer writes the peak: a plain load and store.
+    if (before + 1 > peak_.load(std::memory_order_relaxed))
+      peak_.store(before + 1, std::memory_order_relaxed);
     return true;
   }
   // Consumer side. False when empty.
@@ -35,11 +40,15 @@ class RealtimeQueue {
   [[nodiscard]] std::uint64_t dropped() const noexcept {
     return dropped_.load(std::memory_order_relaxed);
   }
+  // The most items it held after a push (an upper bound: the consumer may
+  // have taken some while the push went in); never above the capacity.
+  [[nodiscard]] std::size_t peak() const noexcept { return peak_.load(std::memory_order_relaxed); }
 
  private:
   moodycamel::ReaderWriterQueue<T> queue_;
   std::size_t capacity_;
   std::atomic<std::uint64_t> dropped_{0};
+  std::atomic<std::size_t> peak_{0};
 };
 
 }  // namespace swarm::transport

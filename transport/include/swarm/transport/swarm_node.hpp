@@ -47,7 +47,14 @@ struct SwarmNodeConfig {
   // multicast.
   std::string discovery_server;
   RuleLimits rule_limits;         // own_robot is set from robot_id
-  std::size_t queue_depth = 256;  // each of the five queues
+  std::size_t queue_depth = 256;  // each of the queues but the incoming rules'
+  // The incoming rules' queue. The control loop reads up to 16 rules at
+  // each decision period (core::RobotController), about 1 arrives per
+  // period, so the queue holds bursts: in lock-step HIL, about 18 times
+  // faster than real time, CI twice saw more than 256 rules wait at one
+  // robot (README, "Rule sharing over DDS", session 28). Two peers'
+  // outgoing queues written at once after a stall are 512.
+  std::size_t rule_queue_depth = 1024;
   double member_timeout_s = 3.0;  // a robot unheard on swarm/state this long leaves
   // The communication thread's longest wait when nothing arrives and
   // nothing is published: the period of its housekeeping (member expiry,
@@ -101,6 +108,10 @@ struct SwarmNodeCounters {
   std::array<std::uint64_t, kRuleRejectionKinds> rules_rejected{};  // by RuleRejection
   std::uint64_t rules_dropped_outgoing = 0;                         // control loop's queue was full
   std::uint64_t rules_dropped_incoming = 0;  // control loop did not take them in time
+  // The deepest the incoming and outgoing rule queues have been (of
+  // rule_queue_depth and queue_depth): how close a run came to dropping.
+  std::size_t rules_incoming_peak = 0;
+  std::size_t rules_outgoing_peak = 0;
   // Gaps in an origin's sequence numbers: rules that never reached this
   // robot (its reader's history of 32 per origin overwritten while the
   // communication thread stalled, or lost on the way).
